@@ -1,0 +1,49 @@
+//! Build script of `sundials-wrap`: checks for Debian's SUNDIALS 6.4 and KLU,
+//! generates bindings for what `sundials-sys` (features cvode, ida) lacks
+//! (KLU linear solver, CVODE's band preconditioner, the version query), builds
+//! the small C shim that exposes SUNDIALS' matrix macros, and links
+//! `libsundials_sunlinsolklu` and `libklu`.
+
+include!("probe.rs");
+
+fn main() {
+    let s = probe_sundials();
+    println!("cargo:rerun-if-changed=csrc/extra.h");
+    println!("cargo:rerun-if-changed=csrc/shim.c");
+    println!("cargo:rerun-if-changed=probe.rs");
+    println!("cargo:rustc-env=GS_SUNDIALS_HEADER_VERSION={}", s.version);
+
+    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    let bindings = bindgen::Builder::default()
+        .header("csrc/extra.h")
+        .clang_arg(format!("-I{}", s.include.display()))
+        .clang_arg(format!("-I{}", s.klu_include.display()))
+        .allowlist_function("SUNLinSol_KLU")
+        .allowlist_function("SUNLinSol_KLUSetOrdering")
+        .allowlist_function("CVBandPrecInit")
+        .allowlist_function("CVBandPrecGetNumRhsEvals")
+        .allowlist_function("SUNDIALSGetVersion")
+        .allowlist_function("gs_.*")
+        // The types (N_Vector, SUNMatrix, ...) come from sundials-sys, so that
+        // both sets of bindings agree on them.
+        .allowlist_recursively(false)
+        .generate()
+        .unwrap_or_else(|e| {
+            panic!(
+                "bindgen could not read the SUNDIALS/KLU headers ({e}); \
+                 install libclang: apt-get install -y {APT_PACKAGES}"
+            )
+        });
+    bindings.write_to_file(out.join("extra.rs")).expect("write extra.rs");
+
+    cc::Build::new()
+        .file("csrc/shim.c")
+        .include(&s.include)
+        .include(&s.klu_include)
+        .warnings(true)
+        .compile("gs_sundials_shim");
+
+    println!("cargo:rustc-link-search=native={}", s.lib_dir.display());
+    println!("cargo:rustc-link-lib=dylib=sundials_sunlinsolklu");
+    println!("cargo:rustc-link-lib=dylib=klu");
+}

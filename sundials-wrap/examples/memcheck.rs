@@ -1,0 +1,60 @@
+//! Exercises every SUNDIALS object the wrapper owns (context, vectors,
+//! dense/band/sparse matrices, dense/band/KLU/SPGMR solvers with the band
+//! preconditioner, the fixed-point nonlinear solver, CVODE and IDA, and the
+//! error paths), for `make memcheck` to run under valgrind.
+
+use sundials_wrap::testproblems::Heat;
+use sundials_wrap::{Cvode, Ida, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Tolerance};
+
+fn main() {
+    let p = Heat { n: 20 };
+    let solvers = [
+        LinearSolver::Dense,
+        LinearSolver::Band { upper: 1, lower: 1 },
+        LinearSolver::Klu(SparsePattern::banded(20, 1, 1)),
+        LinearSolver::Spgmr { max_krylov: 10, preconditioner: Preconditioner::Band { upper: 1, lower: 1 } },
+    ];
+    for ls in solvers {
+        let user = ls.has_matrix();
+        let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+        cv.set_tolerances(1e-6, &Tolerance::Vector(vec![1e-10; 20])).unwrap();
+        cv.set_linear_solver(ls).unwrap();
+        if user {
+            cv.set_jacobian(p.jac()).unwrap();
+        }
+        cv.solve(0.05).unwrap();
+        println!("cvode ok, steps {}", cv.stats().steps);
+    }
+    let mut fp = Cvode::new(Method::Adams, 0.0, &p.initial(), p.rhs()).unwrap();
+    fp.set_nonlinear(Nonlinear::FixedPoint { acceleration: 2 }).unwrap();
+    fp.set_max_steps(5).unwrap();
+    let e = fp.solve(0.05).unwrap_err();
+    println!("fixed point: {}", e.flag_name().unwrap_or("?"));
+    let mut bad = Cvode::new(Method::Bdf, 0.0, &[1.0], |t, y, dy| {
+        assert!(t < 0.1, "deliberate panic");
+        dy[0] = -y[0];
+        Ok(())
+    })
+    .unwrap();
+    bad.set_linear_solver(LinearSolver::Dense).unwrap();
+    println!("panic: {}", bad.solve(1.0).is_err());
+    let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], |t, y, yp, r| {
+        r[0] = yp[0] + 2.0 * y[0] - y[1];
+        r[1] = y[0] + y[1] - (-t).exp();
+        Ok(())
+    })
+    .unwrap();
+    ida.set_linear_solver(LinearSolver::Klu(SparsePattern::from_entries(2, [(0, 1), (1, 0)]).unwrap())).unwrap();
+    ida.set_jacobian(|_t, cj, _y, _yp, _r, j| {
+        j.set(0, 0, cj + 2.0);
+        j.set(0, 1, -1.0);
+        j.set(1, 0, 1.0);
+        j.set(1, 1, 1.0);
+        Ok(())
+    })
+    .unwrap();
+    ida.set_id(&[1.0, 0.0]).unwrap();
+    ida.calc_ic(0.1).unwrap();
+    ida.solve(1.0).unwrap();
+    println!("ida ok, steps {}", ida.stats().steps);
+}

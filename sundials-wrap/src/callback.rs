@@ -1,0 +1,75 @@
+//! The guard every `extern "C"` trampoline runs its closure under: no panic
+//! crosses into C, a model's recoverable error becomes a positive return so
+//! SUNDIALS retries with a smaller step, and a caught panic is stored for the
+//! integrator to report after the SUNDIALS call returns.
+
+use std::any::Any;
+use std::ffi::CStr;
+use std::os::raw::{c_char, c_int, c_void};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// What a callback reports instead of success.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CallbackError {
+    /// The state is out of the model's domain for now (SUNDIALS retries
+    /// with a smaller step): returned to SUNDIALS as `1`.
+    Recoverable,
+    /// Unrecoverable: the integrator stops. Returned as `-1`.
+    Fatal,
+}
+
+/// Result type of every user callback.
+pub type CallbackResult = Result<(), CallbackError>;
+
+/// A panic caught in a callback: the time and the message.
+pub(crate) type CaughtPanic = Option<(f64, String)>;
+
+fn panic_message(p: Box<dyn Any + Send>) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "non-string panic payload".to_string()
+    }
+}
+
+/// Runs `f`, mapping its outcome to a SUNDIALS return code.
+pub(crate) fn guarded(slot: &mut CaughtPanic, t: f64, f: impl FnOnce() -> CallbackResult) -> c_int {
+    if slot.is_some() {
+        // A panic is pending: stop SUNDIALS as quickly as possible.
+        return -1;
+    }
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(())) => 0,
+        Ok(Err(CallbackError::Recoverable)) => 1,
+        Ok(Err(CallbackError::Fatal)) => -1,
+        Err(p) => {
+            *slot = Some((t, panic_message(p)));
+            -1
+        }
+    }
+}
+
+/// SUNDIALS error handler (CVErrHandlerFn / IDAErrHandlerFn): keeps the last
+/// message in the `Option<String>` that `data` points to instead of printing
+/// it, so that it ends up in the returned [`crate::Error`].
+pub(crate) unsafe extern "C" fn error_handler(
+    _code: c_int,
+    module: *const c_char,
+    function: *const c_char,
+    msg: *mut c_char,
+    data: *mut c_void,
+) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let s = |p: *const c_char| {
+            if p.is_null() {
+                String::new()
+            } else {
+                CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        };
+        let slot = &mut *(data as *mut Option<String>);
+        *slot = Some(format!("[{}] {}: {}", s(module), s(function), s(msg)));
+    }));
+}

@@ -1,0 +1,380 @@
+//! CVODE: `y' = f(t, y)` by BDF or Adams, Newton or fixed-point iteration,
+//! with a dense, band, KLU or SPGMR linear solver.
+
+use std::os::raw::{c_int, c_long, c_void};
+
+use crate::callback::{error_handler, guarded, CallbackResult, CaughtPanic};
+use crate::context::Context;
+use crate::error::{check, flag_name, non_null, Error, Package, Result};
+use crate::ffi;
+use crate::linsol::{self, LinSol, NonlinSol};
+use crate::matrix::{JacMatrix, Matrix, SparsePattern};
+use crate::nvector::{slice, slice_mut, NVector};
+use crate::options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
+use crate::stats::Stats;
+
+/// Right-hand side `f(t, y) -> ydot`.
+pub type RhsFn = dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult;
+/// Jacobian `J = df/dy` at `(t, y)`, with `fy = f(t, y)` given.
+pub type JacFn = dyn FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
+
+/// What the trampolines reach through `user_data`. Boxed by [`Cvode`], so
+/// its address, which SUNDIALS keeps, never changes.
+struct CvData {
+    n: usize,
+    rhs: Box<RhsFn>,
+    jac: Option<Box<JacFn>>,
+    pattern: Option<SparsePattern>,
+    panic: CaughtPanic,
+    message: Option<String>,
+}
+
+struct CvMem(*mut c_void);
+impl Drop for CvMem {
+    fn drop(&mut self) {
+        // SAFETY: made by CVodeCreate; CVodeFree nulls the pointer.
+        unsafe { ffi::CVodeFree(&mut self.0) }
+    }
+}
+
+/// A CVODE integrator that owns its context and every SUNDIALS object.
+///
+/// Fields drop in declaration order, which is the order of SUNDIALS'
+/// examples (cvAdvDiff_bnd.c): the integrator memory first (it refers to
+/// everything else), then the linear and nonlinear solvers, the matrix, the
+/// vectors, the callback data, and the context last.
+pub struct Cvode {
+    mem: CvMem,
+    ls: Option<LinSol>,
+    nls: Option<NonlinSol>,
+    mat: Option<Matrix>,
+    y: NVector,
+    data: Box<CvData>,
+    n: usize,
+    t: f64,
+    method: Method,
+    nonlinear: Nonlinear,
+    linear: Option<LinearSolver>,
+    ctx: Context,
+}
+
+unsafe extern "C" fn cv_rhs(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *mut c_void) -> c_int {
+    // SAFETY: ud is the CvData box set by Cvode::new; y and ydot are serial
+    // vectors of length n owned by CVODE for the duration of the call.
+    let d = &mut *(ud as *mut CvData);
+    let n = d.n;
+    let rhs = &mut d.rhs;
+    guarded(&mut d.panic, t, || rhs(t, slice(y, n), slice_mut(ydot, n)))
+}
+
+unsafe extern "C" fn cv_jac(
+    t: f64,
+    y: ffi::N_Vector,
+    fy: ffi::N_Vector,
+    jm: ffi::SUNMatrix,
+    ud: *mut c_void,
+    _t1: ffi::N_Vector,
+    _t2: ffi::N_Vector,
+    _t3: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as cv_rhs; jm is the matrix attached with the linear solver.
+    let d = &mut *(ud as *mut CvData);
+    let n = d.n;
+    let Some(jac) = d.jac.as_mut() else { return -1 };
+    let pattern = d.pattern.as_ref();
+    guarded(&mut d.panic, t, || {
+        let mut view = JacMatrix::of(jm, pattern);
+        jac(t, slice(y, n), slice(fy, n), &mut view)
+    })
+}
+
+impl Cvode {
+    /// Creates CVODE for `y' = rhs(t, y)`, `y(t0) = y0`, with Newton
+    /// iteration and tolerances rtol 1e-6, atol 1e-10 until changed.
+    pub fn new(
+        method: Method,
+        t0: f64,
+        y0: &[f64],
+        rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<Self> {
+        let ctx = Context::new()?;
+        let y = NVector::from_slice(&ctx, y0)?;
+        let lmm = match method {
+            Method::Bdf => ffi::CV_BDF,
+            Method::Adams => ffi::CV_ADAMS,
+        };
+        // SAFETY: ctx is live.
+        let mem = CvMem(non_null(unsafe { ffi::CVodeCreate(lmm as _, ctx.raw) }, "CVodeCreate")?);
+        let mut data = Box::new(CvData {
+            n: y0.len(),
+            rhs: Box::new(rhs),
+            jac: None,
+            pattern: None,
+            panic: None,
+            message: None,
+        });
+        let dp = &mut *data as *mut CvData as *mut c_void;
+        let mp = &mut data.message as *mut Option<String> as *mut c_void;
+        // SAFETY: mem and y are live; dp and mp point into the box, which
+        // lives as long as mem (it is dropped after it).
+        unsafe {
+            check(Package::Cvode, ffi::CVodeInit(mem.0, Some(cv_rhs), t0, y.raw), "CVodeInit")?;
+            check(Package::Cvode, ffi::CVodeSetUserData(mem.0, dp), "CVodeSetUserData")?;
+            check(Package::Cvode, ffi::CVodeSetErrHandlerFn(mem.0, Some(error_handler), mp), "CVodeSetErrHandlerFn")?;
+            check(Package::Cvode, ffi::CVodeSStolerances(mem.0, 1e-6, 1e-10), "CVodeSStolerances")?;
+        }
+        Ok(Cvode {
+            mem,
+            ls: None,
+            nls: None,
+            mat: None,
+            y,
+            data,
+            n: y0.len(),
+            t: t0,
+            method,
+            nonlinear: Nonlinear::Newton,
+            linear: None,
+            ctx,
+        })
+    }
+
+    /// Number of unknowns.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The method this integrator was created with.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Relative tolerance and scalar or per-component absolute tolerance.
+    pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+        if !(rtol > 0.0) {
+            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
+        }
+        match atol {
+            Tolerance::Scalar(a) => {
+                // SAFETY: mem is live.
+                check(Package::Cvode, unsafe { ffi::CVodeSStolerances(self.mem.0, rtol, *a) }, "CVodeSStolerances")?;
+            }
+            Tolerance::Vector(v) => {
+                if v.len() != self.n {
+                    return Err(Error::Invalid(format!("atol has {} components, the system {}", v.len(), self.n)));
+                }
+                // CVODE copies the vector, so a temporary will do.
+                let nv = NVector::from_slice(&self.ctx, v)?;
+                // SAFETY: mem and nv are live.
+                check(Package::Cvode, unsafe { ffi::CVodeSVtolerances(self.mem.0, rtol, nv.raw) }, "CVodeSVtolerances")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Chooses Newton (the default) or fixed-point iteration.
+    pub fn set_nonlinear(&mut self, nl: Nonlinear) -> Result<()> {
+        match nl {
+            Nonlinear::Newton => {
+                if self.nls.is_some() {
+                    return Err(Error::Invalid("the nonlinear solver can be chosen once".into()));
+                }
+            }
+            Nonlinear::FixedPoint { acceleration } => {
+                if self.nls.is_some() {
+                    return Err(Error::Invalid("the nonlinear solver can be chosen once".into()));
+                }
+                // SAFETY: y and ctx are live.
+                let raw = unsafe { ffi::SUNNonlinSol_FixedPoint(self.y.raw, acceleration as c_int, self.ctx.raw) };
+                let nls = NonlinSol(non_null(raw, "SUNNonlinSol_FixedPoint")?);
+                // SAFETY: mem and nls are live; nls outlives mem's use of it.
+                check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
+                self.nls = Some(nls);
+            }
+        }
+        self.nonlinear = nl;
+        Ok(())
+    }
+
+    /// Attaches the linear solver of the Newton iteration (once). Dense and
+    /// band use SUNDIALS' difference-quotient Jacobian until
+    /// [`Cvode::set_jacobian`] gives one; KLU requires it.
+    pub fn set_linear_solver(&mut self, ls: LinearSolver) -> Result<()> {
+        if self.ls.is_some() {
+            return Err(Error::Invalid("the linear solver can be attached once".into()));
+        }
+        if let LinearSolver::Klu(p) = &ls {
+            self.data.pattern = Some(p.clone());
+        }
+        let (mat, lsol) = linsol::make(&self.ctx, &self.y, self.n, &ls)?;
+        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
+        // SAFETY: mem, lsol and the matrix are live and kept in self.
+        check(Package::CvodeLs, unsafe { ffi::CVodeSetLinearSolver(self.mem.0, lsol.0, mraw) }, "CVodeSetLinearSolver")?;
+        if let LinearSolver::Spgmr { preconditioner: Preconditioner::Band { upper, lower }, .. } = &ls {
+            // SAFETY: mem is live with an iterative solver attached.
+            check(
+                Package::CvodeLs,
+                unsafe { ffi::CVBandPrecInit(self.mem.0, self.n as _, *upper as _, *lower as _) },
+                "CVBandPrecInit",
+            )?;
+        }
+        self.ls = Some(lsol);
+        self.mat = mat;
+        self.linear = Some(ls);
+        Ok(())
+    }
+
+    /// Gives the Jacobian `df/dy` for the matrix of the linear solver (dense,
+    /// band or KLU; the closure sees a [`JacMatrix`] of that kind).
+    pub fn set_jacobian(
+        &mut self,
+        jac: impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        match &self.linear {
+            Some(l) if l.has_matrix() => {}
+            Some(l) => return Err(Error::Invalid(format!("a user Jacobian needs a matrix; linear solver {} has none", l.name()))),
+            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
+        }
+        self.data.jac = Some(Box::new(jac));
+        // SAFETY: mem is live with a matrix-based linear solver.
+        check(Package::CvodeLs, unsafe { ffi::CVodeSetJacFn(self.mem.0, Some(cv_jac)) }, "CVodeSetJacFn")?;
+        Ok(())
+    }
+
+    /// Maximum number of internal steps per call of `solve` (CVODE's default is 500).
+    pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetMaxNumSteps(self.mem.0, n as c_long) }, "CVodeSetMaxNumSteps").map(drop)
+    }
+    /// Maximum order (BDF: up to 5, Adams: up to 12).
+    pub fn set_max_order(&mut self, q: i32) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetMaxOrd(self.mem.0, q) }, "CVodeSetMaxOrd").map(drop)
+    }
+    pub fn set_init_step(&mut self, h: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetInitStep(self.mem.0, h) }, "CVodeSetInitStep").map(drop)
+    }
+    pub fn set_min_step(&mut self, h: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetMinStep(self.mem.0, h) }, "CVodeSetMinStep").map(drop)
+    }
+    pub fn set_max_step(&mut self, h: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetMaxStep(self.mem.0, h) }, "CVodeSetMaxStep").map(drop)
+    }
+    /// A time CVODE must not step past. One-shot in SUNDIALS 6.4: it is
+    /// cleared once reached, so set it again for the next interval.
+    pub fn set_stop_time(&mut self, t: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetStopTime(self.mem.0, t) }, "CVodeSetStopTime").map(drop)
+    }
+
+    /// Restarts from `(t0, y0)` with the same options; resets the counters.
+    pub fn reinit(&mut self, t0: f64, y0: &[f64]) -> Result<()> {
+        if y0.len() != self.n {
+            return Err(Error::Invalid(format!("y0 has {} components, the system {}", y0.len(), self.n)));
+        }
+        self.y.as_mut_slice().copy_from_slice(y0);
+        // SAFETY: mem and y are live.
+        check(Package::Cvode, unsafe { ffi::CVodeReInit(self.mem.0, t0, self.y.raw) }, "CVodeReInit")?;
+        self.t = t0;
+        Ok(())
+    }
+
+    fn advance(&mut self, tout: f64, mode: c_int) -> Result<f64> {
+        if self.nonlinear == Nonlinear::Newton && self.ls.is_none() {
+            return Err(Error::Invalid("Newton iteration needs a linear solver (set_linear_solver)".into()));
+        }
+        if matches!(self.linear, Some(LinearSolver::Klu(_))) && self.data.jac.is_none() {
+            return Err(Error::Invalid("KLU needs a user Jacobian (set_jacobian): SUNDIALS has no difference-quotient sparse Jacobian".into()));
+        }
+        let mut t = self.t;
+        self.data.message = None;
+        // SAFETY: mem and y are live; callbacks are guarded.
+        let rc = unsafe { ffi::CVode(self.mem.0, tout, self.y.raw, &mut t, mode) };
+        self.t = t;
+        if let Some((tp, message)) = self.data.panic.take() {
+            return Err(Error::CallbackPanic { func: "CVode", t: tp, message });
+        }
+        if rc < 0 {
+            return Err(Error::Sundials {
+                func: "CVode",
+                flag: rc,
+                name: flag_name(Package::Cvode, rc),
+                t: Some(t),
+                message: self.data.message.take(),
+            });
+        }
+        Ok(t)
+    }
+
+    /// Integrates to `tout` (CV_NORMAL: interpolated output at `tout`, or the
+    /// stop time if that comes first). Returns the time reached.
+    pub fn solve(&mut self, tout: f64) -> Result<f64> {
+        self.advance(tout, ffi::CV_NORMAL as c_int)
+    }
+
+    /// Takes one internal step towards `tout` (CV_ONE_STEP).
+    pub fn step(&mut self, tout: f64) -> Result<f64> {
+        self.advance(tout, ffi::CV_ONE_STEP as c_int)
+    }
+
+    /// The solution at the time last returned.
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+    /// The time last returned.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// All of CVODE's counters.
+    pub fn stats(&self) -> Stats {
+        let m = self.mem.0;
+        let mut s = Stats::default();
+        let mut v: c_long = 0;
+        // SAFETY: mem is live; the getters only read. Getters of the linear
+        // solver are only called when one is attached.
+        unsafe {
+            macro_rules! get {
+                ($f:ident, $field:ident) => {
+                    if ffi::$f(m, &mut v) >= 0 {
+                        s.$field = v as i64;
+                    }
+                };
+            }
+            get!(CVodeGetNumSteps, steps);
+            get!(CVodeGetNumRhsEvals, rhs_evals);
+            get!(CVodeGetNumLinSolvSetups, lin_setups);
+            get!(CVodeGetNumErrTestFails, err_test_fails);
+            get!(CVodeGetNumNonlinSolvIters, nonlin_iters);
+            get!(CVodeGetNumNonlinSolvConvFails, nonlin_conv_fails);
+            if self.ls.is_some() {
+                get!(CVodeGetNumJacEvals, jac_evals);
+                get!(CVodeGetNumLinRhsEvals, rhs_evals_jac);
+                get!(CVodeGetNumLinIters, lin_iters);
+                get!(CVodeGetNumLinConvFails, lin_conv_fails);
+                get!(CVodeGetNumPrecEvals, prec_evals);
+                get!(CVodeGetNumPrecSolves, prec_solves);
+            }
+            if matches!(self.linear, Some(LinearSolver::Spgmr { preconditioner: Preconditioner::Band { .. }, .. })) {
+                get!(CVBandPrecGetNumRhsEvals, rhs_evals_precond);
+            }
+            let mut q: c_int = 0;
+            if ffi::CVodeGetLastOrder(m, &mut q) >= 0 {
+                s.last_order = q;
+            }
+            let mut h = 0.0;
+            if ffi::CVodeGetLastStep(m, &mut h) >= 0 {
+                s.last_step = h;
+            }
+            if ffi::CVodeGetCurrentTime(m, &mut h) >= 0 {
+                s.current_time = h;
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,343 @@
+//! IDA: implicit DAEs `F(t, y, y') = 0`, with the differential/algebraic id
+//! vector, consistent initial conditions by `IDACalcIC`, inequality
+//! constraints, and a dense, band, KLU or (unpreconditioned) SPGMR solver.
+
+use std::os::raw::{c_int, c_long, c_void};
+
+use crate::callback::{error_handler, guarded, CallbackResult, CaughtPanic};
+use crate::context::Context;
+use crate::error::{check, flag_name, non_null, Error, Package, Result};
+use crate::ffi;
+use crate::linsol::{self, LinSol};
+use crate::matrix::{JacMatrix, Matrix, SparsePattern};
+use crate::nvector::{slice, slice_mut, NVector};
+use crate::options::{LinearSolver, Preconditioner, Tolerance};
+use crate::stats::Stats;
+
+/// Residual `F(t, y, y') -> r`.
+pub type ResFn = dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult;
+/// Jacobian `dF/dy + cj dF/dy'` at `(t, y, y')`, with `r = F` given:
+/// arguments `(t, cj, y, yp, r, J)`.
+pub type IdaJacFn = dyn FnMut(f64, f64, &[f64], &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
+
+struct IdaData {
+    n: usize,
+    res: Box<ResFn>,
+    jac: Option<Box<IdaJacFn>>,
+    pattern: Option<SparsePattern>,
+    panic: CaughtPanic,
+    message: Option<String>,
+}
+
+struct IdaMem(*mut c_void);
+impl Drop for IdaMem {
+    fn drop(&mut self) {
+        // SAFETY: made by IDACreate; IDAFree nulls the pointer.
+        unsafe { ffi::IDAFree(&mut self.0) }
+    }
+}
+
+/// An IDA integrator owning its context and every SUNDIALS object; fields
+/// drop in declaration order (memory, solver, matrix, vectors, data, context).
+pub struct Ida {
+    mem: IdaMem,
+    ls: Option<LinSol>,
+    mat: Option<Matrix>,
+    y: NVector,
+    yp: NVector,
+    data: Box<IdaData>,
+    n: usize,
+    t: f64,
+    linear: Option<LinearSolver>,
+    ctx: Context,
+}
+
+unsafe extern "C" fn ida_res(t: f64, y: ffi::N_Vector, yp: ffi::N_Vector, r: ffi::N_Vector, ud: *mut c_void) -> c_int {
+    // SAFETY: ud is the IdaData box; the vectors are IDA's, of length n.
+    let d = &mut *(ud as *mut IdaData);
+    let n = d.n;
+    let res = &mut d.res;
+    guarded(&mut d.panic, t, || res(t, slice(y, n), slice(yp, n), slice_mut(r, n)))
+}
+
+unsafe extern "C" fn ida_jac(
+    t: f64,
+    cj: f64,
+    y: ffi::N_Vector,
+    yp: ffi::N_Vector,
+    r: ffi::N_Vector,
+    jm: ffi::SUNMatrix,
+    ud: *mut c_void,
+    _t1: ffi::N_Vector,
+    _t2: ffi::N_Vector,
+    _t3: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as ida_res; jm is the attached matrix.
+    let d = &mut *(ud as *mut IdaData);
+    let n = d.n;
+    let Some(jac) = d.jac.as_mut() else { return -1 };
+    let pattern = d.pattern.as_ref();
+    guarded(&mut d.panic, t, || {
+        let mut view = JacMatrix::of(jm, pattern);
+        jac(t, cj, slice(y, n), slice(yp, n), slice(r, n), &mut view)
+    })
+}
+
+impl Ida {
+    /// Creates IDA for `F(t, y, y') = 0` from `(t0, y0, yp0)`; tolerances
+    /// rtol 1e-6, atol 1e-10 until changed.
+    pub fn new(
+        t0: f64,
+        y0: &[f64],
+        yp0: &[f64],
+        res: impl FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<Self> {
+        if y0.len() != yp0.len() {
+            return Err(Error::Invalid(format!("y0 has {} components, yp0 {}", y0.len(), yp0.len())));
+        }
+        let ctx = Context::new()?;
+        let y = NVector::from_slice(&ctx, y0)?;
+        let yp = NVector::from_slice(&ctx, yp0)?;
+        // SAFETY: ctx is live.
+        let mem = IdaMem(non_null(unsafe { ffi::IDACreate(ctx.raw) }, "IDACreate")?);
+        let mut data = Box::new(IdaData {
+            n: y0.len(),
+            res: Box::new(res),
+            jac: None,
+            pattern: None,
+            panic: None,
+            message: None,
+        });
+        let dp = &mut *data as *mut IdaData as *mut c_void;
+        let mp = &mut data.message as *mut Option<String> as *mut c_void;
+        // SAFETY: mem, y, yp are live; the box outlives mem.
+        unsafe {
+            check(Package::Ida, ffi::IDAInit(mem.0, Some(ida_res), t0, y.raw, yp.raw), "IDAInit")?;
+            check(Package::Ida, ffi::IDASetUserData(mem.0, dp), "IDASetUserData")?;
+            check(Package::Ida, ffi::IDASetErrHandlerFn(mem.0, Some(error_handler), mp), "IDASetErrHandlerFn")?;
+            check(Package::Ida, ffi::IDASStolerances(mem.0, 1e-6, 1e-10), "IDASStolerances")?;
+        }
+        Ok(Ida { mem, ls: None, mat: None, y, yp, data, n: y0.len(), t: t0, linear: None, ctx })
+    }
+
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+        if !(rtol > 0.0) {
+            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
+        }
+        match atol {
+            // SAFETY: mem is live.
+            Tolerance::Scalar(a) => check(Package::Ida, unsafe { ffi::IDASStolerances(self.mem.0, rtol, *a) }, "IDASStolerances")?,
+            Tolerance::Vector(v) => {
+                let nv = self.vector(v, "atol")?;
+                // SAFETY: IDA copies the vector.
+                check(Package::Ida, unsafe { ffi::IDASVtolerances(self.mem.0, rtol, nv.raw) }, "IDASVtolerances")?
+            }
+        };
+        Ok(())
+    }
+
+    fn vector(&self, v: &[f64], what: &str) -> Result<NVector> {
+        if v.len() != self.n {
+            return Err(Error::Invalid(format!("{what} has {} components, the system {}", v.len(), self.n)));
+        }
+        NVector::from_slice(&self.ctx, v)
+    }
+
+    /// Marks each component differential (1.0) or algebraic (0.0).
+    pub fn set_id(&mut self, id: &[f64]) -> Result<()> {
+        let nv = self.vector(id, "id")?;
+        // SAFETY: IDA copies the vector.
+        check(Package::Ida, unsafe { ffi::IDASetId(self.mem.0, nv.raw) }, "IDASetId").map(drop)
+    }
+
+    /// Inequality constraints per component: 0 none, 1 `>= 0`, -1 `<= 0`,
+    /// 2 `> 0`, -2 `< 0`.
+    pub fn set_constraints(&mut self, c: &[f64]) -> Result<()> {
+        let nv = self.vector(c, "constraints")?;
+        // SAFETY: IDA copies the vector.
+        check(Package::Ida, unsafe { ffi::IDASetConstraints(self.mem.0, nv.raw) }, "IDASetConstraints").map(drop)
+    }
+
+    /// Leaves algebraic components out of the local error test.
+    pub fn set_suppress_alg(&mut self, on: bool) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetSuppressAlg(self.mem.0, on as c_int) }, "IDASetSuppressAlg").map(drop)
+    }
+
+    /// Attaches the linear solver (once). SPGMR runs without preconditioner
+    /// here (the band preconditioner is CVODE's).
+    pub fn set_linear_solver(&mut self, ls: LinearSolver) -> Result<()> {
+        if self.ls.is_some() {
+            return Err(Error::Invalid("the linear solver can be attached once".into()));
+        }
+        if let LinearSolver::Spgmr { preconditioner: Preconditioner::Band { .. }, .. } = ls {
+            return Err(Error::Invalid("IDA: the band preconditioner is only available with CVODE".into()));
+        }
+        if let LinearSolver::Klu(p) = &ls {
+            self.data.pattern = Some(p.clone());
+        }
+        let (mat, lsol) = linsol::make(&self.ctx, &self.y, self.n, &ls)?;
+        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
+        // SAFETY: mem, lsol and the matrix are live and kept in self.
+        check(Package::IdaLs, unsafe { ffi::IDASetLinearSolver(self.mem.0, lsol.0, mraw) }, "IDASetLinearSolver")?;
+        self.ls = Some(lsol);
+        self.mat = mat;
+        self.linear = Some(ls);
+        Ok(())
+    }
+
+    /// Gives the iteration matrix `dF/dy + cj dF/dy'`.
+    pub fn set_jacobian(
+        &mut self,
+        jac: impl FnMut(f64, f64, &[f64], &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        match &self.linear {
+            Some(l) if l.has_matrix() => {}
+            Some(l) => return Err(Error::Invalid(format!("a user Jacobian needs a matrix; linear solver {} has none", l.name()))),
+            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
+        }
+        self.data.jac = Some(Box::new(jac));
+        // SAFETY: mem is live with a matrix-based linear solver.
+        check(Package::IdaLs, unsafe { ffi::IDASetJacFn(self.mem.0, Some(ida_jac)) }, "IDASetJacFn").map(drop)
+    }
+
+    pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetMaxNumSteps(self.mem.0, n as c_long) }, "IDASetMaxNumSteps").map(drop)
+    }
+    pub fn set_max_order(&mut self, q: i32) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetMaxOrd(self.mem.0, q) }, "IDASetMaxOrd").map(drop)
+    }
+    pub fn set_init_step(&mut self, h: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetInitStep(self.mem.0, h) }, "IDASetInitStep").map(drop)
+    }
+    pub fn set_min_step(&mut self, h: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetMinStep(self.mem.0, h) }, "IDASetMinStep").map(drop)
+    }
+    pub fn set_max_step(&mut self, h: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetMaxStep(self.mem.0, h) }, "IDASetMaxStep").map(drop)
+    }
+    /// One-shot stop time, as for CVODE.
+    pub fn set_stop_time(&mut self, t: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ida, unsafe { ffi::IDASetStopTime(self.mem.0, t) }, "IDASetStopTime").map(drop)
+    }
+
+    fn precheck(&self) -> Result<()> {
+        if self.ls.is_none() {
+            return Err(Error::Invalid("IDA needs a linear solver (set_linear_solver)".into()));
+        }
+        if matches!(self.linear, Some(LinearSolver::Klu(_))) && self.data.jac.is_none() {
+            return Err(Error::Invalid("KLU needs a user Jacobian (set_jacobian)".into()));
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, func: &'static str, rc: c_int, t: f64) -> Result<()> {
+        if let Some((tp, message)) = self.data.panic.take() {
+            return Err(Error::CallbackPanic { func, t: tp, message });
+        }
+        if rc < 0 {
+            return Err(Error::Sundials { func, flag: rc, name: flag_name(Package::Ida, rc), t: Some(t), message: self.data.message.take() });
+        }
+        Ok(())
+    }
+
+    /// Corrects the algebraic components of `y` and the derivatives of the
+    /// differential ones (IDA_YA_YDP_INIT, needs [`Ida::set_id`]) so that
+    /// `F(t0, y, y') = 0`; `tout1` is the first output time (sets the scale).
+    pub fn calc_ic(&mut self, tout1: f64) -> Result<()> {
+        self.precheck()?;
+        self.data.message = None;
+        // SAFETY: mem is live.
+        let rc = unsafe { ffi::IDACalcIC(self.mem.0, ffi::IDA_YA_YDP_INIT as c_int, tout1) };
+        self.finish("IDACalcIC", rc, self.t)?;
+        // SAFETY: mem, y, yp are live.
+        check(Package::Ida, unsafe { ffi::IDAGetConsistentIC(self.mem.0, self.y.raw, self.yp.raw) }, "IDAGetConsistentIC").map(drop)
+    }
+
+    fn advance(&mut self, tout: f64, mode: c_int) -> Result<f64> {
+        self.precheck()?;
+        self.data.message = None;
+        let mut t = self.t;
+        // SAFETY: mem, y, yp are live; callbacks are guarded.
+        let rc = unsafe { ffi::IDASolve(self.mem.0, tout, &mut t, self.y.raw, self.yp.raw, mode) };
+        self.t = t;
+        self.finish("IDASolve", rc, t)?;
+        Ok(t)
+    }
+
+    /// Integrates to `tout` (IDA_NORMAL). Returns the time reached.
+    pub fn solve(&mut self, tout: f64) -> Result<f64> {
+        self.advance(tout, ffi::IDA_NORMAL as c_int)
+    }
+    /// One internal step towards `tout` (IDA_ONE_STEP).
+    pub fn step(&mut self, tout: f64) -> Result<f64> {
+        self.advance(tout, ffi::IDA_ONE_STEP as c_int)
+    }
+
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+    pub fn yp(&self) -> &[f64] {
+        self.yp.as_slice()
+    }
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// All of IDA's counters ("rhs" = residual evaluations).
+    pub fn stats(&self) -> Stats {
+        let m = self.mem.0;
+        let mut s = Stats::default();
+        let mut v: c_long = 0;
+        // SAFETY: mem is live; linear-solver getters only with one attached.
+        unsafe {
+            macro_rules! get {
+                ($f:ident, $field:ident) => {
+                    if ffi::$f(m, &mut v) >= 0 {
+                        s.$field = v as i64;
+                    }
+                };
+            }
+            get!(IDAGetNumSteps, steps);
+            get!(IDAGetNumResEvals, rhs_evals);
+            get!(IDAGetNumLinSolvSetups, lin_setups);
+            get!(IDAGetNumErrTestFails, err_test_fails);
+            get!(IDAGetNumNonlinSolvIters, nonlin_iters);
+            get!(IDAGetNumNonlinSolvConvFails, nonlin_conv_fails);
+            get!(IDAGetNumBacktrackOps, backtracks);
+            if self.ls.is_some() {
+                get!(IDAGetNumJacEvals, jac_evals);
+                get!(IDAGetNumLinResEvals, rhs_evals_jac);
+                get!(IDAGetNumLinIters, lin_iters);
+                get!(IDAGetNumLinConvFails, lin_conv_fails);
+                get!(IDAGetNumPrecEvals, prec_evals);
+                get!(IDAGetNumPrecSolves, prec_solves);
+            }
+            let mut q: c_int = 0;
+            if ffi::IDAGetLastOrder(m, &mut q) >= 0 {
+                s.last_order = q;
+            }
+            let mut h = 0.0;
+            if ffi::IDAGetLastStep(m, &mut h) >= 0 {
+                s.last_step = h;
+            }
+            if ffi::IDAGetCurrentTime(m, &mut h) >= 0 {
+                s.current_time = h;
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,46 @@
+//! Every counter SUNDIALS keeps for a CVODE or IDA run.
+
+/// Integrator statistics. For IDA, "rhs" means residual evaluations.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Stats {
+    /// Internal steps taken.
+    pub steps: i64,
+    /// Right-hand side (residual) evaluations by the integrator itself.
+    pub rhs_evals: i64,
+    /// Evaluations spent by the linear solver on difference-quotient
+    /// Jacobians or Jacobian-vector products (CVodeGetNumLinRhsEvals).
+    pub rhs_evals_jac: i64,
+    /// Evaluations spent by the band preconditioner's difference quotients.
+    pub rhs_evals_precond: i64,
+    /// Jacobian evaluations (user or difference quotient).
+    pub jac_evals: i64,
+    /// Linear-solver setups (matrix factorisations for direct solvers).
+    pub lin_setups: i64,
+    /// Linear iterations (iterative solvers).
+    pub lin_iters: i64,
+    /// Linear convergence failures (iterative solvers).
+    pub lin_conv_fails: i64,
+    /// Preconditioner evaluations and solves.
+    pub prec_evals: i64,
+    pub prec_solves: i64,
+    /// Nonlinear iterations and convergence failures.
+    pub nonlin_iters: i64,
+    pub nonlin_conv_fails: i64,
+    /// Local error test failures.
+    pub err_test_fails: i64,
+    /// IDACalcIC line-search backtracks (IDA only).
+    pub backtracks: i64,
+    /// Size and order of the last step taken.
+    pub last_step: f64,
+    pub last_order: i32,
+    /// Time the integrator reached internally.
+    pub current_time: f64,
+}
+
+impl Stats {
+    /// All right-hand side (residual) evaluations, including those spent
+    /// on difference-quotient Jacobians and preconditioners.
+    pub fn total_rhs_evals(&self) -> i64 {
+        self.rhs_evals + self.rhs_evals_jac + self.rhs_evals_precond
+    }
+}

@@ -1,0 +1,71 @@
+//! Test problems with exact solutions, shared by the wrapper's tests, its
+//! example and the memory check. They name no granstokes physics.
+
+use crate::{CallbackResult, JacMatrix};
+
+/// The heat equation `u_t = u_xx` on (0, 1), `u = 0` at both ends, second-order
+/// central differences on `n` interior points, `u(x, 0) = sin(pi x)`.
+///
+/// The semi-discrete system has the exact solution
+/// `u_i(t) = sin(pi x_i) exp(-lambda t)`, `lambda = (4/h^2) sin^2(pi h / 2)`,
+/// so an integrator's error against it is the time-integration error alone.
+#[derive(Clone, Copy, Debug)]
+pub struct Heat {
+    pub n: usize,
+}
+
+impl Heat {
+    pub fn h(&self) -> f64 {
+        1.0 / (self.n as f64 + 1.0)
+    }
+    pub fn x(&self, i: usize) -> f64 {
+        (i as f64 + 1.0) * self.h()
+    }
+    pub fn lambda(&self) -> f64 {
+        let h = self.h();
+        4.0 / (h * h) * (std::f64::consts::PI * h / 2.0).sin().powi(2)
+    }
+    pub fn initial(&self) -> Vec<f64> {
+        (0..self.n).map(|i| (std::f64::consts::PI * self.x(i)).sin()).collect()
+    }
+    pub fn exact(&self, t: f64) -> Vec<f64> {
+        let d = (-self.lambda() * t).exp();
+        self.initial().into_iter().map(|u| u * d).collect()
+    }
+    /// `f(u)`, the discrete Laplacian.
+    pub fn rhs(&self) -> impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static {
+        let n = self.n;
+        let c = 1.0 / (self.h() * self.h());
+        move |_t, u, du| {
+            for i in 0..n {
+                let l = if i > 0 { u[i - 1] } else { 0.0 };
+                let r = if i + 1 < n { u[i + 1] } else { 0.0 };
+                du[i] = c * (l - 2.0 * u[i] + r);
+            }
+            Ok(())
+        }
+    }
+    /// The tridiagonal Jacobian, written through [`JacMatrix`] so that it
+    /// serves dense, band and KLU alike.
+    pub fn jac(&self) -> impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static {
+        let n = self.n;
+        let c = 1.0 / (self.h() * self.h());
+        move |_t, _u, _fu, j| {
+            for i in 0..n {
+                j.set(i, i, -2.0 * c);
+                if i > 0 {
+                    j.set(i, i - 1, c);
+                }
+                if i + 1 < n {
+                    j.set(i, i + 1, c);
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Max-norm distance between two vectors.
+pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}

@@ -1,0 +1,159 @@
+//! The 1D heat equation through every linear solver and Jacobian: each must
+//! agree with the exact solution of the semi-discrete system (so the error is
+//! the time integration's alone) within a bound from the tolerance, and the
+//! counters must be consistent with the Jacobian used.
+
+use sundials_wrap::testproblems::{max_diff, Heat};
+use sundials_wrap::{Cvode, LinearSolver, Method, Preconditioner, SparsePattern, Stats, Tolerance};
+
+const N: usize = 60;
+const RTOL: f64 = 1e-7;
+const TIMES: [f64; 3] = [0.01, 0.05, 0.1];
+
+#[derive(Clone, Copy, Debug)]
+enum Jac {
+    User,
+    Dq,
+}
+
+/// Runs the heat problem; returns the max error over the output times
+/// relative to the peak of the solution, and the statistics.
+fn run(ls: LinearSolver, jac: Jac) -> (f64, Stats) {
+    let p = Heat { n: N };
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
+    cv.set_linear_solver(ls).unwrap();
+    if let Jac::User = jac {
+        cv.set_jacobian(p.jac()).unwrap();
+    }
+    let mut err: f64 = 0.0;
+    for &t in &TIMES {
+        cv.solve(t).unwrap();
+        let exact = p.exact(t);
+        let peak = exact.iter().cloned().fold(0.0, f64::max);
+        err = err.max(max_diff(cv.y(), &exact) / peak);
+    }
+    (err, cv.stats())
+}
+
+/// BDF's global error on this damped linear problem stays within a small
+/// multiple of rtol (measured: about 4 rtol); 20 rtol fails for any solver
+/// that gets the Jacobian or the solve wrong beyond what Newton absorbs.
+const BOUND: f64 = 20.0 * RTOL;
+
+fn check(name: &str, ls: LinearSolver, jac: Jac) -> Stats {
+    let has_matrix = ls.has_matrix();
+    let (err, s) = run(ls, jac);
+    assert!(err < BOUND, "{name}: relative error {err:e} exceeds {BOUND:e}");
+    assert!(s.steps > 0 && s.rhs_evals >= s.steps, "{name}: {s:?}");
+    assert!(s.nonlin_iters >= s.steps && s.lin_setups <= s.steps, "{name}: {s:?}");
+    // Matrix solvers factor; matrix-free GMRES has setups only with a preconditioner.
+    assert_eq!(s.lin_setups > 0, has_matrix || s.prec_evals > 0, "{name}: {s:?}");
+    assert!(s.last_order >= 1 && s.last_order <= 5 && s.last_step > 0.0, "{name}: {s:?}");
+    assert!((s.current_time - TIMES[2]).abs() < 0.1, "{name}: {s:?}");
+    s
+}
+
+#[test]
+fn dense_user_jacobian() {
+    let s = check("dense user", LinearSolver::Dense, Jac::User);
+    assert!(s.jac_evals > 0);
+    assert_eq!(s.rhs_evals_jac, 0, "a user Jacobian costs no RHS evaluations");
+}
+
+#[test]
+fn dense_difference_quotient() {
+    let s = check("dense dq", LinearSolver::Dense, Jac::Dq);
+    // One RHS evaluation per column per Jacobian.
+    assert_eq!(s.rhs_evals_jac, s.jac_evals * N as i64);
+}
+
+#[test]
+fn band_user_jacobian() {
+    let s = check("band user", LinearSolver::Band { upper: 1, lower: 1 }, Jac::User);
+    assert_eq!(s.rhs_evals_jac, 0);
+}
+
+#[test]
+fn band_difference_quotient() {
+    let s = check("band dq", LinearSolver::Band { upper: 1, lower: 1 }, Jac::Dq);
+    // Curtis-Powell-Reid grouping: upper + lower + 1 RHS evaluations per Jacobian.
+    assert_eq!(s.rhs_evals_jac, s.jac_evals * 3);
+}
+
+#[test]
+fn klu_user_jacobian() {
+    let s = check("klu", LinearSolver::Klu(SparsePattern::banded(N, 1, 1)), Jac::User);
+    assert!(s.jac_evals > 0);
+    assert_eq!(s.rhs_evals_jac, 0);
+}
+
+#[test]
+fn gmres_unpreconditioned_and_band_preconditioned() {
+    let none = check(
+        "gmres none",
+        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::None },
+        Jac::Dq,
+    );
+    let band = check(
+        "gmres band",
+        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::Band { upper: 1, lower: 1 } },
+        Jac::Dq,
+    );
+    assert!(none.lin_iters > 0 && band.lin_iters > 0);
+    assert!(band.prec_evals > 0 && band.rhs_evals_precond == band.prec_evals * 3);
+    // An exact (tridiagonal) preconditioner leaves about one Krylov
+    // iteration per Newton iteration.
+    assert!(band.lin_iters < none.lin_iters, "{} vs {}", band.lin_iters, none.lin_iters);
+}
+
+#[test]
+fn every_solver_agrees() {
+    let p = Heat { n: N };
+    let solvers = [
+        (LinearSolver::Dense, Jac::User),
+        (LinearSolver::Band { upper: 1, lower: 1 }, Jac::Dq),
+        (LinearSolver::Klu(SparsePattern::banded(N, 1, 1)), Jac::User),
+    ];
+    let finals: Vec<Vec<f64>> = solvers
+        .into_iter()
+        .map(|(ls, jac)| {
+            let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+            cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
+            cv.set_linear_solver(ls).unwrap();
+            if let Jac::User = jac {
+                cv.set_jacobian(p.jac()).unwrap();
+            }
+            cv.solve(0.1).unwrap();
+            cv.y().to_vec()
+        })
+        .collect();
+    let peak = finals[0].iter().cloned().fold(0.0, f64::max);
+    for f in &finals[1..] {
+        assert!(max_diff(f, &finals[0]) / peak < 2.0 * BOUND);
+    }
+}
+
+#[test]
+fn klu_without_jacobian_is_refused() {
+    let p = Heat { n: 5 };
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    cv.set_linear_solver(LinearSolver::Klu(SparsePattern::banded(5, 1, 1))).unwrap();
+    let e = cv.solve(0.1).unwrap_err();
+    assert!(e.to_string().contains("KLU needs a user Jacobian"), "{e}");
+}
+
+#[test]
+fn jacobian_entry_outside_the_band_is_reported_not_crashing() {
+    let p = Heat { n: 6 };
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    cv.set_linear_solver(LinearSolver::Band { upper: 1, lower: 1 }).unwrap();
+    cv.set_jacobian(|_t, _y, _f, j| {
+        j.set(0, 5, 1.0);
+        Ok(())
+    })
+    .unwrap();
+    let e = cv.solve(0.1).unwrap_err();
+    assert!(matches!(e, sundials_wrap::Error::CallbackPanic { .. }), "{e}");
+    assert!(e.to_string().contains("outside the band"), "{e}");
+}
