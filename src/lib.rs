@@ -1,1 +1,23 @@
-//! granstokes
+//! granstokes: the granular Stokes' first problem of Trewhela (J. Fluid
+//! Mech. 2024) — a sheared bidisperse granular layer with mu(I) rheology and
+//! size segregation — solved with SUNDIALS through `sundials-wrap`.
+//! The model is fixed by `MODEL.md` (in the project's shared folder).
+//!
+//! Data flow: [`case::Case`] (TOML) → [`params::Params`] →
+//! [`fv::Discretisation`] → [`solve::Problem`] → CVODE → [`solve::Outcome`]
+//! → [`output`] (CSV profiles, JSON run record).
+
+pub mod analytic;
+pub mod case;
+pub mod error;
+pub mod fv;
+pub mod initial;
+pub mod output;
+pub mod params;
+pub mod rheology;
+pub mod run;
+pub mod scales;
+pub mod solve;
+
+/// Version of the SUNDIALS headers the main crate was built against.
+pub const SUNDIALS_HEADERS: &str = env!("GRANSTOKES_SUNDIALS_HEADERS");

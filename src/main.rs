@@ -1,1 +1,174 @@
-fn main() {}
+//! The `granstokes` command line: raw arguments (clap) → a validated case →
+//! the command's work (src/run.rs) → files and a summary. Progress and
+//! summaries go to stderr, data to files (or stdout for `scales`, `cases`).
+//! Exit codes: 0 ok, 1 solver or output failure, 2 bad input.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use granstokes::case::{builtin_cases, parse_set, Case};
+use granstokes::error::{InputError, RunError};
+use granstokes::params::Params;
+use granstokes::run::{default_out_dir, phibar, run_case, write_steady};
+use granstokes::scales::Scales;
+
+#[derive(Parser)]
+#[command(name = "granstokes", version, about = "Sheared bidisperse granular layer (the granular Stokes' first problem): \
+mu(I) rheology and size segregation, solved with SUNDIALS (Trewhela, J. Fluid Mech. 2024)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args)]
+struct CaseArgs {
+    /// A case file (TOML) or the name of a built-in case (see `granstokes cases`).
+    case: String,
+    /// Override a case key: a dotted key and a TOML value, e.g.
+    /// `--set wall.pressure=300`, `--set output.times=[1.0,10.0]`,
+    /// `--set wall.condition=stress` (a bare word is a string). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Integrate a case in time; writes profiles.csv, history.csv, run.json.
+    Run {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Output directory (default out/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The exact steady state by quadrature (MODEL.md §4), no time stepping;
+    /// writes steady.csv (with the paper's (3.4) variant as u_hat_paper34),
+    /// rhomboid.csv and scales.json.
+    Steady {
+        #[command(flatten)]
+        case: CaseArgs,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print the time scales and numbers of MODEL.md §5 (h, A_reg, t_gamma,
+    /// t_nu, t_f, t_D, Sc, Pe_sr).
+    Scales {
+        #[command(flatten)]
+        case: CaseArgs,
+        #[arg(long, value_enum, default_value_t = Format::Table)]
+        format: Format,
+    },
+    /// List the built-in cases (data/cases/).
+    Cases,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Table,
+    Json,
+}
+
+fn load(args: &CaseArgs) -> Result<Case, InputError> {
+    let sets = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+    Case::load(&args.case, &sets)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut msg = format!("granstokes: error: {e}");
+            let mut src = std::error::Error::source(&e);
+            while let Some(s) = src {
+                if !msg.contains(&s.to_string()) {
+                    msg.push_str(&format!("\n  caused by: {s}"));
+                }
+                src = s.source();
+            }
+            eprintln!("{msg}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn dispatch(cmd: Command) -> Result<(), RunError> {
+    match cmd {
+        Command::Run { case, out } => {
+            let case = load(&case)?;
+            let dir = out.unwrap_or_else(|| default_out_dir(&case));
+            eprintln!(
+                "granstokes run {}: {} cells, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
+                case.name, case.grid.cells, case.resolved_model(), case.solver.integrator, case.solver.linear_solver,
+                case.solver.jacobian, case.solver.rtol, case.solver.atol
+            );
+            let result = run_case(&case, &dir);
+            match &result {
+                Ok(rep) => {
+                    print_history(&rep.history);
+                    print_stats(&rep.outcome.stats, rep.outcome.setup_seconds, rep.outcome.integrate_seconds);
+                    eprintln!("wrote {}/{{profiles.csv,history.csv,run.json}}", dir.display());
+                }
+                Err(RunError::Solver { .. }) => {
+                    eprintln!("kept the output written so far in {} (run.json has status \"failed\")", dir.display());
+                }
+                Err(_) => {}
+            }
+            result.map(drop)
+        }
+        Command::Steady { case, out } => {
+            let case = load(&case)?;
+            let dir = out.unwrap_or_else(|| default_out_dir(&case));
+            let s = write_steady(&case, &dir)?;
+            let p = Params::new(&case);
+            eprintln!(
+                "steady state of {}: mubar p / p_w = {:.6}, u_hat(top cell) = {:.6}, phi from {:.6} to {:.6}",
+                case.name,
+                s.mu_c,
+                s.u[0] / p.u_w,
+                s.phi.first().unwrap_or(&f64::NAN),
+                s.phi.last().unwrap_or(&f64::NAN)
+            );
+            eprintln!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
+            Ok(())
+        }
+        Command::Scales { case, format } => {
+            let case = load(&case)?;
+            let s = Scales::new(&Params::new(&case), phibar(&case));
+            match format {
+                Format::Table => print!("{}", s.table()),
+                Format::Json => println!("{}", serde_json::to_string_pretty(&s)?),
+            }
+            Ok(())
+        }
+        Command::Cases => {
+            for name in builtin_cases() {
+                let c = Case::load(&name, &[]);
+                let d = c.map(|c| c.description).unwrap_or_else(|e| format!("(invalid: {e})"));
+                println!("{name:<22} {d}");
+            }
+            Ok(())
+        }
+    }
+}
+
+fn print_history(h: &[granstokes::output::Summary]) {
+    eprintln!("{:>10} {:>12} {:>14} {:>12} {:>12} {:>12} {:>9}", "t_hat", "t (s)", "u_hat(cell 0)", "mean phi", "phi com", "phi min", "steps");
+    for s in h {
+        eprintln!(
+            "{:>10.3e} {:>12.4e} {:>14.6} {:>12.9} {:>12.6} {:>12.3e} {:>9}",
+            s.t_hat, s.t, s.u_hat_wall_cell, s.phi_mean, s.phi_com_z_hat, s.phi_min, s.steps
+        );
+    }
+}
+
+fn print_stats(s: &sundials_wrap::Stats, setup: f64, integ: f64) {
+    eprintln!(
+        "steps {}  rhs evals {} (+{} for Jacobians)  jac evals {}  lin setups {}  newton iters {} (conv fails {})  err-test fails {}  last order {}  last step {:.3e}",
+        s.steps, s.rhs_evals, s.rhs_evals_jac + s.rhs_evals_precond, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails,
+        s.err_test_fails, s.last_order, s.last_step
+    );
+    eprintln!("wall time: set-up {:.3} s, integration {:.3} s", setup, integ);
+}

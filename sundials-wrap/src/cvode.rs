@@ -253,6 +253,32 @@ impl Cvode {
         // SAFETY: mem is live.
         check(Package::Cvode, unsafe { ffi::CVodeSetMaxOrd(self.mem.0, q) }, "CVodeSetMaxOrd").map(drop)
     }
+    /// Maximum nonlinear iterations per step (CVODE's default is 3).
+    pub fn set_max_nonlin_iters(&mut self, n: i32) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetMaxNonlinIters(self.mem.0, n) }, "CVodeSetMaxNonlinIters").map(drop)
+    }
+    /// Maximum convergence failures per step (default 10).
+    pub fn set_max_conv_fails(&mut self, n: i32) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetMaxConvFails(self.mem.0, n) }, "CVodeSetMaxConvFails").map(drop)
+    }
+    /// Maximum steps between Jacobian evaluations (default 51).
+    pub fn set_jac_eval_frequency(&mut self, n: i64) -> Result<()> {
+        // SAFETY: mem is live (the call needs a linear solver attached).
+        check(Package::CvodeLs, unsafe { ffi::CVodeSetJacEvalFrequency(self.mem.0, n as c_long) }, "CVodeSetJacEvalFrequency").map(drop)
+    }
+    /// Steps between linear-solver setups (default 20; 1 = a fresh
+    /// iteration matrix every step).
+    pub fn set_lsetup_frequency(&mut self, n: i64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetLSetupFrequency(self.mem.0, n as c_long) }, "CVodeSetLSetupFrequency").map(drop)
+    }
+    /// Safety factor of the nonlinear convergence test (default 0.1).
+    pub fn set_nonlin_conv_coef(&mut self, c: f64) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Cvode, unsafe { ffi::CVodeSetNonlinConvCoef(self.mem.0, c) }, "CVodeSetNonlinConvCoef").map(drop)
+    }
     pub fn set_init_step(&mut self, h: f64) -> Result<()> {
         // SAFETY: mem is live.
         check(Package::Cvode, unsafe { ffi::CVodeSetInitStep(self.mem.0, h) }, "CVodeSetInitStep").map(drop)
@@ -320,6 +346,21 @@ impl Cvode {
     /// Takes one internal step towards `tout` (CV_ONE_STEP).
     pub fn step(&mut self, tout: f64) -> Result<f64> {
         self.advance(tout, ffi::CV_ONE_STEP as c_int)
+    }
+
+    /// The weighted local error estimate of the last step, per component
+    /// (`CVodeGetEstLocalErrors` times `CVodeGetErrWeights`): which unknowns
+    /// limit the step.
+    pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+        let mut e = NVector::from_slice(&self.ctx, &vec![0.0; self.n])?;
+        let mut w = NVector::from_slice(&self.ctx, &vec![0.0; self.n])?;
+        // SAFETY: mem, e and w are live vectors of length n.
+        unsafe {
+            check(Package::Cvode, ffi::CVodeGetEstLocalErrors(self.mem.0, e.raw), "CVodeGetEstLocalErrors")?;
+            check(Package::Cvode, ffi::CVodeGetErrWeights(self.mem.0, w.raw), "CVodeGetErrWeights")?;
+        }
+        let w = w.as_mut_slice().to_vec();
+        Ok(e.as_mut_slice().iter().zip(w).map(|(a, b)| a * b).collect())
     }
 
     /// The solution at the time last returned.

@@ -1,0 +1,376 @@
+//! Conservative finite volumes for MODEL.md §3 (paper 2.1b, 2.5a, 2.8), in
+//! the variables `uhat = u/u_w`, `phi` and `that = u_w t / H`.
+//!
+//! N uniform cells of width `dz = H/N`; face `f` (0..=N) lies between cells
+//! `f-1` (above) and `f` (below), face 0 at the plate, face N at the bottom.
+//!
+//! - Momentum: `duhat_i/dthat = N (sigma_{i+1} - sigma_i) / (rho Phi u_w^2)`
+//!   with the face stress `sigma = mubar(I, phi_f) p_f sign(du/dz)`. The face
+//!   gradient is `(u_R - u_L)/dz` inside, `(u_0 - u_w)/(dz/2)` at a moving
+//!   plate and `(0 - u_{N-1})/(dz/2)` at the bottom; a stress plate sets
+//!   `sigma_0 = -mu_w p_w`. `phi_f` is the mean of the two cells (the cell
+//!   itself on a wall face).
+//! - Segregation: `dphi_i/dthat = -N (F_{i+1} - F_i) / u_w`, `F = 0` on both
+//!   walls, so `sum phi_i` is conserved by construction. Inside,
+//!   `F = gammadot dbar^2 [ (B rho g (R_d-1)/p) (1 + eps (1 - phi_f)) W - A (phi_R - phi_L)/dz ]`
+//!   with the advective weight `W = (1 - theta) phi_f (1 - phi_f) + theta phi_L (1 - phi_R)`:
+//!   central where the cell Peclet number `Pe = f_sl dz / D` is small, the
+//!   upwind (monotone) flux `phi_L (1 - phi_R)` where it is large, blended
+//!   by `theta = 1 - 2 / sqrt(4 + Pe^2)`. Since `(1 - theta) Pe < 2` always,
+//!   a cell at `phi = 0` (or 1) cannot be emptied (or overfilled) by its
+//!   neighbours: `[0, 1]` is invariant for the semi-discrete system at every
+//!   Peclet number, and `theta = O(Pe^2) = O(dz^2)` keeps second order where
+//!   the profile is resolved. `Pe` does not depend on the shear rate (f_sl
+//!   and D both scale with it).
+//!
+//! Unknowns are interleaved `(u_0, phi_0, u_1, phi_1, ...)` in the coupled
+//! model, so the Jacobian is banded with upper and lower bandwidth 3; the
+//! single-field models are tridiagonal (bandwidths 1).
+
+use sundials_wrap::JacMatrix;
+
+use crate::case::{ModelKind, WallCondition};
+use crate::params::Params;
+
+/// One face's stress and segregation flux, with their derivatives with
+/// respect to at most four unknowns (`(index, value)` pairs).
+#[derive(Clone, Copy, Default)]
+struct Face {
+    sigma: f64,
+    ds: [(usize, f64); 4],
+    ns: usize,
+    flux: f64,
+    df: [(usize, f64); 4],
+    nf: usize,
+    /// Velocity gradient du/dz (1/s).
+    g: f64,
+}
+
+impl Face {
+    fn push_s(&mut self, k: Option<usize>, v: f64) {
+        if let Some(k) = k {
+            self.ds[self.ns] = (k, v);
+            self.ns += 1;
+        }
+    }
+    fn push_f(&mut self, k: Option<usize>, v: f64) {
+        if let Some(k) = k {
+            self.df[self.nf] = (k, v);
+            self.nf += 1;
+        }
+    }
+}
+
+/// Cell-centred quantities for the output.
+#[derive(Clone, Copy, Debug)]
+pub struct CellState {
+    pub z: f64,
+    pub u_hat: f64,
+    pub phi: f64,
+    pub gamma_dot: f64,
+    pub inertial_number: f64,
+    pub mu_bar: f64,
+}
+
+/// The semi-discrete system `y' = f(y)` of one case.
+#[derive(Clone, Debug)]
+pub struct Discretisation {
+    pub p: Params,
+    pub model: ModelKind,
+    pub n: usize,
+    /// Cell width (m).
+    pub dz: f64,
+    p_face: Vec<f64>,
+    /// Concentration of the momentum model (frozen).
+    phi_frozen: Vec<f64>,
+    cu: f64,
+    cphi: f64,
+    gs: f64,
+}
+
+impl Discretisation {
+    /// `phi0` is the initial concentration per cell (frozen for `momentum`).
+    pub fn new(p: Params, model: ModelKind, phi0: &[f64]) -> Self {
+        let n = phi0.len();
+        let h = p.depth;
+        let dz = h / n as f64;
+        let p_face = (0..=n).map(|f| p.pressure(f as f64 * dz)).collect();
+        Discretisation {
+            cu: n as f64 / (p.rho * p.phi_solid * p.u_w * p.u_w),
+            cphi: n as f64 / p.u_w,
+            gs: p.u_w * n as f64 / h,
+            p,
+            model,
+            n,
+            dz,
+            p_face,
+            phi_frozen: phi0.to_vec(),
+        }
+    }
+
+    /// Number of unknowns.
+    pub fn len(&self) -> usize {
+        match self.model {
+            ModelKind::Coupled | ModelKind::Auto => 2 * self.n,
+            _ => self.n,
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Upper and lower bandwidths of the Jacobian.
+    pub fn bandwidths(&self) -> (usize, usize) {
+        match self.model {
+            ModelKind::Coupled | ModelKind::Auto => (3, 3),
+            _ => (1, 1),
+        }
+    }
+
+    /// Depth of the centre of cell i (m).
+    pub fn z(&self, i: usize) -> f64 {
+        (i as f64 + 0.5) * self.dz
+    }
+
+    fn iu(&self, i: usize) -> Option<usize> {
+        match self.model {
+            ModelKind::Coupled | ModelKind::Auto => Some(2 * i),
+            ModelKind::Momentum => Some(i),
+            ModelKind::Segregation => None,
+        }
+    }
+    fn iphi(&self, i: usize) -> Option<usize> {
+        match self.model {
+            ModelKind::Coupled | ModelKind::Auto => Some(2 * i + 1),
+            ModelKind::Segregation => Some(i),
+            ModelKind::Momentum => None,
+        }
+    }
+
+    /// `uhat` of cell i.
+    pub fn u(&self, y: &[f64], i: usize) -> f64 {
+        match self.iu(i) {
+            Some(k) => y[k],
+            None => 1.0 - (i as f64 + 0.5) / self.n as f64,
+        }
+    }
+    /// `phi` of cell i.
+    pub fn phi(&self, y: &[f64], i: usize) -> f64 {
+        match self.iphi(i) {
+            Some(k) => y[k],
+            None => self.phi_frozen[i],
+        }
+    }
+
+    /// The state at rest with concentration `phi0`.
+    pub fn initial_state(&self, phi0: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.len()];
+        for (i, &phi) in phi0.iter().enumerate() {
+            if let Some(k) = self.iphi(i) {
+                y[k] = phi;
+            }
+        }
+        y
+    }
+
+    /// Stress `sigma = s(g) p (1 - chi phi) mu(I)` and its derivatives in g and phi.
+    fn stress(&self, g: f64, phi: f64, p: f64) -> (f64, f64, f64) {
+        let pr = &self.p;
+        let (d, dd) = pr.dbar(phi);
+        let sq = (p / pr.rho).sqrt();
+        let i = g.abs() * d / sq;
+        let (m, dm) = (pr.rheology.mu(i), pr.rheology.dmu(i));
+        let c = 1.0 - pr.chi_mu * phi;
+        let s = if g > 0.0 {
+            1.0
+        } else if g < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        (s * p * c * m, p * c * dm * d / sq, s * p * (-pr.chi_mu * m + c * dm * g.abs() * dd / sq))
+    }
+
+    /// Segregation flux at an interior face and its derivatives in
+    /// (gammadot, phi_L, phi_R).
+    fn seg_flux(&self, gd: f64, l: f64, r: f64, p: f64) -> (f64, f64, f64, f64) {
+        let pr = &self.p;
+        let phif = 0.5 * (l + r);
+        let (d, dd) = pr.dbar(phif);
+        let c1 = pr.seg_coefficient(p);
+        let eps = pr.eps();
+        let br = 1.0 + eps * (1.0 - phif);
+        let dbr = -eps;
+        let pe = c1 * br * self.dz / pr.a;
+        let dpe = c1 * dbr * self.dz / pr.a;
+        let sq = (4.0 + pe * pe).sqrt();
+        let theta = 1.0 - 2.0 / sq;
+        let dtheta = 2.0 * pe / (sq * sq * sq) * dpe;
+        let wc = phif * (1.0 - phif);
+        let dwc = 1.0 - 2.0 * phif;
+        let wu = l * (1.0 - r);
+        let w = (1.0 - theta) * wc + theta * wu;
+        let dw_f = -dtheta * wc + (1.0 - theta) * dwc + dtheta * wu;
+        let dw_l = 0.5 * dw_f + theta * (1.0 - r);
+        let dw_r = 0.5 * dw_f - theta * l;
+        let grad = (r - l) / self.dz;
+        let b = c1 * br * w - pr.a * grad;
+        let db_l = c1 * (0.5 * dbr * w + br * dw_l) + pr.a / self.dz;
+        let db_r = c1 * (0.5 * dbr * w + br * dw_r) - pr.a / self.dz;
+        let d2 = d * d;
+        (gd * d2 * b, d2 * b, gd * (d * dd * b + d2 * db_l), gd * (d * dd * b + d2 * db_r))
+    }
+
+    fn face(&self, y: &[f64], f: usize) -> Face {
+        let n = self.n;
+        let mut out = Face::default();
+        let p = self.p_face[f];
+        let has_u = self.iu(0).is_some();
+        // The velocity gradient and its derivatives (dg/du_L, dg/du_R).
+        let (g, dl, dr) = if !has_u {
+            (-self.p.u_w / self.p.depth, 0.0, 0.0)
+        } else if f == 0 {
+            (2.0 * self.gs * (self.u(y, 0) - 1.0), 0.0, 2.0 * self.gs)
+        } else if f == n {
+            (-2.0 * self.gs * self.u(y, n - 1), -2.0 * self.gs, 0.0)
+        } else {
+            (self.gs * (self.u(y, f) - self.u(y, f - 1)), -self.gs, self.gs)
+        };
+        out.g = g;
+        let (cl, cr) = (f.checked_sub(1), (f < n).then_some(f));
+        // Face concentration: mean of the neighbours, one-sided on a wall.
+        let (wl, wr) = match (cl, cr) {
+            (Some(_), Some(_)) => (0.5, 0.5),
+            (None, _) => (0.0, 1.0),
+            (_, None) => (1.0, 0.0),
+        };
+        let phi_l = cl.map_or(0.0, |i| self.phi(y, i));
+        let phi_r = cr.map_or(0.0, |i| self.phi(y, i));
+        let phif = wl * phi_l + wr * phi_r;
+        let iul = cl.and_then(|i| self.iu(i));
+        let iur = cr.and_then(|i| self.iu(i));
+        let ipl = cl.and_then(|i| self.iphi(i));
+        let ipr = cr.and_then(|i| self.iphi(i));
+        if has_u {
+            if f == 0 && self.p.wall == WallCondition::Stress {
+                out.sigma = -self.p.mu_w * self.p.p_w;
+            } else {
+                let (s, dsg, dsp) = self.stress(g, phif, p);
+                out.sigma = s;
+                out.push_s(iul, dsg * dl);
+                out.push_s(iur, dsg * dr);
+                if wl > 0.0 {
+                    out.push_s(ipl, dsp * wl);
+                }
+                if wr > 0.0 {
+                    out.push_s(ipr, dsp * wr);
+                }
+            }
+        }
+        if let (Some(_), Some(_), true) = (cl, cr, self.iphi(0).is_some()) {
+            let (fl, dfg, dfl, dfr) = self.seg_flux(g.abs(), phi_l, phi_r, p);
+            out.flux = fl;
+            let sg = if g > 0.0 {
+                1.0
+            } else if g < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            out.push_f(iul, dfg * sg * dl);
+            out.push_f(iur, dfg * sg * dr);
+            out.push_f(ipl, dfl);
+            out.push_f(ipr, dfr);
+        }
+        out
+    }
+
+    /// The right-hand side `ydot = f(y)`.
+    pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
+        ydot.fill(0.0);
+        for f in 0..=self.n {
+            let fc = self.face(y, f);
+            if let Some(i) = f.checked_sub(1) {
+                // Bottom face of cell f-1.
+                if let Some(k) = self.iu(i) {
+                    ydot[k] += self.cu * fc.sigma;
+                }
+                if let Some(k) = self.iphi(i) {
+                    ydot[k] -= self.cphi * fc.flux;
+                }
+            }
+            if f < self.n {
+                // Top face of cell f.
+                if let Some(k) = self.iu(f) {
+                    ydot[k] -= self.cu * fc.sigma;
+                }
+                if let Some(k) = self.iphi(f) {
+                    ydot[k] += self.cphi * fc.flux;
+                }
+            }
+        }
+    }
+
+    /// The analytic Jacobian `df/dy`, written into any matrix kind.
+    pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
+        for f in 0..=self.n {
+            let fc = self.face(y, f);
+            let mut apply = |cell: usize, sign: f64| {
+                if let Some(row) = self.iu(cell) {
+                    for &(col, v) in &fc.ds[..fc.ns] {
+                        jac.add(row, col, sign * self.cu * v);
+                    }
+                }
+                if let Some(row) = self.iphi(cell) {
+                    for &(col, v) in &fc.df[..fc.nf] {
+                        jac.add(row, col, -sign * self.cphi * v);
+                    }
+                }
+            };
+            if let Some(i) = f.checked_sub(1) {
+                apply(i, 1.0);
+            }
+            if f < self.n {
+                apply(f, -1.0);
+            }
+        }
+    }
+
+    /// The (row, column) entries the stencil can fill, for a sparse pattern.
+    pub fn stencil(&self) -> Vec<(usize, usize)> {
+        let vars = |i: usize| [self.iu(i), self.iphi(i)].into_iter().flatten();
+        let mut e = Vec::new();
+        for i in 0..self.n {
+            for j in i.saturating_sub(1)..=(i + 1).min(self.n - 1) {
+                for r in vars(i) {
+                    for c in vars(j) {
+                        e.push((r, c));
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    /// Cell-centred velocity, concentration, shear rate, I and mubar.
+    pub fn cells(&self, y: &[f64]) -> Vec<CellState> {
+        let faces: Vec<f64> = (0..=self.n).map(|f| self.face(y, f).g).collect();
+        (0..self.n)
+            .map(|i| {
+                let z = self.z(i);
+                let phi = self.phi(y, i);
+                let gd = 0.5 * (faces[i] + faces[i + 1]).abs();
+                let p = self.p.pressure(z);
+                let inertial_number = self.p.inertial_number(gd, phi, p);
+                CellState {
+                    z,
+                    u_hat: self.u(y, i),
+                    phi,
+                    gamma_dot: gd,
+                    inertial_number,
+                    mu_bar: (1.0 - self.p.chi_mu * phi) * self.p.rheology.mu(inertial_number),
+                }
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,116 @@
+//! Output files: `profiles.csv` and `history.csv` (written and flushed at
+//! each output time, so a failed run keeps what it computed), and
+//! `run.json`, the record of the resolved case, the solver, its statistics
+//! and the outcome.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::RunError;
+use crate::fv::Discretisation;
+use crate::solve::Snapshot;
+
+/// Writes `profiles.csv`: one row per output time and cell.
+pub struct ProfileWriter {
+    w: csv::Writer<File>,
+}
+
+impl ProfileWriter {
+    pub fn create(dir: &Path) -> Result<Self, RunError> {
+        let mut w = csv::Writer::from_path(dir.join("profiles.csv"))?;
+        w.write_record(["t_hat", "t", "z_hat", "z", "u_hat", "u", "phi_s", "inertial_number", "mu_bar", "gamma_dot"])?;
+        Ok(ProfileWriter { w })
+    }
+
+    pub fn write(&mut self, disc: &Discretisation, s: &Snapshot) -> Result<(), RunError> {
+        let p = &disc.p;
+        let t = s.t_hat * p.depth / p.u_w;
+        for c in disc.cells(&s.y) {
+            self.w.write_record(
+                [s.t_hat, t, c.z / p.depth, c.z, c.u_hat, c.u_hat * p.u_w, c.phi, c.inertial_number, c.mu_bar, c.gamma_dot]
+                    .iter()
+                    .map(|v| format!("{v:.10e}")),
+            )?;
+        }
+        self.w.flush()?;
+        Ok(())
+    }
+}
+
+/// Per-output-time summary of a state.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Summary {
+    pub t_hat: f64,
+    pub t: f64,
+    /// `u_hat` of the cell next to the plate.
+    pub u_hat_wall_cell: f64,
+    /// Mean of `phi` (conserved).
+    pub phi_mean: f64,
+    /// Centre of mass of the small grains, in `z_hat`.
+    pub phi_com_z_hat: f64,
+    pub phi_min: f64,
+    pub phi_max: f64,
+    pub steps: i64,
+}
+
+impl Summary {
+    pub fn of(disc: &Discretisation, s: &Snapshot) -> Self {
+        let n = disc.n;
+        let phis: Vec<f64> = (0..n).map(|i| disc.phi(&s.y, i)).collect();
+        let total: f64 = phis.iter().sum();
+        let com = if total > 0.0 {
+            phis.iter().enumerate().map(|(i, p)| p * (i as f64 + 0.5) / n as f64).sum::<f64>() / total
+        } else {
+            f64::NAN
+        };
+        Summary {
+            t_hat: s.t_hat,
+            t: s.t_hat * disc.p.depth / disc.p.u_w,
+            u_hat_wall_cell: disc.u(&s.y, 0),
+            phi_mean: total / n as f64,
+            phi_com_z_hat: com,
+            phi_min: phis.iter().cloned().fold(f64::INFINITY, f64::min),
+            phi_max: phis.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            steps: s.steps,
+        }
+    }
+}
+
+/// Writes `history.csv`.
+pub struct HistoryWriter {
+    w: csv::Writer<File>,
+}
+
+impl HistoryWriter {
+    pub fn create(dir: &Path) -> Result<Self, RunError> {
+        Ok(HistoryWriter { w: csv::Writer::from_path(dir.join("history.csv"))? })
+    }
+    pub fn write(&mut self, s: &Summary) -> Result<(), RunError> {
+        self.w.serialize(s)?;
+        self.w.flush()?;
+        Ok(())
+    }
+}
+
+/// Writes any serialisable record as pretty JSON.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
+    let mut f = File::create(path)?;
+    serde_json::to_writer_pretty(&mut f, value)?;
+    writeln!(f)?;
+    Ok(())
+}
+
+/// Writes rows of named columns as CSV.
+pub fn write_columns(path: &Path, names: &[&str], columns: &[&[f64]]) -> Result<(), RunError> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record(names)?;
+    let rows = columns.first().map_or(0, |c| c.len());
+    for r in 0..rows {
+        w.write_record(columns.iter().map(|c| format!("{:.12e}", c[r])))?;
+    }
+    w.flush()?;
+    Ok(())
+}

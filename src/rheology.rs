@@ -1,0 +1,166 @@
+//! The mu(I) rheology of MODEL.md §2.
+//!
+//! - Partially regularised law (paper 2.2, Barker & Gray 2017):
+//!   `mu = (mu1 I0 + mu2 I + mu_inf I^2)/(I + I0)` for `I > I1`,
+//!   `mu = sqrt(alpha / ln(A_reg / I))` for `I <= I1`, `mu(0) = 0`, with
+//!   `A_reg = I1 exp(alpha / mu_upper(I1)^2)` (= 15487.2 for the paper's
+//!   constants) so that mu is continuous; the paper's printed 1.5647e4 can be
+//!   given as `rheology.a_reg`.
+//! - Jop et al. (2006): the upper formula with `mu_inf = 0` for all `I > 0`
+//!   (a yield stress `mu1 p`).
+//! - Below `I_min` either law is replaced by its chord,
+//!   `mu(I) = mu(I_min) I / I_min`: `d mu / dI` is unbounded as `I -> 0`, and
+//!   this bounds the effective viscosity of a bed at rest (MODEL.md §2).
+
+use crate::case::{Law, Rheology as RheologyCase};
+
+#[derive(Clone, Debug)]
+pub struct Rheology {
+    pub law: Law,
+    pub mu1: f64,
+    pub mu2: f64,
+    pub i0: f64,
+    /// `mu_inf` of the upper branch (0 for Jop).
+    pub mu_inf: f64,
+    pub alpha: f64,
+    pub i1: f64,
+    pub a_reg: f64,
+    pub i_min: f64,
+    mu_min: f64,
+}
+
+impl Rheology {
+    pub fn new(c: &RheologyCase) -> Self {
+        let mu_inf = if c.law == Law::Jop { 0.0 } else { c.mu_inf };
+        let mut r = Rheology {
+            law: c.law,
+            mu1: c.mu1,
+            mu2: c.mu2,
+            i0: c.i0,
+            mu_inf,
+            alpha: c.alpha,
+            i1: c.i1,
+            a_reg: 0.0,
+            i_min: c.i_min,
+            mu_min: 0.0,
+        };
+        r.a_reg = c.a_reg.unwrap_or_else(|| r.continuous_a_reg());
+        r.mu_min = r.mu_law(r.i_min);
+        r
+    }
+
+    /// `A_reg` that makes the regularised law continuous at `I1`.
+    pub fn continuous_a_reg(&self) -> f64 {
+        let m = self.mu_upper(self.i1);
+        self.i1 * (self.alpha / (m * m)).exp()
+    }
+
+    fn mu_upper(&self, i: f64) -> f64 {
+        (self.mu1 * self.i0 + self.mu2 * i + self.mu_inf * i * i) / (i + self.i0)
+    }
+
+    fn dmu_upper(&self, i: f64) -> f64 {
+        let d = i + self.i0;
+        ((self.mu2 + 2.0 * self.mu_inf * i) * d - (self.mu1 * self.i0 + self.mu2 * i + self.mu_inf * i * i)) / (d * d)
+    }
+
+    fn low_branch(&self, i: f64) -> bool {
+        self.law == Law::Regularised && i <= self.i1
+    }
+
+    /// The law without the chord.
+    fn mu_law(&self, i: f64) -> f64 {
+        if i <= 0.0 {
+            0.0
+        } else if self.low_branch(i) {
+            (self.alpha / (self.a_reg / i).ln()).sqrt()
+        } else {
+            self.mu_upper(i)
+        }
+    }
+
+    /// mu(I) for `I >= 0`, chord below `I_min`.
+    pub fn mu(&self, i: f64) -> f64 {
+        if i < self.i_min {
+            self.mu_min * i / self.i_min
+        } else {
+            self.mu_law(i)
+        }
+    }
+
+    /// `d mu / d I` (one-sided at the branch joints).
+    pub fn dmu(&self, i: f64) -> f64 {
+        if i < self.i_min {
+            self.mu_min / self.i_min
+        } else if self.low_branch(i) {
+            let l = (self.a_reg / i).ln();
+            (self.alpha / l).sqrt() / (2.0 * l * i)
+        } else {
+            self.dmu_upper(i)
+        }
+    }
+
+    /// The inverse `I(mu)` for `mu >= 0` (paper 3.1 above `mu(I1)`), consistent
+    /// with [`Rheology::mu`], chord included. Infinite where the law never
+    /// reaches `mu` (Jop's law above `mu2`).
+    pub fn inverse(&self, mu: f64) -> f64 {
+        if mu <= 0.0 {
+            return 0.0;
+        }
+        if mu <= self.mu_min {
+            return self.i_min * mu / self.mu_min;
+        }
+        let upper_start = if self.law == Law::Regularised { self.mu_upper(self.i1) } else { self.mu1 };
+        if mu > upper_start {
+            // Positive root of mu_inf I^2 + (mu2 - mu) I + (mu1 - mu) I0 = 0,
+            // written without cancellation (c < 0 here).
+            let (a, b, c) = (self.mu_inf, self.mu2 - mu, (self.mu1 - mu) * self.i0);
+            let disc = b * b - 4.0 * a * c;
+            let den = b + disc.sqrt();
+            if den <= 0.0 {
+                return f64::INFINITY;
+            }
+            return -2.0 * c / den;
+        }
+        if self.law == Law::Regularised {
+            // Low branch, capped at I1 (the gap when a_reg is overridden).
+            (self.a_reg * (-self.alpha / (mu * mu)).exp()).min(self.i1)
+        } else {
+            // Jop: mu in (mu(I_min), mu1]: the law is flat at mu1 as I -> 0.
+            self.i_min
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::Case;
+
+    #[test]
+    fn a_reg_is_continuous_value() {
+        let r = Rheology::new(&Case::default().rheology);
+        assert!((r.a_reg - 15487.2).abs() < 0.05, "{}", r.a_reg);
+        let jump = r.mu_law(r.i1 * (1.0 + 1e-12)) - r.mu_law(r.i1);
+        assert!(jump.abs() < 1e-10);
+    }
+
+    #[test]
+    fn inverse_inverts() {
+        let r = Rheology::new(&Case::default().rheology);
+        for &i in &[1e-12, 1e-9, 3e-8, 1e-5, 1e-3, 0.004, 0.006, 0.1, 1.0, 10.0] {
+            let back = r.inverse(r.mu(i));
+            assert!((back - i).abs() <= 1e-9 * i, "I = {i}, back {back}");
+        }
+    }
+
+    #[test]
+    fn derivative_matches_difference_quotient() {
+        let r = Rheology::new(&Case::default().rheology);
+        for &i in &[5e-9, 2e-8, 1e-6, 1e-3, 0.004, 0.01, 0.5] {
+            let h = i * 1e-6;
+            let fd = (r.mu(i + h) - r.mu(i - h)) / (2.0 * h);
+            assert!((fd - r.dmu(i)).abs() < 1e-5 * r.dmu(i).abs(), "I = {i}: {fd} vs {}", r.dmu(i));
+        }
+    }
+}

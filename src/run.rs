@@ -1,0 +1,223 @@
+//! The commands' work, independent of the command line: `run` (integrate a
+//! case and write its files) and `steady` (the exact steady state and the
+//! transient "rhomboid" of MODEL.md §4, by quadrature).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::analytic::{steady_velocity, FrictionForm, SteadyConcentration};
+use crate::case::{Case, InitialKind, ModelKind};
+use crate::error::RunError;
+use crate::initial::point_phi;
+use crate::output::{write_columns, write_json, HistoryWriter, ProfileWriter, Summary};
+use crate::params::Params;
+use crate::scales::Scales;
+use crate::solve::{simulate, Outcome, Problem};
+
+/// Default output directory of a case: `out/<name>`.
+pub fn default_out_dir(case: &Case) -> PathBuf {
+    PathBuf::from("out").join(&case.name)
+}
+
+#[derive(Serialize)]
+struct SolverRecord<'a> {
+    options: &'a crate::case::Solver,
+    model: ModelKind,
+    unknowns: usize,
+    bandwidths: (usize, usize),
+    sundials_version: String,
+}
+
+#[derive(Serialize)]
+struct FailureRecord {
+    function: String,
+    flag: Option<i32>,
+    flag_name: Option<String>,
+    message: String,
+}
+
+#[derive(Serialize)]
+struct WallTime {
+    setup: f64,
+    integration: f64,
+    total: f64,
+}
+
+#[derive(Serialize)]
+struct RunRecord<'a> {
+    granstokes_version: &'static str,
+    case: &'a Case,
+    derived: Derived,
+    solver: SolverRecord<'a>,
+    status: &'static str,
+    t_hat_reached: f64,
+    failure: Option<FailureRecord>,
+    stats: &'a sundials_wrap::Stats,
+    wall_time_s: WallTime,
+    history: Vec<Summary>,
+}
+
+#[derive(Serialize)]
+struct Derived {
+    h: f64,
+    depth: f64,
+    a_reg: f64,
+    cells: usize,
+}
+
+/// What `run` reports back.
+pub struct RunReport {
+    pub outcome: Outcome,
+    pub problem: Problem,
+    pub out_dir: PathBuf,
+    pub history: Vec<Summary>,
+}
+
+/// Integrates a case, writing `profiles.csv`, `history.csv` and `run.json`
+/// into `out_dir`. A solver failure still writes everything computed up to
+/// it (and `status = "failed"` in run.json) before returning the error.
+pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let problem = Problem::new(case)?;
+    std::fs::create_dir_all(out_dir)?;
+    let mut profiles = ProfileWriter::create(out_dir)?;
+    let mut history = HistoryWriter::create(out_dir)?;
+    let mut summaries = Vec::new();
+    let outcome = simulate(&problem, &mut |s| {
+        profiles.write(&problem.disc, s)?;
+        let sum = Summary::of(&problem.disc, s);
+        history.write(&sum)?;
+        summaries.push(sum);
+        Ok(())
+    })?;
+    let mut resolved = case.clone();
+    resolved.model = problem.model;
+    let failure = outcome.error.as_ref().map(|e| FailureRecord {
+        function: match e {
+            sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. } => func.to_string(),
+            _ => String::new(),
+        },
+        flag: e.flag(),
+        flag_name: e.flag_name().map(str::to_string),
+        message: e.to_string(),
+    });
+    let record = RunRecord {
+        granstokes_version: env!("CARGO_PKG_VERSION"),
+        case: &resolved,
+        derived: Derived { h: problem.params.h, depth: problem.params.depth, a_reg: problem.params.rheology.a_reg, cells: problem.disc.n },
+        solver: SolverRecord {
+            options: &case.solver,
+            model: problem.model,
+            unknowns: problem.disc.len(),
+            bandwidths: problem.disc.bandwidths(),
+            sundials_version: sundials_wrap::library_version(),
+        },
+        status: if outcome.ok() { "ok" } else { "failed" },
+        t_hat_reached: outcome.t_hat_reached,
+        failure,
+        stats: &outcome.stats,
+        wall_time_s: WallTime {
+            setup: outcome.setup_seconds,
+            integration: outcome.integrate_seconds,
+            total: started.elapsed().as_secs_f64(),
+        },
+        history: summaries.clone(),
+    };
+    write_json(&out_dir.join("run.json"), &record)?;
+    if let Some(e) = &outcome.error {
+        return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
+    }
+    Ok(RunReport { outcome, problem, out_dir: out_dir.to_path_buf(), history: summaries })
+}
+
+/// The exact steady state on the case's grid (cell centres).
+pub struct Steady {
+    pub z: Vec<f64>,
+    pub phi: Vec<f64>,
+    /// `u` (m/s), exact friction form.
+    pub u: Vec<f64>,
+    /// `u` with the paper's (3.4) friction form.
+    pub u_paper34: Vec<f64>,
+    pub mu_c: f64,
+}
+
+/// Mean of the initial concentration (the conserved `phibar`).
+pub fn phibar(case: &Case) -> f64 {
+    let n = case.grid.cells.max(1) as usize;
+    crate::initial::initial_phi(case, n).map(|v| v.iter().sum::<f64>() / n as f64).unwrap_or(case.initial.phi)
+}
+
+/// MODEL.md §4.1–4.2 at the centres of `case.grid.cells` cells.
+pub fn steady_state(case: &Case) -> Steady {
+    let p = Params::new(case);
+    let n = case.grid.cells as usize;
+    let z: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * p.depth / n as f64).collect();
+    let frozen = case.resolved_model() == ModelKind::Momentum;
+    let sc = SteadyConcentration::new(&p, phibar(case));
+    let init = case.clone();
+    let depth = p.depth;
+    let phi_fn = move |zz: f64| {
+        if frozen {
+            point_phi(init.initial.kind, init.initial.phi, zz / depth)
+        } else {
+            sc.phi(zz)
+        }
+    };
+    let breaks = if frozen { step_breaks(case, depth) } else { vec![] };
+    let phi: Vec<f64> = z.iter().map(|&zz| phi_fn(zz)).collect();
+    let exact = steady_velocity(&p, &phi_fn, FrictionForm::Exact, &z, &breaks);
+    let paper = steady_velocity(&p, &phi_fn, FrictionForm::Paper34, &z, &breaks);
+    Steady { z, phi, u: exact.u, u_paper34: paper.u, mu_c: exact.mu_c }
+}
+
+fn step_breaks(case: &Case, depth: f64) -> Vec<f64> {
+    match case.initial.kind {
+        InitialKind::Graded => vec![case.initial.phi * depth],
+        InitialKind::Inverse => vec![(1.0 - case.initial.phi) * depth],
+        _ => vec![],
+    }
+}
+
+/// The transient ("rhomboid") velocity of figure 6a: §4.2 with the graded
+/// and the inverse step profiles of mean `initial.phi`, at depths `z`.
+pub fn rhomboid(case: &Case, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let p = Params::new(case);
+    let phibar = case.initial.phi;
+    let depth = p.depth;
+    let one = |kind: InitialKind| {
+        let c = case.clone();
+        let mut cc = c;
+        cc.initial.kind = kind;
+        let f = move |zz: f64| point_phi(kind, phibar, zz / depth);
+        steady_velocity(&p, &f, FrictionForm::Exact, z, &step_breaks(&cc, depth)).u
+    };
+    (one(InitialKind::Graded), one(InitialKind::Inverse))
+}
+
+/// `granstokes steady`: writes steady.csv and rhomboid.csv.
+pub fn write_steady(case: &Case, out_dir: &Path) -> Result<Steady, RunError> {
+    std::fs::create_dir_all(out_dir)?;
+    let p = Params::new(case);
+    let s = steady_state(case);
+    let zh: Vec<f64> = s.z.iter().map(|z| z / p.depth).collect();
+    let uh: Vec<f64> = s.u.iter().map(|u| u / p.u_w).collect();
+    let uh34: Vec<f64> = s.u_paper34.iter().map(|u| u / p.u_w).collect();
+    let u34: Vec<f64> = s.u_paper34.clone();
+    write_columns(
+        &out_dir.join("steady.csv"),
+        &["z_hat", "z", "phi_s", "u_hat", "u", "u_hat_paper34", "u_paper34"],
+        &[&zh, &s.z, &s.phi, &uh, &s.u, &uh34, &u34],
+    )?;
+    let (g, inv) = rhomboid(case, &s.z);
+    let gh: Vec<f64> = g.iter().map(|u| u / p.u_w).collect();
+    let ih: Vec<f64> = inv.iter().map(|u| u / p.u_w).collect();
+    write_columns(
+        &out_dir.join("rhomboid.csv"),
+        &["z_hat", "z", "u_hat_graded", "u_hat_inverse", "u_hat_steady"],
+        &[&zh, &s.z, &gh, &ih, &uh],
+    )?;
+    write_json(&out_dir.join("scales.json"), &Scales::new(&p, phibar(case)))?;
+    Ok(s)
+}

@@ -1,0 +1,47 @@
+//! Helpers shared by the integration tests: build a case from `--set`-style
+//! overrides, run it, and measure its distance from the exact solutions.
+#![allow(dead_code)]
+
+use granstokes::case::{parse_set, Case};
+use granstokes::run::steady_state;
+use granstokes::solve::{simulate_quiet, Outcome, Problem};
+
+/// A built-in case (or the defaults when `name` is empty) with overrides.
+pub fn case(name: &str, sets: &[&str]) -> Case {
+    let sets: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
+    if name.is_empty() {
+        let mut t = toml::Table::new();
+        t.insert("name".into(), "test".into());
+        Case::from_table(t, &sets, std::path::Path::new(".")).unwrap()
+    } else {
+        Case::load(name, &sets).unwrap()
+    }
+}
+
+pub fn run(c: &Case) -> (Problem, Outcome) {
+    let p = Problem::new(c).unwrap();
+    let o = simulate_quiet(&p).unwrap();
+    assert!(o.ok(), "{}: solver failed: {:?}", c.name, o.error);
+    (p, o)
+}
+
+/// Max-norm errors of the final state against MODEL.md §4.1–4.2:
+/// (phi, u_hat), at the cell centres.
+pub fn steady_errors(c: &Case) -> (f64, f64) {
+    let (p, o) = run(c);
+    let exact = steady_state(c);
+    let y = &o.last().y;
+    let d = &p.disc;
+    let mut ep: f64 = 0.0;
+    let mut eu: f64 = 0.0;
+    for i in 0..d.n {
+        ep = ep.max((d.phi(y, i) - exact.phi[i]).abs());
+        eu = eu.max((d.u(y, i) - exact.u[i] / p.params.u_w).abs());
+    }
+    (ep, eu)
+}
+
+/// Observed orders between successive errors of a grid-doubling sequence.
+pub fn orders(errors: &[f64]) -> Vec<f64> {
+    errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
