@@ -13,11 +13,14 @@ deps:
 build: deps
 	$(CARGO) build --release --workspace
 
+# The paper's default case (figure 3, R_d = 2): time integration, then the
+# exact steady state for comparison. Outputs in out/fig3-rd2/.
 run: deps
-	$(CARGO) run --release -p sundials-wrap --example heat
+	$(CARGO) run --release --bin granstokes -- run fig3-rd2
+	$(CARGO) run --release --bin granstokes -- steady fig3-rd2
 
 test: deps
-	$(CARGO) test --workspace
+	$(CARGO) test --release --workspace
 	scripts/memcheck.sh
 
 memcheck: deps

@@ -110,7 +110,7 @@ defaults! {
     d_dl: 143e-6, d_rd: 2.0, d_chi: 0.0,
     d_a: 0.108, d_b: 0.3744, d_e: 2.0957,
     d_pw: 100.0, d_uw: 0.2, d_muw: 0.5, d_phi0: 0.5,
-    d_rtol: 1e-6, d_atol: 1e-8,
+    d_rtol: 1e-8, d_atol: 1e-10,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -416,7 +416,10 @@ impl Case {
         }
         let mut case: Case = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
             let path = e.path().to_string();
-            InputError::new(if path == "." { "CASE".into() } else { path }, e.into_inner().to_string())
+            // toml appends "in `section`" on a second line; the path says it.
+            let msg = e.into_inner().to_string();
+            let first = msg.lines().next().unwrap_or_default().to_string();
+            InputError::new(if path == "." { "CASE".into() } else { path }, first)
         })?;
         if let Some(f) = &case.initial.file {
             if f.is_relative() && !f.exists() {

@@ -70,6 +70,20 @@ enum Format {
     Json,
 }
 
+/// Writes data to stdout; a closed pipe (`granstokes cases | head`) ends the
+/// program quietly instead of panicking.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("granstokes: error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 fn load(args: &CaseArgs) -> Result<Case, InputError> {
     let sets = args.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
     Case::load(&args.case, &sets)
@@ -138,8 +152,8 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
             let case = load(&case)?;
             let s = Scales::new(&Params::new(&case), phibar(&case));
             match format {
-                Format::Table => print!("{}", s.table()),
-                Format::Json => println!("{}", serde_json::to_string_pretty(&s)?),
+                Format::Table => emit(&s.table()),
+                Format::Json => emit(&format!("{}\n", serde_json::to_string_pretty(&s)?)),
             }
             Ok(())
         }
@@ -147,7 +161,7 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
             for name in builtin_cases() {
                 let c = Case::load(&name, &[]);
                 let d = c.map(|c| c.description).unwrap_or_else(|e| format!("(invalid: {e})"));
-                println!("{name:<22} {d}");
+                emit(&format!("{name:<22} {d}\n"));
             }
             Ok(())
         }

@@ -94,8 +94,6 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     if let Some(h) = s.init_step {
         cv.set_init_step(h)?;
     }
-    if let Ok(v) = std::env::var("GS_MAXNL") { cv.set_max_nonlin_iters(v.parse().unwrap())?; }
-    if let Ok(v) = std::env::var("GS_NLCOEF") { cv.set_nonlin_conv_coef(v.parse().unwrap())?; }
     if s.nonlinear == NonlinearKind::FixedPoint {
         cv.set_nonlinear(Nonlinear::FixedPoint { acceleration: 0 })?;
         return Ok(cv);
@@ -115,7 +113,6 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     };
     let has_matrix = ls.has_matrix();
     cv.set_linear_solver(ls)?;
-    if let Ok(v) = std::env::var("GS_MSBP") { cv.set_lsetup_frequency(v.parse().unwrap())?; cv.set_jac_eval_frequency(v.parse().unwrap())?; }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {

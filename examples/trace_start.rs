@@ -1,0 +1,50 @@
+//! Diagnostic: follows CVODE step by step through the start from rest of a
+//! case (default fig3-rd2) and prints, every 50 steps and at convergence
+//! failures, the step size, the order, and the cell whose weighted local
+//! error is largest, with its velocity and inertial number. This is how the
+//! start-up cost described in the README was traced to cells sitting at the
+//! yield-like transition of mu(I) (I close to I_min).
+//!
+//!     cargo run --release --example trace_start -- [CASE] [KEY=VALUE ...]
+
+use std::rc::Rc;
+
+use granstokes::case::{parse_set, Case};
+use granstokes::solve::{build_integrator, Problem};
+
+fn main() {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let name = if args.first().is_some_and(|a| !a.contains('=')) { args.remove(0) } else { "fig3-rd2".into() };
+    let sets: Vec<_> = args.iter().map(|s| parse_set(s).expect("KEY=VALUE")).collect();
+    let case = Case::load(&name, &sets).unwrap_or_else(|e| panic!("{e}"));
+    let p = Problem::new(&case).unwrap();
+    let d = Rc::new(p.disc.clone());
+    let mut cv = build_integrator(d.clone(), &p.y0, &case).unwrap();
+    let t_end = case.output.times[0];
+    let mut last_fails = 0;
+    for k in 0..20_000 {
+        let t = match cv.step(t_end) {
+            Ok(t) => t,
+            Err(e) => {
+                println!("stopped: {e}");
+                break;
+            }
+        };
+        let s = cv.stats();
+        let fails = s.nonlin_conv_fails - last_fails;
+        last_fails = s.nonlin_conv_fails;
+        if k % 50 == 0 || fails > 0 && k % 5 == 0 || t >= t_end {
+            let le = cv.weighted_local_errors().unwrap();
+            let imax = (0..le.len()).max_by(|&a, &b| le[a].abs().partial_cmp(&le[b].abs()).unwrap()).unwrap_or(0);
+            let cell = imax * d.n / d.len();
+            let c = d.cells(cv.y())[cell];
+            println!(
+                "step {:>6} t_hat {:.4e} h {:.3e} order {} conv-fails {} worst cell {:>4} u_hat {:.3e} I {:.3e}",
+                s.steps, t, s.last_step, s.last_order, fails, cell, c.u_hat, c.inertial_number
+            );
+        }
+        if t >= t_end {
+            break;
+        }
+    }
+}

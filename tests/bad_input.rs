@@ -1,0 +1,72 @@
+//! Bad input: each gives one clear error naming the key and the reason,
+//! exit code 2, and writes nothing. A solver failure exits 1, keeps the
+//! profiles written so far and records the flag, t_hat_reached and the
+//! statistics in run.json.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn granstokes(args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_granstokes")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+fn fresh_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("granstokes-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
+    let cases: &[(&[&str], &str, &str)] = &[
+        (&["--set", "wall.presure=300"], "wall.presure", "unknown field `presure`"),
+        (&["--set", "wall.pressure=high"], "wall.pressure", "invalid type"),
+        (&["--set", "wall.friction=0.3"], "wall.friction", "must exceed rheology.mu1"),
+        (&["--set", "mixture.size_ratio=0.5"], "mixture.size_ratio", "must be >= 1"),
+        (&["--set", "initial.phi=1.5"], "initial.phi", "[0, 1]"),
+        (&["--set", "grid.cells=3"], "grid.cells", "at least 4"),
+        (&["--set", "solver.rtol=0"], "solver.rtol", "0 < rtol"),
+        (&["--set", "output.times=[10.0,1.0]"], "output.times", "increase strictly"),
+        (&["--set", "initial.kind=file", "--set", "initial.file=/nonexistent/phi.csv"], "initial.file", "does not exist"),
+        (&["--set", "solver.linear_solver=klu", "--set", "solver.jacobian=dq"], "solver.jacobian", "solver.linear_solver"),
+        (&["--set", "material.solid_fraction=1.2"], "material.solid_fraction", "0 < Phi <= 1"),
+        (&["--set", "model=quantum"], "model", "unknown variant"),
+    ];
+    for (k, (extra, key, reason)) in cases.iter().enumerate() {
+        let dir = fresh_dir(&format!("bad{k}"));
+        let mut args = vec!["run", "fig3-rd2", "--out", dir.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (code, err) = granstokes(&args);
+        assert_eq!(code, 2, "{extra:?}: exit code {code}, stderr {err}");
+        assert!(err.contains(&format!("`{key}`")), "{extra:?}: error does not name `{key}`: {err}");
+        assert!(err.contains(reason), "{extra:?}: error does not say `{reason}`: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{extra:?}: one line expected: {err}");
+        assert!(!dir.exists(), "{extra:?}: wrote {}", dir.display());
+    }
+    let (code, err) = granstokes(&["run", "no-such-case"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("`CASE`") && err.contains("no-such-case"), "{err}");
+}
+
+#[test]
+fn solver_failure_exits_1_and_keeps_what_was_computed() {
+    let dir = fresh_dir("fail");
+    let (code, err) = granstokes(&[
+        "run", "fig3-rd2", "--out", dir.to_str().unwrap(), "--set", "grid.cells=20", "--set", "solver.max_steps=40",
+        "--set", "output.times=[1e-9,1e5]",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("CV_TOO_MUCH_WORK") && err.contains("t_hat"), "{err}");
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["status"], "failed");
+    assert_eq!(run["failure"]["flag_name"], "CV_TOO_MUCH_WORK");
+    let reached = run["t_hat_reached"].as_f64().unwrap();
+    assert!(reached > 1e-9 && reached < 1e5, "t_hat_reached {reached}");
+    assert!(run["stats"]["steps"].as_i64().unwrap() >= 40);
+    // The initial state and the first output time are on disk.
+    let profiles = std::fs::read_to_string(dir.join("profiles.csv")).unwrap();
+    assert_eq!(profiles.lines().count(), 1 + 2 * 20, "header + two snapshots of 20 cells");
+    let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 3);
+}
