@@ -3,7 +3,7 @@
 //! preconditioner, the fixed-point nonlinear solver, CVODE and IDA, and the
 //! error paths), for `make memcheck` to run under valgrind.
 
-use sundials_wrap::testproblems::Heat;
+use sundials_wrap::testproblems::{Dae, Heat};
 use sundials_wrap::{Cvode, Ida, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Tolerance};
 
 fn main() {
@@ -38,21 +38,9 @@ fn main() {
     .unwrap();
     bad.set_linear_solver(LinearSolver::Dense).unwrap();
     println!("panic: {}", bad.solve(1.0).is_err());
-    let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], |t, y, yp, r| {
-        r[0] = yp[0] + 2.0 * y[0] - y[1];
-        r[1] = y[0] + y[1] - (-t).exp();
-        Ok(())
-    })
-    .unwrap();
+    let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], Dae::residual).unwrap();
     ida.set_linear_solver(LinearSolver::Klu(SparsePattern::from_entries(2, [(0, 1), (1, 0)]).unwrap())).unwrap();
-    ida.set_jacobian(|_t, cj, _y, _yp, _r, j| {
-        j.set(0, 0, cj + 2.0);
-        j.set(0, 1, -1.0);
-        j.set(1, 0, 1.0);
-        j.set(1, 1, 1.0);
-        Ok(())
-    })
-    .unwrap();
+    ida.set_jacobian(Dae::jacobian).unwrap();
     ida.set_id(&[1.0, 0.0]).unwrap();
     ida.calc_ic(0.1).unwrap();
     ida.solve(1.0).unwrap();

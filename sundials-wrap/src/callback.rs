@@ -24,6 +24,26 @@ pub type CallbackResult = Result<(), CallbackError>;
 /// A panic caught in a callback: the time and the message.
 pub(crate) type CaughtPanic = Option<(f64, String)>;
 
+/// What the trampolines of one integrator reach through `user_data`: the
+/// problem's function `f` (CVODE's right-hand side or IDA's residual), its
+/// Jacobian, the sparse pattern of a KLU matrix, a caught panic and the last
+/// message of SUNDIALS' error handler. Boxed by the integrator, so its
+/// address, which SUNDIALS keeps, never changes.
+pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
+    pub(crate) n: usize,
+    pub(crate) f: Box<F>,
+    pub(crate) jac: Option<Box<J>>,
+    pub(crate) pattern: Option<crate::matrix::SparsePattern>,
+    pub(crate) panic: CaughtPanic,
+    pub(crate) message: Option<String>,
+}
+
+impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
+    pub(crate) fn new(n: usize, f: Box<F>) -> Box<Self> {
+        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None })
+    }
+}
+
 fn panic_message(p: Box<dyn Any + Send>) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
         (*s).to_string()

@@ -3,31 +3,22 @@
 
 use std::os::raw::{c_int, c_long, c_void};
 
-use crate::callback::{error_handler, guarded, CallbackResult, CaughtPanic};
+use crate::callback::{error_handler, guarded, CallbackData, CallbackResult};
 use crate::context::Context;
-use crate::error::{check, flag_name, non_null, Error, Package, Result};
+use crate::error::{check, flag_name, non_null, setters, Error, Package, Result};
 use crate::ffi;
 use crate::linsol::{self, LinSol, NonlinSol};
-use crate::matrix::{JacMatrix, Matrix, SparsePattern};
+use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
-use crate::stats::Stats;
+use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Right-hand side `f(t, y) -> ydot`.
 pub type RhsFn = dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult;
 /// Jacobian `J = df/dy` at `(t, y)`, with `fy = f(t, y)` given.
 pub type JacFn = dyn FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
 
-/// What the trampolines reach through `user_data`. Boxed by [`Cvode`], so
-/// its address, which SUNDIALS keeps, never changes.
-struct CvData {
-    n: usize,
-    rhs: Box<RhsFn>,
-    jac: Option<Box<JacFn>>,
-    pattern: Option<SparsePattern>,
-    panic: CaughtPanic,
-    message: Option<String>,
-}
+type CvData = CallbackData<RhsFn, JacFn>;
 
 struct CvMem(*mut c_void);
 impl Drop for CvMem {
@@ -63,7 +54,7 @@ unsafe extern "C" fn cv_rhs(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *
     // vectors of length n owned by CVODE for the duration of the call.
     let d = &mut *(ud as *mut CvData);
     let n = d.n;
-    let rhs = &mut d.rhs;
+    let rhs = &mut d.f;
     guarded(&mut d.panic, t, || rhs(t, slice(y, n), slice_mut(ydot, n)))
 }
 
@@ -105,14 +96,7 @@ impl Cvode {
         };
         // SAFETY: ctx is live.
         let mem = CvMem(non_null(unsafe { ffi::CVodeCreate(lmm as _, ctx.raw) }, "CVodeCreate")?);
-        let mut data = Box::new(CvData {
-            n: y0.len(),
-            rhs: Box::new(rhs),
-            jac: None,
-            pattern: None,
-            panic: None,
-            message: None,
-        });
+        let mut data = CvData::new(y0.len(), Box::new(rhs));
         let dp = &mut *data as *mut CvData as *mut c_void;
         let mp = &mut data.message as *mut Option<String> as *mut c_void;
         // SAFETY: mem and y are live; dp and mp point into the box, which
@@ -243,59 +227,32 @@ impl Cvode {
         Ok(())
     }
 
-    /// Maximum number of internal steps per call of `solve` (CVODE's default is 500).
-    pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetMaxNumSteps(self.mem.0, n as c_long) }, "CVodeSetMaxNumSteps").map(drop)
+    setters! { Package::Cvode;
+        /// Maximum number of internal steps per call of `solve` (CVODE's default is 500).
+        set_max_steps(n: i64) => CVodeSetMaxNumSteps as c_long;
+        /// Maximum order (BDF: up to 5, Adams: up to 12).
+        set_max_order(q: i32) => CVodeSetMaxOrd;
+        /// Maximum nonlinear iterations per step (default 3).
+        set_max_nonlin_iters(n: i32) => CVodeSetMaxNonlinIters;
+        /// Maximum nonlinear convergence failures per step (default 10).
+        set_max_conv_fails(n: i32) => CVodeSetMaxConvFails;
+        /// Steps between linear-solver setups (default 20; 1 = a fresh
+        /// iteration matrix every step).
+        set_lsetup_frequency(n: i64) => CVodeSetLSetupFrequency as c_long;
+        /// Safety factor of the nonlinear convergence test (default 0.1).
+        set_nonlin_conv_coef(c: f64) => CVodeSetNonlinConvCoef;
+        /// First step size (default: CVODE's estimate).
+        set_init_step(h: f64) => CVodeSetInitStep;
+        set_min_step(h: f64) => CVodeSetMinStep;
+        set_max_step(h: f64) => CVodeSetMaxStep;
+        /// A time CVODE must not step past. One-shot in SUNDIALS 6.4: it is
+        /// cleared once reached, so set it again for the next interval.
+        set_stop_time(t: f64) => CVodeSetStopTime;
     }
-    /// Maximum order (BDF: up to 5, Adams: up to 12).
-    pub fn set_max_order(&mut self, q: i32) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetMaxOrd(self.mem.0, q) }, "CVodeSetMaxOrd").map(drop)
-    }
-    /// Maximum nonlinear iterations per step (CVODE's default is 3).
-    pub fn set_max_nonlin_iters(&mut self, n: i32) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetMaxNonlinIters(self.mem.0, n) }, "CVodeSetMaxNonlinIters").map(drop)
-    }
-    /// Maximum convergence failures per step (default 10).
-    pub fn set_max_conv_fails(&mut self, n: i32) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetMaxConvFails(self.mem.0, n) }, "CVodeSetMaxConvFails").map(drop)
-    }
-    /// Maximum steps between Jacobian evaluations (default 51).
-    pub fn set_jac_eval_frequency(&mut self, n: i64) -> Result<()> {
-        // SAFETY: mem is live (the call needs a linear solver attached).
-        check(Package::CvodeLs, unsafe { ffi::CVodeSetJacEvalFrequency(self.mem.0, n as c_long) }, "CVodeSetJacEvalFrequency").map(drop)
-    }
-    /// Steps between linear-solver setups (default 20; 1 = a fresh
-    /// iteration matrix every step).
-    pub fn set_lsetup_frequency(&mut self, n: i64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetLSetupFrequency(self.mem.0, n as c_long) }, "CVodeSetLSetupFrequency").map(drop)
-    }
-    /// Safety factor of the nonlinear convergence test (default 0.1).
-    pub fn set_nonlin_conv_coef(&mut self, c: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetNonlinConvCoef(self.mem.0, c) }, "CVodeSetNonlinConvCoef").map(drop)
-    }
-    pub fn set_init_step(&mut self, h: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetInitStep(self.mem.0, h) }, "CVodeSetInitStep").map(drop)
-    }
-    pub fn set_min_step(&mut self, h: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetMinStep(self.mem.0, h) }, "CVodeSetMinStep").map(drop)
-    }
-    pub fn set_max_step(&mut self, h: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetMaxStep(self.mem.0, h) }, "CVodeSetMaxStep").map(drop)
-    }
-    /// A time CVODE must not step past. One-shot in SUNDIALS 6.4: it is
-    /// cleared once reached, so set it again for the next interval.
-    pub fn set_stop_time(&mut self, t: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Cvode, unsafe { ffi::CVodeSetStopTime(self.mem.0, t) }, "CVodeSetStopTime").map(drop)
+    setters! { Package::CvodeLs;
+        /// Maximum steps between Jacobian evaluations (default 51; needs a
+        /// linear solver attached).
+        set_jac_eval_frequency(n: i64) => CVodeSetJacEvalFrequency as c_long;
     }
 
     /// Restarts from `(t0, y0)` with the same options; resets the counters.
@@ -376,45 +333,28 @@ impl Cvode {
     pub fn stats(&self) -> Stats {
         let m = self.mem.0;
         let mut s = Stats::default();
-        let mut v: c_long = 0;
-        // SAFETY: mem is live; the getters only read. Getters of the linear
-        // solver are only called when one is attached.
+        // SAFETY: mem is live; the getters only read.
         unsafe {
-            macro_rules! get {
-                ($f:ident, $field:ident) => {
-                    if ffi::$f(m, &mut v) >= 0 {
-                        s.$field = v as i64;
-                    }
-                };
-            }
-            get!(CVodeGetNumSteps, steps);
-            get!(CVodeGetNumRhsEvals, rhs_evals);
-            get!(CVodeGetNumLinSolvSetups, lin_setups);
-            get!(CVodeGetNumErrTestFails, err_test_fails);
-            get!(CVodeGetNumNonlinSolvIters, nonlin_iters);
-            get!(CVodeGetNumNonlinSolvConvFails, nonlin_conv_fails);
+            read_counters!(m, s;
+                CVodeGetNumSteps => steps,
+                CVodeGetNumRhsEvals => rhs_evals,
+                CVodeGetNumLinSolvSetups => lin_setups,
+                CVodeGetNumErrTestFails => err_test_fails,
+                CVodeGetNumNonlinSolvIters => nonlin_iters,
+                CVodeGetNumNonlinSolvConvFails => nonlin_conv_fails);
             if self.ls.is_some() {
-                get!(CVodeGetNumJacEvals, jac_evals);
-                get!(CVodeGetNumLinRhsEvals, rhs_evals_jac);
-                get!(CVodeGetNumLinIters, lin_iters);
-                get!(CVodeGetNumLinConvFails, lin_conv_fails);
-                get!(CVodeGetNumPrecEvals, prec_evals);
-                get!(CVodeGetNumPrecSolves, prec_solves);
+                read_counters!(m, s;
+                    CVodeGetNumJacEvals => jac_evals,
+                    CVodeGetNumLinRhsEvals => rhs_evals_jac,
+                    CVodeGetNumLinIters => lin_iters,
+                    CVodeGetNumLinConvFails => lin_conv_fails,
+                    CVodeGetNumPrecEvals => prec_evals,
+                    CVodeGetNumPrecSolves => prec_solves);
             }
             if matches!(self.linear, Some(LinearSolver::Spgmr { preconditioner: Preconditioner::Band { .. }, .. })) {
-                get!(CVBandPrecGetNumRhsEvals, rhs_evals_precond);
+                read_counters!(m, s; CVBandPrecGetNumRhsEvals => rhs_evals_precond);
             }
-            let mut q: c_int = 0;
-            if ffi::CVodeGetLastOrder(m, &mut q) >= 0 {
-                s.last_order = q;
-            }
-            let mut h = 0.0;
-            if ffi::CVodeGetLastStep(m, &mut h) >= 0 {
-                s.last_step = h;
-            }
-            if ffi::CVodeGetCurrentTime(m, &mut h) >= 0 {
-                s.current_time = h;
-            }
+            read_step_info!(m, s; CVodeGetLastOrder, CVodeGetLastStep, CVodeGetCurrentTime);
         }
         s
     }

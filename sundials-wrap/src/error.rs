@@ -124,3 +124,20 @@ pub(crate) fn non_null<T>(p: *mut T, func: &'static str) -> Result<*mut T> {
         Ok(p)
     }
 }
+
+/// Generates option setters that pass one value to a SUNDIALS `Set`
+/// function of the solver memory `self.mem.0` and check its flag:
+/// `setters!(Package::Cvode; /// doc
+///  set_max_steps(n: i64) => CVodeSetMaxNumSteps as c_long;)`.
+macro_rules! setters {
+    ($pkg:expr; $( $(#[$doc:meta])* $name:ident($arg:ident: $ty:ty) => $ffi:ident $(as $cast:ty)?; )*) => {
+        $(
+            $(#[$doc])*
+            pub fn $name(&mut self, $arg: $ty) -> Result<()> {
+                // SAFETY: the solver memory is live; the setter stores a value.
+                check($pkg, unsafe { ffi::$ffi(self.mem.0, $arg $(as $cast)?) }, stringify!($ffi)).map(drop)
+            }
+        )*
+    };
+}
+pub(crate) use setters;

@@ -4,15 +4,15 @@
 
 use std::os::raw::{c_int, c_long, c_void};
 
-use crate::callback::{error_handler, guarded, CallbackResult, CaughtPanic};
+use crate::callback::{error_handler, guarded, CallbackData, CallbackResult};
 use crate::context::Context;
-use crate::error::{check, flag_name, non_null, Error, Package, Result};
+use crate::error::{check, flag_name, non_null, setters, Error, Package, Result};
 use crate::ffi;
 use crate::linsol::{self, LinSol};
-use crate::matrix::{JacMatrix, Matrix, SparsePattern};
+use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{LinearSolver, Preconditioner, Tolerance};
-use crate::stats::Stats;
+use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Residual `F(t, y, y') -> r`.
 pub type ResFn = dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult;
@@ -20,14 +20,7 @@ pub type ResFn = dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult;
 /// arguments `(t, cj, y, yp, r, J)`.
 pub type IdaJacFn = dyn FnMut(f64, f64, &[f64], &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
 
-struct IdaData {
-    n: usize,
-    res: Box<ResFn>,
-    jac: Option<Box<IdaJacFn>>,
-    pattern: Option<SparsePattern>,
-    panic: CaughtPanic,
-    message: Option<String>,
-}
+type IdaData = CallbackData<ResFn, IdaJacFn>;
 
 struct IdaMem(*mut c_void);
 impl Drop for IdaMem {
@@ -56,7 +49,7 @@ unsafe extern "C" fn ida_res(t: f64, y: ffi::N_Vector, yp: ffi::N_Vector, r: ffi
     // SAFETY: ud is the IdaData box; the vectors are IDA's, of length n.
     let d = &mut *(ud as *mut IdaData);
     let n = d.n;
-    let res = &mut d.res;
+    let res = &mut d.f;
     guarded(&mut d.panic, t, || res(t, slice(y, n), slice(yp, n), slice_mut(r, n)))
 }
 
@@ -100,14 +93,7 @@ impl Ida {
         let yp = NVector::from_slice(&ctx, yp0)?;
         // SAFETY: ctx is live.
         let mem = IdaMem(non_null(unsafe { ffi::IDACreate(ctx.raw) }, "IDACreate")?);
-        let mut data = Box::new(IdaData {
-            n: y0.len(),
-            res: Box::new(res),
-            jac: None,
-            pattern: None,
-            panic: None,
-            message: None,
-        });
+        let mut data = IdaData::new(y0.len(), Box::new(res));
         let dp = &mut *data as *mut IdaData as *mut c_void;
         let mp = &mut data.message as *mut Option<String> as *mut c_void;
         // SAFETY: mem, y, yp are live; the box outlives mem.
@@ -208,30 +194,16 @@ impl Ida {
         check(Package::IdaLs, unsafe { ffi::IDASetJacFn(self.mem.0, Some(ida_jac)) }, "IDASetJacFn").map(drop)
     }
 
-    pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Ida, unsafe { ffi::IDASetMaxNumSteps(self.mem.0, n as c_long) }, "IDASetMaxNumSteps").map(drop)
-    }
-    pub fn set_max_order(&mut self, q: i32) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Ida, unsafe { ffi::IDASetMaxOrd(self.mem.0, q) }, "IDASetMaxOrd").map(drop)
-    }
-    pub fn set_init_step(&mut self, h: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Ida, unsafe { ffi::IDASetInitStep(self.mem.0, h) }, "IDASetInitStep").map(drop)
-    }
-    pub fn set_min_step(&mut self, h: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Ida, unsafe { ffi::IDASetMinStep(self.mem.0, h) }, "IDASetMinStep").map(drop)
-    }
-    pub fn set_max_step(&mut self, h: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Ida, unsafe { ffi::IDASetMaxStep(self.mem.0, h) }, "IDASetMaxStep").map(drop)
-    }
-    /// One-shot stop time, as for CVODE.
-    pub fn set_stop_time(&mut self, t: f64) -> Result<()> {
-        // SAFETY: mem is live.
-        check(Package::Ida, unsafe { ffi::IDASetStopTime(self.mem.0, t) }, "IDASetStopTime").map(drop)
+    setters! { Package::Ida;
+        /// Maximum number of internal steps per call of `solve` (default 500).
+        set_max_steps(n: i64) => IDASetMaxNumSteps as c_long;
+        /// Maximum order (up to 5).
+        set_max_order(q: i32) => IDASetMaxOrd;
+        set_init_step(h: f64) => IDASetInitStep;
+        set_min_step(h: f64) => IDASetMinStep;
+        set_max_step(h: f64) => IDASetMaxStep;
+        /// One-shot stop time, as for CVODE.
+        set_stop_time(t: f64) => IDASetStopTime;
     }
 
     fn precheck(&self) -> Result<()> {
@@ -301,42 +273,26 @@ impl Ida {
     pub fn stats(&self) -> Stats {
         let m = self.mem.0;
         let mut s = Stats::default();
-        let mut v: c_long = 0;
-        // SAFETY: mem is live; linear-solver getters only with one attached.
+        // SAFETY: mem is live; the getters only read.
         unsafe {
-            macro_rules! get {
-                ($f:ident, $field:ident) => {
-                    if ffi::$f(m, &mut v) >= 0 {
-                        s.$field = v as i64;
-                    }
-                };
-            }
-            get!(IDAGetNumSteps, steps);
-            get!(IDAGetNumResEvals, rhs_evals);
-            get!(IDAGetNumLinSolvSetups, lin_setups);
-            get!(IDAGetNumErrTestFails, err_test_fails);
-            get!(IDAGetNumNonlinSolvIters, nonlin_iters);
-            get!(IDAGetNumNonlinSolvConvFails, nonlin_conv_fails);
-            get!(IDAGetNumBacktrackOps, backtracks);
+            read_counters!(m, s;
+                IDAGetNumSteps => steps,
+                IDAGetNumResEvals => rhs_evals,
+                IDAGetNumLinSolvSetups => lin_setups,
+                IDAGetNumErrTestFails => err_test_fails,
+                IDAGetNumNonlinSolvIters => nonlin_iters,
+                IDAGetNumNonlinSolvConvFails => nonlin_conv_fails,
+                IDAGetNumBacktrackOps => backtracks);
             if self.ls.is_some() {
-                get!(IDAGetNumJacEvals, jac_evals);
-                get!(IDAGetNumLinResEvals, rhs_evals_jac);
-                get!(IDAGetNumLinIters, lin_iters);
-                get!(IDAGetNumLinConvFails, lin_conv_fails);
-                get!(IDAGetNumPrecEvals, prec_evals);
-                get!(IDAGetNumPrecSolves, prec_solves);
+                read_counters!(m, s;
+                    IDAGetNumJacEvals => jac_evals,
+                    IDAGetNumLinResEvals => rhs_evals_jac,
+                    IDAGetNumLinIters => lin_iters,
+                    IDAGetNumLinConvFails => lin_conv_fails,
+                    IDAGetNumPrecEvals => prec_evals,
+                    IDAGetNumPrecSolves => prec_solves);
             }
-            let mut q: c_int = 0;
-            if ffi::IDAGetLastOrder(m, &mut q) >= 0 {
-                s.last_order = q;
-            }
-            let mut h = 0.0;
-            if ffi::IDAGetLastStep(m, &mut h) >= 0 {
-                s.last_step = h;
-            }
-            if ffi::IDAGetCurrentTime(m, &mut h) >= 0 {
-                s.current_time = h;
-            }
+            read_step_info!(m, s; IDAGetLastOrder, IDAGetLastStep, IDAGetCurrentTime);
         }
         s
     }

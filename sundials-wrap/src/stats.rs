@@ -1,5 +1,38 @@
 //! Every counter SUNDIALS keeps for a CVODE or IDA run.
 
+/// Reads `long` counters into a [`Stats`]: `read_counters!(mem, stats; GetFn => field, ...)`.
+/// A getter that fails (for instance, a linear-solver counter with none
+/// attached) leaves its field at zero. Must be used in an `unsafe` block with
+/// a live solver memory.
+macro_rules! read_counters {
+    ($m:expr, $s:expr; $($f:ident => $field:ident),* $(,)?) => {{
+        let mut v: std::os::raw::c_long = 0;
+        $(
+            if crate::ffi::$f($m, &mut v) >= 0 {
+                $s.$field = v as i64;
+            }
+        )*
+    }};
+}
+
+/// Reads the last order, the last step and the current time.
+macro_rules! read_step_info {
+    ($m:expr, $s:expr; $order:ident, $step:ident, $time:ident) => {{
+        let mut q: std::os::raw::c_int = 0;
+        if crate::ffi::$order($m, &mut q) >= 0 {
+            $s.last_order = q;
+        }
+        let mut h = 0.0;
+        if crate::ffi::$step($m, &mut h) >= 0 {
+            $s.last_step = h;
+        }
+        if crate::ffi::$time($m, &mut h) >= 0 {
+            $s.current_time = h;
+        }
+    }};
+}
+pub(crate) use {read_counters, read_step_info};
+
 /// Integrator statistics. For IDA, "rhs" means residual evaluations.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Stats {

@@ -69,3 +69,30 @@ impl Heat {
 pub fn max_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
+
+/// An index-1 DAE with a known solution:
+/// `y1' = -2 y1 + y2`, `0 = y1 + y2 - exp(-t)`, `y1(0) = 1`, so
+/// `y1 = (e^-t + e^-3t)/2`, `y2 = (e^-t - e^-3t)/2`; the consistent start
+/// is `y2(0) = 0`, `y1'(0) = -2`.
+pub struct Dae;
+
+impl Dae {
+    pub fn exact(t: f64) -> [f64; 2] {
+        let (a, b) = ((-t).exp(), (-3.0 * t).exp());
+        [(a + b) / 2.0, (a - b) / 2.0]
+    }
+    /// The residual `F(t, y, y')`.
+    pub fn residual(t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> CallbackResult {
+        r[0] = yp[0] + 2.0 * y[0] - y[1];
+        r[1] = y[0] + y[1] - (-t).exp();
+        Ok(())
+    }
+    /// The iteration matrix `dF/dy + cj dF/dy'`.
+    pub fn jacobian(_t: f64, cj: f64, _y: &[f64], _yp: &[f64], _r: &[f64], j: &mut JacMatrix) -> CallbackResult {
+        j.set(0, 0, cj + 2.0);
+        j.set(0, 1, -1.0);
+        j.set(1, 0, 1.0);
+        j.set(1, 1, 1.0);
+        Ok(())
+    }
+}

@@ -4,31 +4,19 @@
 //! inconsistent y2(0) = 5, y'(0) = 0, which IDACalcIC must correct to
 //! y2(0) = 0, y1'(0) = -2.
 
+use sundials_wrap::testproblems::Dae;
 use sundials_wrap::{Ida, LinearSolver, SparsePattern, Tolerance};
 
 fn exact(t: f64) -> [f64; 2] {
-    let (a, b) = ((-t).exp(), (-3.0 * t).exp());
-    [(a + b) / 2.0, (a - b) / 2.0]
+    Dae::exact(t)
 }
 
 fn make(ls: LinearSolver, user_jac: bool) -> Ida {
-    let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], |t, y, yp, r| {
-        r[0] = yp[0] + 2.0 * y[0] - y[1];
-        r[1] = y[0] + y[1] - (-t).exp();
-        Ok(())
-    })
-    .unwrap();
+    let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], Dae::residual).unwrap();
     ida.set_tolerances(1e-9, &Tolerance::Scalar(1e-12)).unwrap();
     ida.set_linear_solver(ls).unwrap();
     if user_jac {
-        ida.set_jacobian(|_t, cj, _y, _yp, _r, j| {
-            j.set(0, 0, cj + 2.0);
-            j.set(0, 1, -1.0);
-            j.set(1, 0, 1.0);
-            j.set(1, 1, 1.0);
-            Ok(())
-        })
-        .unwrap();
+        ida.set_jacobian(Dae::jacobian).unwrap();
     }
     ida.set_id(&[1.0, 0.0]).unwrap();
     ida.set_constraints(&[1.0, 1.0]).unwrap(); // both stay >= 0
