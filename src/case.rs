@@ -33,6 +33,18 @@ pub enum Law {
     Jop,
 }
 
+/// How the law is continued below `rheology.i_min` (MODEL.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Joint {
+    /// `mu(I) = (I/s) mu_law(s)`, `s = sqrt(I^2 + I_min^2)`: the chord's slope
+    /// at rest, the law above I_min, smooth in between (the default).
+    Smooth,
+    /// MODEL.md's chord `mu(I_min) I / I_min` below I_min, the law above
+    /// (a kink at I_min).
+    Chord,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WallCondition {
@@ -144,12 +156,18 @@ pub struct Rheology {
     /// Overrides the computed continuity constant (the paper prints 1.5647e4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a_reg: Option<f64>,
-    /// Below this inertial number the law is replaced by its chord (MODEL.md §2).
+    /// Below this inertial number the law is continued linearly to 0 (MODEL.md §2).
     #[serde(default = "d_i_min")]
     pub i_min: f64,
+    /// How: `smooth` (default) or `chord`.
+    #[serde(default = "d_joint")]
+    pub joint: Joint,
 }
 fn d_law() -> Law {
     Law::Regularised
+}
+fn d_joint() -> Joint {
+    Joint::Smooth
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -250,6 +268,13 @@ pub struct Solver {
     pub rtol: f64,
     #[serde(default = "d_atol")]
     pub atol: f64,
+    /// Absolute tolerance of `u_hat` (default: `atol`, capped by the creep
+    /// scale of `rheology.i_min`, see `solve::velocity_atol`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atol_u: Option<f64>,
+    /// Absolute tolerance of `phi` (default: `atol`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atol_phi: Option<f64>,
     #[serde(default = "d_max_steps")]
     pub max_steps: i64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -511,6 +536,13 @@ impl Case {
         }
         if !(s.atol > 0.0) {
             return Err(InputError::new("solver.atol", format!("must be > 0, got {}", s.atol)));
+        }
+        for (k, v) in [("solver.atol_u", s.atol_u), ("solver.atol_phi", s.atol_phi)] {
+            if let Some(v) = v {
+                if !(v > 0.0) {
+                    return Err(InputError::new(k, format!("must be > 0, got {v}")));
+                }
+            }
         }
         if s.max_steps < 1 {
             return Err(InputError::new("solver.max_steps", format!("must be >= 1, got {}", s.max_steps)));

@@ -147,6 +147,15 @@ impl Discretisation {
         }
     }
 
+    /// Whether unknown `k` is a velocity (else a concentration).
+    pub fn is_velocity(&self, k: usize) -> bool {
+        match self.model {
+            ModelKind::Coupled | ModelKind::Auto => k % 2 == 0,
+            ModelKind::Momentum => true,
+            ModelKind::Segregation => false,
+        }
+    }
+
     /// `uhat` of cell i.
     pub fn u(&self, y: &[f64], i: usize) -> f64 {
         match self.iu(i) {

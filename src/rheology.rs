@@ -8,11 +8,21 @@
 //!   given as `rheology.a_reg`.
 //! - Jop et al. (2006): the upper formula with `mu_inf = 0` for all `I > 0`
 //!   (a yield stress `mu1 p`).
-//! - Below `I_min` either law is replaced by its chord,
-//!   `mu(I) = mu(I_min) I / I_min`: `d mu / dI` is unbounded as `I -> 0`, and
-//!   this bounds the effective viscosity of a bed at rest (MODEL.md §2).
+//! - Near rest, `d mu / dI` is unbounded as `I -> 0`; `I_min` bounds the
+//!   effective viscosity of a bed at rest (MODEL.md §2) in one of two ways:
+//!   - `joint = "smooth"` (default): `mu(I) = (I/s) mu_law(s)`,
+//!     `s = sqrt(I^2 + I_min^2)`. At rest its slope is the chord's,
+//!     `mu_law(I_min)/I_min`; above I_min it is the law to a relative
+//!     `O((I_min/I)^2)`; and `sign(g) mu(|g|)` is smooth through `g = 0`.
+//!   - `joint = "chord"`: MODEL.md's chord `mu(I_min) I / I_min` below
+//!     I_min and the law above, with a kink at I_min where the slope drops
+//!     by a factor `2 ln(A_reg / I_min)` (about 56 at 1e-8).
+//!   The chord makes the start from rest very slow, and the lithostatic
+//!   cases fail: the bed below the moving front carries the front's stress,
+//!   so whole regions sit at the kink and cross it back and forth (README,
+//!   "Status"). The smooth joint removes the kink.
 
-use crate::case::{Law, Rheology as RheologyCase};
+use crate::case::{Joint, Law, Rheology as RheologyCase};
 
 #[derive(Clone, Debug)]
 pub struct Rheology {
@@ -26,6 +36,7 @@ pub struct Rheology {
     pub i1: f64,
     pub a_reg: f64,
     pub i_min: f64,
+    pub joint: Joint,
     mu_min: f64,
 }
 
@@ -42,6 +53,7 @@ impl Rheology {
             i1: c.i1,
             a_reg: 0.0,
             i_min: c.i_min,
+            joint: c.joint,
             mu_min: 0.0,
         };
         r.a_reg = c.a_reg.unwrap_or_else(|| r.continuous_a_reg());
@@ -79,8 +91,22 @@ impl Rheology {
         }
     }
 
-    /// mu(I) for `I >= 0`, chord below `I_min`.
+    /// `d mu_law / dI` without the joint.
+    fn dmu_law(&self, i: f64) -> f64 {
+        if self.low_branch(i) {
+            let l = (self.a_reg / i).ln();
+            (self.alpha / l).sqrt() / (2.0 * l * i)
+        } else {
+            self.dmu_upper(i)
+        }
+    }
+
+    /// mu(I) for `I >= 0`, with the joint below `I_min`.
     pub fn mu(&self, i: f64) -> f64 {
+        if self.joint == Joint::Smooth {
+            let s = i.hypot(self.i_min);
+            return i / s * self.mu_law(s);
+        }
         if i < self.i_min {
             self.mu_min * i / self.i_min
         } else {
@@ -90,20 +116,67 @@ impl Rheology {
 
     /// `d mu / d I` (one-sided at the branch joints).
     pub fn dmu(&self, i: f64) -> f64 {
+        if self.joint == Joint::Smooth {
+            // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
+            let s = i.hypot(self.i_min);
+            let r = i / s;
+            return (1.0 - r * r) / s * self.mu_law(s) + r * r * self.dmu_law(s);
+        }
         if i < self.i_min {
             self.mu_min / self.i_min
-        } else if self.low_branch(i) {
-            let l = (self.a_reg / i).ln();
-            (self.alpha / l).sqrt() / (2.0 * l * i)
         } else {
-            self.dmu_upper(i)
+            self.dmu_law(i)
         }
     }
 
-    /// The inverse `I(mu)` for `mu >= 0` (paper 3.1 above `mu(I1)`), consistent
-    /// with [`Rheology::mu`], chord included. Infinite where the law never
-    /// reaches `mu` (Jop's law above `mu2`).
+    /// The inverse `I(mu)` for `mu >= 0`, consistent with [`Rheology::mu`]
+    /// (joint included). Infinite where the law never reaches `mu` (Jop's
+    /// law above `mu2`).
     pub fn inverse(&self, mu: f64) -> f64 {
+        let start = self.inverse_chord(mu);
+        if self.joint == Joint::Chord || mu <= 0.0 || !start.is_finite() {
+            return start;
+        }
+        // The smooth law lies below the chorded one, so its inverse lies
+        // above `start`: bracket in ln I and refine by safeguarded Newton.
+        let f = |x: f64| self.mu(x.exp()) - mu;
+        let mut lo = start.max(1e-300).ln();
+        let mut hi = lo + 0.5;
+        let mut grow = 0.5;
+        while f(hi) < 0.0 {
+            lo = hi;
+            grow *= 2.0;
+            hi += grow;
+            if hi > 700.0 {
+                return f64::INFINITY;
+            }
+        }
+        let mut x = lo;
+        for _ in 0..200 {
+            let fx = f(x);
+            if fx == 0.0 {
+                break;
+            }
+            if fx < 0.0 {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            let i = x.exp();
+            let d = self.dmu(i) * i;
+            let newton = x - fx / d;
+            let next = if d > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            if (next - x).abs() < 1e-15 {
+                x = next;
+                break;
+            }
+            x = next;
+        }
+        x.exp()
+    }
+
+    /// [`Rheology::inverse`] of the law with the chord (paper 3.1 above `mu(I1)`).
+    fn inverse_chord(&self, mu: f64) -> f64 {
         if mu <= 0.0 {
             return 0.0;
         }
@@ -145,22 +218,42 @@ mod tests {
         assert!(jump.abs() < 1e-10);
     }
 
+    fn both() -> [Rheology; 2] {
+        let mut c = Case::default().rheology;
+        let smooth = Rheology::new(&c);
+        c.joint = Joint::Chord;
+        [smooth, Rheology::new(&c)]
+    }
+
     #[test]
     fn inverse_inverts() {
-        let r = Rheology::new(&Case::default().rheology);
-        for &i in &[1e-12, 1e-9, 3e-8, 1e-5, 1e-3, 0.004, 0.006, 0.1, 1.0, 10.0] {
-            let back = r.inverse(r.mu(i));
-            assert!((back - i).abs() <= 1e-9 * i, "I = {i}, back {back}");
+        for r in both() {
+            for &i in &[1e-12, 1e-9, 3e-8, 1e-5, 1e-3, 0.004, 0.006, 0.1, 1.0, 10.0] {
+                let back = r.inverse(r.mu(i));
+                assert!((back - i).abs() <= 1e-9 * i, "{:?}: I = {i}, back {back}", r.joint);
+            }
         }
     }
 
     #[test]
     fn derivative_matches_difference_quotient() {
-        let r = Rheology::new(&Case::default().rheology);
-        for &i in &[5e-9, 2e-8, 1e-6, 1e-3, 0.004, 0.01, 0.5] {
-            let h = i * 1e-6;
-            let fd = (r.mu(i + h) - r.mu(i - h)) / (2.0 * h);
-            assert!((fd - r.dmu(i)).abs() < 1e-5 * r.dmu(i).abs(), "I = {i}: {fd} vs {}", r.dmu(i));
+        for r in both() {
+            for &i in &[5e-9, 2e-8, 1e-6, 1e-3, 0.004, 0.01, 0.5] {
+                let h = i * 1e-6;
+                let fd = (r.mu(i + h) - r.mu(i - h)) / (2.0 * h);
+                assert!((fd - r.dmu(i)).abs() < 1e-5 * r.dmu(i).abs(), "{:?}: I = {i}: {fd} vs {}", r.joint, r.dmu(i));
+            }
         }
+    }
+
+    #[test]
+    fn smooth_joint_is_the_law_above_i_min_and_the_chord_slope_at_rest() {
+        let [s, c] = both();
+        for &i in &[1e-6, 1e-4, 0.01, 0.3] {
+            let rel = (s.mu(i) - c.mu(i)).abs() / c.mu(i);
+            // Relative deviation O((I_min/I)^2): 1e-4 at I = 100 I_min.
+            assert!(rel < (s.i_min / i).powi(2), "I = {i}: {rel:e}");
+        }
+        assert!((s.dmu(0.0) - c.dmu(0.0)).abs() < 1e-12 * c.dmu(0.0));
     }
 }

@@ -27,6 +27,9 @@ struct SolverRecord<'a> {
     model: ModelKind,
     unknowns: usize,
     bandwidths: (usize, usize),
+    /// The absolute tolerances used for u_hat and phi (see solve::effective_atol).
+    atol_u: f64,
+    atol_phi: f64,
     sundials_version: String,
 }
 
@@ -112,6 +115,8 @@ pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
             model: problem.model,
             unknowns: problem.disc.len(),
             bandwidths: problem.disc.bandwidths(),
+            atol_u: crate::solve::effective_atol(&problem.disc, case).0,
+            atol_phi: crate::solve::effective_atol(&problem.disc, case).1,
             sundials_version: sundials_wrap::library_version(),
         },
         status: if outcome.ok() { "ok" } else { "failed" },

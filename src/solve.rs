@@ -68,6 +68,28 @@ impl Outcome {
     }
 }
 
+/// The creep scale of the velocity: the change of `u_hat` across one cell
+/// at the inertial number `I_min`, for the largest grains at the plate's
+/// pressure (the smallest shear rate that I_min can mean),
+/// `I_min sqrt(p_w/rho) / d_l * dz / u_w`.
+pub fn creep_velocity_scale(disc: &Discretisation) -> f64 {
+    let p = &disc.p;
+    p.rheology.i_min * (p.p_w / p.rho).sqrt() / p.d_l * disc.dz / p.u_w
+}
+
+/// The absolute tolerances actually used: `(u_hat, phi)`.
+///
+/// `solver.atol_u` when given; otherwise `atol`, capped by the creep scale.
+/// A velocity tolerance looser than that lets the integrator's own errors
+/// put strain rates above I_min into a bed that should be at rest, where
+/// the stress is exponentially sensitive to the rate; it is what made the
+/// start from rest fail at loose tolerances (README, "The start from rest").
+pub fn effective_atol(disc: &Discretisation, case: &Case) -> (f64, f64) {
+    let s = &case.solver;
+    let u = s.atol_u.unwrap_or_else(|| s.atol.min(creep_velocity_scale(disc)));
+    (u, s.atol_phi.unwrap_or(s.atol))
+}
+
 /// Builds the CVODE integrator the `solver.*` options describe.
 pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Cvode, sundials_wrap::Error> {
     let s = &case.solver;
@@ -86,7 +108,9 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
             Err(CallbackError::Recoverable)
         }
     })?;
-    cv.set_tolerances(s.rtol, &Tolerance::Scalar(s.atol))?;
+    let (atol_u, atol_phi) = effective_atol(&disc, case);
+    let atol: Vec<f64> = (0..disc.len()).map(|k| if disc.is_velocity(k) { atol_u } else { atol_phi }).collect();
+    cv.set_tolerances(s.rtol, &Tolerance::Vector(atol))?;
     cv.set_max_steps(s.max_steps)?;
     if let Some(q) = s.max_order {
         cv.set_max_order(q as i32)?;

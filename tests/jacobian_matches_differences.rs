@@ -80,16 +80,19 @@ fn analytic_jacobian_matches_central_differences() {
         &["grid.cells=8", "model=coupled", "wall.condition=stress", "pressure.profile=lithostatic", "mixture.chi_mu=0.02"],
         &["grid.cells=8", "model=coupled", "mixture.size_ratio=10", "mixture.chi_mu=-0.03"],
         &["grid.cells=8", "model=coupled", "rheology.law=jop"],
+        &["grid.cells=8", "model=coupled", "rheology.joint=chord", "pressure.profile=lithostatic"],
         &["grid.cells=8", "model=momentum", "initial.kind=mixed", "initial.phi=0.0", "pressure.profile=lithostatic"],
         &["grid.cells=8", "model=segregation", "segregation.e=0"],
     ];
     // Velocity scales from ordinary flow (1) down to near rest, where the
     // face inertial numbers straddle I_min = 1e-8 (scale ~1e-7) or lie below it.
     for v in variants {
-        // Jop's law jumps from the chord's slope mu1/I_min to ~3 at I_min:
-        // a difference quotient straddling that kink is meaningless, so its
-        // near-rest check stays clear of it (all faces below I_min).
-        let scales: &[f64] = if v.contains(&"rheology.law=jop") { &[1.0, 1e-2, 1e-9] } else { &[1.0, 1e-2, 1e-5, 3e-7, 1e-9] };
+        // Jop's law and the chord joint have a kink at I_min (slope ratio
+        // mu1/I_min : 3, or about 56): a difference quotient straddling it
+        // is meaningless, so their near-rest checks stay clear of it (all
+        // faces below I_min).
+        let kinked = v.contains(&"rheology.law=jop") || v.contains(&"rheology.joint=chord");
+        let scales: &[f64] = if kinked { &[1.0, 1e-2, 1e-9] } else { &[1.0, 1e-2, 1e-5, 3e-7, 1e-9] };
         for &scale in scales {
             let c = case(v);
             let err = compare(&c, scale, &mut rng);

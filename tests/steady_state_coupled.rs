@@ -1,15 +1,14 @@
 //! The full coupled model, from the graded start to steady state, against
 //! MODEL.md §4.1–4.2: the max errors in phi and u_hat fall at second order as
-//! N doubles, for E = 0 and E = 2.0957, both wall conditions and chi_mu in
-//! {-0.03, 0, 0.01} (constant pressure; the lithostatic runs do not yet get
-//! through the start from rest, see the README's status). The E = 0 run is
-//! also compared with the paper's logistic (3.3).
+//! N goes 50 -> 100 -> 200 -> 400, for E = 0 and E = 2.0957, constant and
+//! lithostatic pressure, both wall conditions and chi_mu in {-0.03, 0, 0.01}.
+//! The E = 0 run is also compared with the paper's logistic (3.3).
 
 mod common;
 use common::{case, orders, run, steady_errors};
 use granstokes::analytic::paper_logistic;
 
-const GRIDS: [usize; 3] = [50, 100, 200];
+const GRIDS: [usize; 4] = [50, 100, 200, 400];
 
 fn sets(extra: &[&str], n: usize) -> Vec<String> {
     let mut s: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
@@ -59,6 +58,16 @@ fn friction_asymmetry_negative() {
 #[test]
 fn friction_asymmetry_positive() {
     check_convergence(&["mixture.chi_mu=0.01", "wall.condition=stress"]);
+}
+
+#[test]
+fn lithostatic_velocity_wall() {
+    check_convergence(&["pressure.profile=lithostatic"]);
+}
+
+#[test]
+fn lithostatic_stress_wall_e_zero() {
+    check_convergence(&["pressure.profile=lithostatic", "wall.condition=stress", "segregation.e=0"]);
 }
 
 #[test]
