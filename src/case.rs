@@ -22,6 +22,10 @@ pub enum ModelKind {
     Momentum,
     /// Concentration alone under the uniform shear rate `u_w / H`, N unknowns.
     Segregation,
+    /// Coupled, without the momentum's inertia: `d sigma/dz = 0` is an
+    /// algebraic equation for `u`, an index-1 DAE solved by IDA. Valid for
+    /// `t >> t_nu` (after the momentum transient).
+    QuasiStatic,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -77,8 +81,12 @@ pub enum InitialKind {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Integrator {
+    /// CVODE, backward differentiation formulas (orders 1-5).
     Bdf,
+    /// CVODE, Adams-Moulton (orders 1-12).
     Adams,
+    /// IDA on the residual `y' - f(y) = 0` (or the quasi-static DAE).
+    Ida,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -553,10 +561,34 @@ impl Case {
             }
         }
         if let Some(q) = s.max_order {
-            let top = if s.integrator == Integrator::Bdf { 5 } else { 12 };
+            let top = if s.integrator == Integrator::Adams { 12 } else { 5 };
             if !(1..=top).contains(&q) {
                 return Err(InputError::new("solver.max_order", format!("must be 1..={top} for {:?}, got {q}", s.integrator)));
             }
+        }
+        if self.model == ModelKind::QuasiStatic && s.integrator != Integrator::Ida {
+            return Err(InputError::new(
+                "solver.integrator",
+                "model = \"quasi-static\" is a differential-algebraic system: it needs solver.integrator = \"ida\"",
+            ));
+        }
+        if s.integrator == Integrator::Ida && s.nonlinear == NonlinearKind::FixedPoint {
+            return Err(InputError::new(
+                "solver.nonlinear",
+                "solver.nonlinear = \"fixed-point\" is a CVODE option; solver.integrator = \"ida\" uses Newton",
+            ));
+        }
+        if s.integrator == Integrator::Ida && s.linear_solver == LinearSolverKind::Gmres && s.preconditioner == PreconditionerKind::Band {
+            return Err(InputError::new(
+                "solver.preconditioner",
+                "the band preconditioner is CVODE's; with solver.integrator = \"ida\" and solver.linear_solver = \"gmres\" use solver.preconditioner = \"none\"",
+            ));
+        }
+        if s.jacobian == JacobianKind::Analytic && s.linear_solver == LinearSolverKind::Gmres && s.nonlinear == NonlinearKind::Newton {
+            return Err(InputError::new(
+                "solver.jacobian",
+                "solver.linear_solver = \"gmres\" is matrix-free (difference-quotient Jacobian-vector products): set solver.jacobian = \"dq\"",
+            ));
         }
         if s.jacobian == JacobianKind::Dq && matches!(s.linear_solver, LinearSolverKind::Klu) {
             return Err(InputError::new(

@@ -72,7 +72,10 @@ pub struct CellState {
     pub mu_bar: f64,
 }
 
-/// The semi-discrete system `y' = f(y)` of one case.
+/// The semi-discrete system `y' = f(y)` of one case. The quasi-static
+/// model uses the same unknowns and `f`, but its velocity rows are the
+/// algebraic equations `0 = f_u(y)` (the momentum balance without inertia);
+/// see `solve::build_ida`.
 #[derive(Clone, Debug)]
 pub struct Discretisation {
     pub p: Params,
@@ -111,7 +114,7 @@ impl Discretisation {
     /// Number of unknowns.
     pub fn len(&self) -> usize {
         match self.model {
-            ModelKind::Coupled | ModelKind::Auto => 2 * self.n,
+            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => 2 * self.n,
             _ => self.n,
         }
     }
@@ -122,7 +125,7 @@ impl Discretisation {
     /// Upper and lower bandwidths of the Jacobian.
     pub fn bandwidths(&self) -> (usize, usize) {
         match self.model {
-            ModelKind::Coupled | ModelKind::Auto => (3, 3),
+            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => (3, 3),
             _ => (1, 1),
         }
     }
@@ -134,14 +137,14 @@ impl Discretisation {
 
     fn iu(&self, i: usize) -> Option<usize> {
         match self.model {
-            ModelKind::Coupled | ModelKind::Auto => Some(2 * i),
+            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => Some(2 * i),
             ModelKind::Momentum => Some(i),
             ModelKind::Segregation => None,
         }
     }
     fn iphi(&self, i: usize) -> Option<usize> {
         match self.model {
-            ModelKind::Coupled | ModelKind::Auto => Some(2 * i + 1),
+            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => Some(2 * i + 1),
             ModelKind::Segregation => Some(i),
             ModelKind::Momentum => None,
         }
@@ -150,7 +153,7 @@ impl Discretisation {
     /// Whether unknown `k` is a velocity (else a concentration).
     pub fn is_velocity(&self, k: usize) -> bool {
         match self.model {
-            ModelKind::Coupled | ModelKind::Auto => k % 2 == 0,
+            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => k % 2 == 0,
             ModelKind::Momentum => true,
             ModelKind::Segregation => false,
         }

@@ -179,10 +179,21 @@ fn print_history(h: &[granstokes::output::Summary]) {
 }
 
 fn print_stats(s: &sundials_wrap::Stats, setup: f64, integ: f64) {
-    eprintln!(
-        "steps {}  rhs evals {} (+{} for Jacobians)  jac evals {}  lin setups {}  newton iters {} (conv fails {})  err-test fails {}  last order {}  last step {:.3e}",
-        s.steps, s.rhs_evals, s.rhs_evals_jac + s.rhs_evals_precond, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails,
-        s.err_test_fails, s.last_order, s.last_step
-    );
-    eprintln!("wall time: set-up {:.3} s, integration {:.3} s", setup, integ);
+    let rows: [(&str, String); 12] = [
+        ("steps", s.steps.to_string()),
+        ("rhs evaluations", s.rhs_evals.to_string()),
+        ("  + for DQ Jacobians", s.rhs_evals_jac.to_string()),
+        ("  + for the band preconditioner", s.rhs_evals_precond.to_string()),
+        ("Jacobian evaluations", s.jac_evals.to_string()),
+        ("linear-solver setups", s.lin_setups.to_string()),
+        ("linear iterations (fails)", format!("{} ({})", s.lin_iters, s.lin_conv_fails)),
+        ("nonlinear iterations (fails)", format!("{} ({})", s.nonlin_iters, s.nonlin_conv_fails)),
+        ("error-test failures", s.err_test_fails.to_string()),
+        ("last step, order", format!("{:.3e}, {}", s.last_step, s.last_order)),
+        ("wall time set-up (s)", format!("{setup:.3}")),
+        ("wall time integration (s)", format!("{integ:.3}")),
+    ];
+    for (k, v) in rows {
+        eprintln!("  {k:<32} {v:>14}");
+    }
 }

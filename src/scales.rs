@@ -5,6 +5,8 @@
 //! `t_nu = h^2/nu_g`; `t_f = h/f_sl`; `t_D = h^2/D`;
 //! `Sc = muhat_w/(A I(muhat_w)^2)`; `Pe_sr = h f_sl/nu_g`.
 //! All use the paper's sheared-layer depth h (2.4), not the domain depth.
+//! `Sc` is MODEL.md's `muhat_w/(A I^2)`; it equals `nu_g/D` only when the
+//! shear rate in D is the rheological `I sqrt(p_w/rho)/dbar`, not `u_w/h`.
 
 use serde::Serialize;
 

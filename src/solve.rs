@@ -6,7 +6,7 @@
 use std::rc::Rc;
 use std::time::Instant;
 
-use sundials_wrap::{CallbackError, Cvode, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Stats, Tolerance};
+use sundials_wrap::{CallbackError, Cvode, Ida, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Stats, Tolerance};
 
 use crate::case::{Case, Integrator, JacobianKind, LinearSolverKind, ModelKind, NonlinearKind, PreconditionerKind};
 use crate::error::{InputError, RunError};
@@ -33,8 +33,27 @@ impl Problem {
         let phi0 = initial_phi(case, n)?;
         let model = case.resolved_model();
         let disc = Discretisation::new(params.clone(), model, &phi0);
-        let y0 = disc.initial_state(&phi0);
+        let mut y0 = disc.initial_state(&phi0);
+        if model == ModelKind::QuasiStatic {
+            quasi_static_guess(&disc, &phi0, &mut y0);
+        }
         Ok(Problem { case: case.clone(), params, model, disc, phi0, y0 })
+    }
+}
+
+/// The quasi-static model has no velocity at rest: its initial velocity is
+/// the steady one for the initial concentration (MODEL.md §4.2, the
+/// "rhomboid" for the step profiles), which IDACalcIC then makes consistent
+/// with the discrete equations.
+fn quasi_static_guess(disc: &Discretisation, phi0: &[f64], y0: &mut [f64]) {
+    let n = disc.n;
+    let h = disc.p.depth;
+    let phi = |z: f64| phi0[((z / h * n as f64) as usize).min(n - 1)];
+    let faces: Vec<f64> = (1..n).map(|f| f as f64 * disc.dz).collect();
+    let z: Vec<f64> = (0..n).map(|i| disc.z(i)).collect();
+    let v = crate::analytic::steady_velocity(&disc.p, &phi, crate::analytic::FrictionForm::Exact, &z, &faces);
+    for i in 0..n {
+        y0[2 * i] = v.u[i] / disc.p.u_w;
     }
 }
 
@@ -94,8 +113,8 @@ pub fn effective_atol(disc: &Discretisation, case: &Case) -> (f64, f64) {
 pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Cvode, sundials_wrap::Error> {
     let s = &case.solver;
     let method = match s.integrator {
-        Integrator::Bdf => Method::Bdf,
         Integrator::Adams => Method::Adams,
+        _ => Method::Bdf,
     };
     let d = disc.clone();
     let mut cv = Cvode::new(method, 0.0, y0, move |_t, y, ydot| {
@@ -122,19 +141,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
         cv.set_nonlinear(Nonlinear::FixedPoint { acceleration: 0 })?;
         return Ok(cv);
     }
-    let (upper, lower) = disc.bandwidths();
-    let ls = match s.linear_solver {
-        LinearSolverKind::Band => LinearSolver::Band { upper, lower },
-        LinearSolverKind::Dense => LinearSolver::Dense,
-        LinearSolverKind::Klu => LinearSolver::Klu(SparsePattern::from_entries(disc.len(), disc.stencil())?),
-        LinearSolverKind::Gmres => LinearSolver::Spgmr {
-            max_krylov: 30,
-            preconditioner: match s.preconditioner {
-                PreconditionerKind::Band => Preconditioner::Band { upper, lower },
-                PreconditionerKind::None => Preconditioner::None,
-            },
-        },
-    };
+    let ls = linear_solver(&disc, case)?;
     let has_matrix = ls.has_matrix();
     cv.set_linear_solver(ls)?;
     if s.jacobian == JacobianKind::Analytic && has_matrix {
@@ -147,16 +154,133 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     Ok(cv)
 }
 
+/// The linear solver the `solver.*` options describe, for this system.
+fn linear_solver(disc: &Discretisation, case: &Case) -> Result<LinearSolver, sundials_wrap::Error> {
+    let s = &case.solver;
+    let (upper, lower) = disc.bandwidths();
+    Ok(match s.linear_solver {
+        LinearSolverKind::Band => LinearSolver::Band { upper, lower },
+        LinearSolverKind::Dense => LinearSolver::Dense,
+        LinearSolverKind::Klu => LinearSolver::Klu(SparsePattern::from_entries(disc.len(), disc.stencil())?),
+        LinearSolverKind::Gmres => LinearSolver::Spgmr {
+            max_krylov: 30,
+            preconditioner: match s.preconditioner {
+                PreconditionerKind::Band => Preconditioner::Band { upper, lower },
+                PreconditionerKind::None => Preconditioner::None,
+            },
+        },
+    })
+}
+
+/// Builds IDA on the residual `F(y, y') = M y' - f(y)`, `M = diag(id)`:
+/// `id = 1` everywhere for the ODE models (the same system CVODE solves), and
+/// `id = 0` on the velocity rows of the quasi-static model, whose momentum
+/// balance is then the algebraic `0 = f_u(y)`. The iteration matrix is
+/// `cj M - J`, from the same analytic Jacobian. For the quasi-static model,
+/// IDACalcIC makes the initial velocity consistent.
+pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Ida, sundials_wrap::Error> {
+    let s = &case.solver;
+    let n = disc.len();
+    let quasi = disc.model == ModelKind::QuasiStatic;
+    let id: Vec<f64> = (0..n).map(|k| if quasi && disc.is_velocity(k) { 0.0 } else { 1.0 }).collect();
+    let mut yp0 = vec![0.0; n];
+    disc.rhs(y0, &mut yp0);
+    for (v, m) in yp0.iter_mut().zip(&id) {
+        *v *= m;
+    }
+    let (d, mask) = (disc.clone(), id.clone());
+    let mut ida = Ida::new(0.0, y0, &yp0, move |_t, y, yp, r| {
+        d.rhs(y, r);
+        for k in 0..r.len() {
+            r[k] = mask[k] * yp[k] - r[k];
+        }
+        if r.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(CallbackError::Recoverable)
+        }
+    })?;
+    let (atol_u, atol_phi) = effective_atol(&disc, case);
+    let atol: Vec<f64> = (0..n).map(|k| if disc.is_velocity(k) { atol_u } else { atol_phi }).collect();
+    ida.set_tolerances(s.rtol, &Tolerance::Vector(atol))?;
+    ida.set_max_steps(s.max_steps)?;
+    if let Some(q) = s.max_order {
+        ida.set_max_order(q as i32)?;
+    }
+    if let Some(h) = s.init_step {
+        ida.set_init_step(h)?;
+    }
+    ida.set_id(&id)?;
+    let ls = linear_solver(&disc, case)?;
+    let has_matrix = ls.has_matrix();
+    ida.set_linear_solver(ls)?;
+    if s.jacobian == JacobianKind::Analytic && has_matrix {
+        let (d, mask) = (disc.clone(), id);
+        ida.set_jacobian(move |_t, cj, y, _yp, _r, jac| {
+            d.jacobian(y, jac);
+            jac.scale(-1.0);
+            for (k, m) in mask.iter().enumerate() {
+                if *m != 0.0 {
+                    jac.add(k, k, cj);
+                }
+            }
+            Ok(())
+        })?;
+    }
+    if quasi {
+        ida.calc_ic(case.output.times[0])?;
+    }
+    Ok(ida)
+}
+
+/// One integrator, CVODE or IDA, behind the few calls a run needs.
+enum Stepper {
+    Cvode(Cvode),
+    Ida(Ida),
+}
+
+impl Stepper {
+    fn solve(&mut self, t: f64) -> Result<f64, sundials_wrap::Error> {
+        match self {
+            Stepper::Cvode(c) => c.solve(t),
+            Stepper::Ida(i) => i.solve(t),
+        }
+    }
+    fn y(&self) -> &[f64] {
+        match self {
+            Stepper::Cvode(c) => c.y(),
+            Stepper::Ida(i) => i.y(),
+        }
+    }
+    fn t(&self) -> f64 {
+        match self {
+            Stepper::Cvode(c) => c.t(),
+            Stepper::Ida(i) => i.t(),
+        }
+    }
+    fn stats(&self) -> Stats {
+        match self {
+            Stepper::Cvode(c) => c.stats(),
+            Stepper::Ida(i) => i.stats(),
+        }
+    }
+}
+
 /// Integrates `problem` through its output times, calling `on_output` with
 /// the initial state and each output state as soon as it is reached (so a
 /// writer keeps everything computed before a failure).
 pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
     let start = Instant::now();
     let disc = Rc::new(problem.disc.clone());
-    let mut cv = build_integrator(disc, &problem.y0, &problem.case)
-        .map_err(|e| RunError::Solver { t_hat: 0.0, source: e })?;
+    let built = if problem.case.solver.integrator == Integrator::Ida {
+        build_ida(disc, &problem.y0, &problem.case).map(Stepper::Ida)
+    } else {
+        build_integrator(disc, &problem.y0, &problem.case).map(Stepper::Cvode)
+    };
+    let mut cv = built.map_err(|e| RunError::Solver { t_hat: 0.0, source: e })?;
     let setup_seconds = start.elapsed().as_secs_f64();
-    let first = Snapshot { t_hat: 0.0, y: problem.y0.clone(), steps: 0 };
+    // The quasi-static model's initial velocity is the consistent one.
+    let first = Snapshot { t_hat: 0.0, y: cv.y().to_vec(), steps: 0 };
     on_output(&first)?;
     let mut snapshots = vec![first];
     let mut error = None;

@@ -180,6 +180,14 @@ impl<'a> JacMatrix<'a> {
         *self.slot(i, j) += v;
     }
 
+    /// Multiplies every stored entry by `c`.
+    pub fn scale(&mut self, c: f64) {
+        match self {
+            JacMatrix::Dense { data, .. } | JacMatrix::Band { data, .. } => data.iter_mut().for_each(|v| *v *= c),
+            JacMatrix::Sparse { values, .. } => values.iter_mut().for_each(|v| *v *= c),
+        }
+    }
+
     /// Reads `J[i][j]` (zero outside the structure).
     pub fn get(&self, i: usize, j: usize) -> f64 {
         match self {

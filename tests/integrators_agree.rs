@@ -1,0 +1,112 @@
+//! Every integrator × linear solver × Jacobian on the same problem
+//! (fig3-rd2, N = 100): each reaches t_hat = 1e5 and its profiles, at every
+//! output time, agree with CVODE BDF + band + analytic Jacobian at
+//! rtol 1e-10 within a bound proportional to the tolerance it was given.
+
+mod common;
+use common::case;
+use granstokes::solve::{simulate_quiet, Outcome, Problem};
+
+const RTOL: f64 = 1e-6;
+/// Global error over the run, through the start from rest, relative to
+/// rtol: measured 1 to 11 rtol across the 20 combinations (printed by the
+/// test); 50 rtol leaves room for machine noise in the step sequence and
+/// fails any method that does not control its error.
+const C: f64 = 50.0;
+
+fn run(sets: &[&str]) -> (Problem, Outcome) {
+    let mut all = vec!["grid.cells=100"];
+    all.extend_from_slice(sets);
+    let c = case("fig3-rd2", &all);
+    let p = Problem::new(&c).unwrap();
+    let o = simulate_quiet(&p).unwrap();
+    (p, o)
+}
+
+fn reference() -> (Problem, Outcome) {
+    run(&["solver.rtol=1e-10", "solver.atol=1e-12"])
+}
+
+fn max_error(p: &Problem, o: &Outcome, r: &Outcome) -> f64 {
+    let d = &p.disc;
+    o.snapshots
+        .iter()
+        .zip(&r.snapshots)
+        .skip(1)
+        .map(|(a, b)| {
+            (0..d.n).map(|i| (d.u(&a.y, i) - d.u(&b.y, i)).abs().max((d.phi(&a.y, i) - d.phi(&b.y, i)).abs())).fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
+fn check(combos: &[&[&str]]) {
+    let (_, r) = reference();
+    assert!(r.ok());
+    for combo in combos {
+        let mut sets: Vec<&str> = combo.to_vec();
+        let rtol = format!("solver.rtol={RTOL:e}");
+        let atol = format!("solver.atol={:e}", RTOL * 1e-2);
+        sets.push(&rtol);
+        sets.push(&atol);
+        let (p, o) = run(&sets);
+        assert!(o.ok(), "{combo:?}: {:?}", o.error);
+        assert_eq!(o.last().t_hat, 1e5);
+        let e = max_error(&p, &o, &r);
+        let s = &o.stats;
+        eprintln!(
+            "{combo:?}: error {e:.2e} ({:.0} rtol), steps {}, rhs {} (+{}), jac {}, {:.2} s",
+            e / RTOL, s.steps, s.rhs_evals, s.rhs_evals_jac + s.rhs_evals_precond, s.jac_evals, o.integrate_seconds
+        );
+        assert!(e < C * RTOL, "{combo:?}: error {e:e} > {C} rtol");
+    }
+}
+
+const MATRIX: [&[&str]; 7] = [
+    &["solver.linear_solver=band", "solver.jacobian=analytic"],
+    &["solver.linear_solver=band", "solver.jacobian=dq"],
+    &["solver.linear_solver=dense", "solver.jacobian=analytic"],
+    &["solver.linear_solver=dense", "solver.jacobian=dq"],
+    &["solver.linear_solver=klu", "solver.jacobian=analytic"],
+    &["solver.linear_solver=gmres", "solver.jacobian=dq", "solver.preconditioner=band"],
+    &["solver.linear_solver=gmres", "solver.jacobian=dq", "solver.preconditioner=none"],
+];
+
+fn with(prefix: &'static str, m: &[&'static [&'static str]]) -> Vec<Vec<&'static str>> {
+    m.iter().map(|c| std::iter::once(prefix).chain(c.iter().copied()).collect()).collect()
+}
+
+#[test]
+fn cvode_bdf_every_linear_solver() {
+    let v = with("solver.integrator=bdf", &MATRIX);
+    check(&v.iter().map(|c| c.as_slice()).collect::<Vec<_>>());
+}
+
+#[test]
+fn cvode_adams_newton_every_linear_solver() {
+    let v = with("solver.integrator=adams", &MATRIX);
+    check(&v.iter().map(|c| c.as_slice()).collect::<Vec<_>>());
+}
+
+#[test]
+fn ida_every_linear_solver() {
+    let v = with("solver.integrator=ida", &MATRIX[..5]);
+    let mut v: Vec<Vec<&str>> = v;
+    v.push(vec!["solver.integrator=ida", "solver.linear_solver=gmres", "solver.jacobian=dq", "solver.preconditioner=none"]);
+    check(&v.iter().map(|c| c.as_slice()).collect::<Vec<_>>());
+}
+
+/// The analytic and difference-quotient band Jacobians give the same
+/// solution; the analytic one costs no RHS evaluations for Jacobians, the
+/// difference quotient costs one per band group (upper + lower + 1 = 7) per
+/// Jacobian.
+#[test]
+fn analytic_and_difference_quotient_band_jacobians_agree() {
+    let (pa, a) = run(&["solver.jacobian=analytic", "solver.rtol=1e-8", "solver.atol=1e-10"]);
+    let (_, q) = run(&["solver.jacobian=dq", "solver.rtol=1e-8", "solver.atol=1e-10"]);
+    assert!(a.ok() && q.ok());
+    let e = max_error(&pa, &q, &a);
+    assert!(e < C * 1e-8, "analytic vs dq: {e:e}");
+    assert_eq!(a.stats.rhs_evals_jac, 0, "{:?}", a.stats);
+    assert!(a.stats.jac_evals > 0);
+    assert_eq!(q.stats.rhs_evals_jac, 7 * q.stats.jac_evals, "{:?}", q.stats);
+}
