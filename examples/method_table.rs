@@ -5,7 +5,9 @@
 //! its flag. Prints a Markdown table (the README's).
 //!
 //!     cargo run --release --example method_table -- [CASE] [KEY=VALUE ...]
-//!     (default: fig3-rd2 grid.cells=200 solver.rtol=1e-6 solver.atol=1e-8)
+//!     (default: fig3-rd2 grid.cells=200 solver.rtol=1e-6 solver.atol=1e-8
+//!      solver.max_steps=50000: a method that needs more is reported as
+//!      failing with CV_TOO_MUCH_WORK)
 
 use granstokes::case::{parse_set, Case};
 use granstokes::solve::{simulate_quiet, Outcome, Problem};
@@ -21,10 +23,10 @@ fn run(name: &str, sets: &[String]) -> (Problem, Outcome) {
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let name = if args.first().is_some_and(|a| !a.contains('=')) { args.remove(0) } else { "fig3-rd2".into() };
-    let mut base: Vec<String> = vec!["grid.cells=200".into(), "solver.rtol=1e-6".into(), "solver.atol=1e-8".into()];
+    let mut base: Vec<String> = vec!["grid.cells=200".into(), "solver.rtol=1e-6".into(), "solver.atol=1e-8".into(), "solver.max_steps=50000".into()];
     base.extend(args);
     let mut reference = base.clone();
-    reference.extend(["solver.rtol=1e-10".into(), "solver.atol=1e-12".into(), "solver.integrator=bdf".into(), "solver.linear_solver=band".into(), "solver.jacobian=analytic".into()]);
+    reference.extend(["solver.max_steps=500000".into(), "solver.rtol=1e-10".into(), "solver.atol=1e-12".into(), "solver.integrator=bdf".into(), "solver.linear_solver=band".into(), "solver.jacobian=analytic".into()]);
     let (_, r) = run(&name, &reference);
     assert!(r.ok(), "reference failed: {:?}", r.error);
     let matrix: [(&str, &str, &str); 7] = [

@@ -103,32 +103,14 @@ impl SteadyConcentration {
                 }
                 (m / h - phibar, dm / h)
             };
-            let (mut lo, mut hi) = (-1.0, 1.0);
+            let (mut lo, mut hi): (f64, f64) = (-1.0, 1.0);
             while mean(lo).0 > 0.0 {
                 lo *= 2.0;
             }
             while mean(hi).0 < 0.0 {
                 hi *= 2.0;
             }
-            let mut g = 0.5 * (lo + hi);
-            for _ in 0..200 {
-                let (f, df) = mean(g);
-                if f == 0.0 {
-                    break;
-                }
-                if f < 0.0 {
-                    lo = g;
-                } else {
-                    hi = g;
-                }
-                let newton = g - f / df;
-                let next = if df > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-                if (next - g).abs() < 1e-15 * (1.0 + g.abs()) {
-                    g = next;
-                    break;
-                }
-                g = next;
-            }
+            let g = crate::roots::newton_bracketed(mean, lo, hi, 0.5 * (lo + hi), 1e-15);
             sc.g0 = Some(g);
         }
         sc

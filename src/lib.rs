@@ -15,6 +15,7 @@ pub mod initial;
 pub mod output;
 pub mod params;
 pub mod rheology;
+pub mod roots;
 pub mod run;
 pub mod scales;
 pub mod solve;

@@ -151,27 +151,16 @@ impl Rheology {
                 return f64::INFINITY;
             }
         }
-        let mut x = lo;
-        for _ in 0..200 {
-            let fx = f(x);
-            if fx == 0.0 {
-                break;
-            }
-            if fx < 0.0 {
-                lo = x;
-            } else {
-                hi = x;
-            }
-            let i = x.exp();
-            let d = self.dmu(i) * i;
-            let newton = x - fx / d;
-            let next = if d > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-            if (next - x).abs() < 1e-15 {
-                x = next;
-                break;
-            }
-            x = next;
-        }
+        let x = crate::roots::newton_bracketed(
+            |x| {
+                let i = x.exp();
+                (self.mu(i) - mu, self.dmu(i) * i)
+            },
+            lo,
+            hi,
+            lo,
+            1e-16,
+        );
         x.exp()
     }
 

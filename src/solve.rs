@@ -109,6 +109,22 @@ pub fn effective_atol(disc: &Discretisation, case: &Case) -> (f64, f64) {
     (u, s.atol_phi.unwrap_or(s.atol))
 }
 
+/// The per-component absolute tolerances of [`effective_atol`].
+fn atol_vector(disc: &Discretisation, case: &Case) -> Tolerance {
+    let (u, phi) = effective_atol(disc, case);
+    Tolerance::Vector((0..disc.len()).map(|k| if disc.is_velocity(k) { u } else { phi }).collect())
+}
+
+/// A non-finite derivative or residual means the trial state left the
+/// model's domain: ask SUNDIALS for a smaller step.
+fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(CallbackError::Recoverable)
+    }
+}
+
 /// Builds the CVODE integrator the `solver.*` options describe.
 pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Cvode, sundials_wrap::Error> {
     let s = &case.solver;
@@ -119,17 +135,9 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     let d = disc.clone();
     let mut cv = Cvode::new(method, 0.0, y0, move |_t, y, ydot| {
         d.rhs(y, ydot);
-        // A non-finite derivative means the trial state left the model's
-        // domain: ask CVODE for a smaller step.
-        if ydot.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(CallbackError::Recoverable)
-        }
+        finite(ydot)
     })?;
-    let (atol_u, atol_phi) = effective_atol(&disc, case);
-    let atol: Vec<f64> = (0..disc.len()).map(|k| if disc.is_velocity(k) { atol_u } else { atol_phi }).collect();
-    cv.set_tolerances(s.rtol, &Tolerance::Vector(atol))?;
+    cv.set_tolerances(s.rtol, &atol_vector(&disc, case))?;
     cv.set_max_steps(s.max_steps)?;
     if let Some(q) = s.max_order {
         cv.set_max_order(q as i32)?;
@@ -194,15 +202,9 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Id
         for k in 0..r.len() {
             r[k] = mask[k] * yp[k] - r[k];
         }
-        if r.iter().all(|v| v.is_finite()) {
-            Ok(())
-        } else {
-            Err(CallbackError::Recoverable)
-        }
+        finite(r)
     })?;
-    let (atol_u, atol_phi) = effective_atol(&disc, case);
-    let atol: Vec<f64> = (0..n).map(|k| if disc.is_velocity(k) { atol_u } else { atol_phi }).collect();
-    ida.set_tolerances(s.rtol, &Tolerance::Vector(atol))?;
+    ida.set_tolerances(s.rtol, &atol_vector(&disc, case))?;
     ida.set_max_steps(s.max_steps)?;
     if let Some(q) = s.max_order {
         ida.set_max_order(q as i32)?;
