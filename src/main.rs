@@ -60,6 +60,17 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
     },
+    /// The error against the exact steady state (MODEL.md §4) as the grid
+    /// doubles, with the observed orders; writes convergence.csv.
+    Convergence {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Grid sizes FROM..TO, doubling (e.g. 25..800).
+        #[arg(long, default_value = "25..400", value_name = "FROM..TO")]
+        cells: String,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List the built-in cases (data/cases/).
     Cases,
 }
@@ -155,6 +166,21 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
                 Format::Table => emit(&s.table()),
                 Format::Json => emit(&format!("{}\n", serde_json::to_string_pretty(&s)?)),
             }
+            Ok(())
+        }
+        Command::Convergence { case, cells, out } => {
+            let case = load(&case)?;
+            let (from, to) = cells
+                .split_once("..")
+                .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
+                .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
+            let dir = out.unwrap_or_else(|| default_out_dir(&case));
+            let rows = granstokes::run::convergence(&case, from, to, &dir)?;
+            eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
+            for r in &rows {
+                eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+            }
+            eprintln!("wrote {}/convergence.csv", dir.display());
             Ok(())
         }
         Command::Cases => {

@@ -226,3 +226,68 @@ pub fn write_steady(case: &Case, out_dir: &Path) -> Result<Steady, RunError> {
     write_json(&out_dir.join("scales.json"), &Scales::new(&p, phibar(case)))?;
     Ok(s)
 }
+
+/// Max-norm errors `(phi, u_hat)` of the final state of a run against the
+/// exact steady state of MODEL.md §4 at the cell centres.
+pub fn steady_errors(case: &Case) -> Result<(f64, f64, Outcome, Problem), RunError> {
+    let problem = Problem::new(case)?;
+    let outcome = crate::solve::simulate_quiet(&problem)?;
+    if let Some(e) = &outcome.error {
+        return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
+    }
+    let exact = steady_state(case);
+    let (d, y) = (&problem.disc, &outcome.last().y);
+    let (mut ep, mut eu) = (0.0f64, 0.0f64);
+    for i in 0..d.n {
+        ep = ep.max((d.phi(y, i) - exact.phi[i]).abs());
+        eu = eu.max((d.u(y, i) - exact.u[i] / problem.params.u_w).abs());
+    }
+    Ok((ep, eu, outcome, problem))
+}
+
+/// One row of `granstokes convergence`.
+#[derive(Clone, Debug, Serialize)]
+pub struct ConvergenceRow {
+    pub cells: usize,
+    pub error_phi: f64,
+    pub error_u_hat: f64,
+    /// Observed orders against the previous (coarser) grid; NaN on the first.
+    pub order_phi: f64,
+    pub order_u_hat: f64,
+    pub steps: i64,
+    pub wall_seconds: f64,
+}
+
+/// `granstokes convergence`: the error against the exact steady state as
+/// the grid doubles from `from` to `to` cells, with the observed orders.
+/// Each run goes to `t_hat = max(last output time, 20 t_D)`, long after the
+/// slowest time scale. Writes `convergence.csv`.
+pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path) -> Result<Vec<ConvergenceRow>, RunError> {
+    if from < 4 || to < from {
+        return Err(crate::error::InputError::new("--cells", format!("needs 4 <= FROM <= TO, got {from}..{to}")).into());
+    }
+    let p = Params::new(case);
+    let t_d_hat = Scales::new(&p, phibar(case)).t_d * p.u_w / p.depth;
+    let t_end = case.output.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
+    let mut rows: Vec<ConvergenceRow> = Vec::new();
+    let mut n = from;
+    while n <= to {
+        let mut c = case.clone();
+        c.grid.cells = n as i64;
+        c.output.times = vec![t_end];
+        let (ep, eu, o, _) = steady_errors(&c)?;
+        let (op, ou) = match rows.last() {
+            Some(prev) => ((prev.error_phi / ep).log2(), (prev.error_u_hat / eu).log2()),
+            None => (f64::NAN, f64::NAN),
+        };
+        rows.push(ConvergenceRow { cells: n, error_phi: ep, error_u_hat: eu, order_phi: op, order_u_hat: ou, steps: o.stats.steps, wall_seconds: o.integrate_seconds });
+        n *= 2;
+    }
+    std::fs::create_dir_all(out_dir)?;
+    let mut w = csv::Writer::from_path(out_dir.join("convergence.csv"))?;
+    for r in &rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(rows)
+}

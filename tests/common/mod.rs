@@ -3,7 +3,6 @@
 #![allow(dead_code)]
 
 use granstokes::case::{parse_set, Case};
-use granstokes::run::steady_state;
 use granstokes::solve::{simulate_quiet, Outcome, Problem};
 
 /// A built-in case (or the defaults when `name` is empty) with overrides.
@@ -28,16 +27,7 @@ pub fn run(c: &Case) -> (Problem, Outcome) {
 /// Max-norm errors of the final state against MODEL.md §4.1–4.2:
 /// (phi, u_hat), at the cell centres.
 pub fn steady_errors(c: &Case) -> (f64, f64) {
-    let (p, o) = run(c);
-    let exact = steady_state(c);
-    let y = &o.last().y;
-    let d = &p.disc;
-    let mut ep: f64 = 0.0;
-    let mut eu: f64 = 0.0;
-    for i in 0..d.n {
-        ep = ep.max((d.phi(y, i) - exact.phi[i]).abs());
-        eu = eu.max((d.u(y, i) - exact.u[i] / p.params.u_w).abs());
-    }
+    let (ep, eu, _, _) = granstokes::run::steady_errors(c).unwrap_or_else(|e| panic!("{}: {e}", c.name));
     (ep, eu)
 }
 
