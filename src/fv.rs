@@ -366,7 +366,16 @@ impl Discretisation {
 
     /// Cell-centred velocity, concentration, shear rate, I and mubar.
     pub fn cells(&self, y: &[f64]) -> Vec<CellState> {
-        let faces: Vec<f64> = (0..=self.n).map(|f| self.face(y, f).g).collect();
+        let mut faces: Vec<f64> = (0..=self.n).map(|f| self.face(y, f).g).collect();
+        if self.p.wall == WallCondition::Stress && self.iu(0).is_some() {
+            // A stress plate fixes sigma, not u: the plate's shear rate is the
+            // one that stress implies, `I_inv(mu_w p_w / (p (1 - chi phi)))`
+            // (face() leaves the velocity-wall difference there, which the
+            // right-hand side does not use).
+            let (phi, p) = (self.phi(y, 0), self.p_face[0]);
+            let i = self.p.rheology.inverse(self.p.mu_w * self.p.p_w / (p * (1.0 - self.p.chi_mu * phi)));
+            faces[0] = -i * (p / self.p.rho).sqrt() / self.p.dbar(phi).0;
+        }
         (0..self.n)
             .map(|i| {
                 let z = self.z(i);

@@ -106,6 +106,7 @@ pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
         flag_name: e.flag_name().map(str::to_string),
         message: e.to_string(),
     });
+    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, case);
     let record = RunRecord {
         granstokes_version: env!("CARGO_PKG_VERSION"),
         case: &resolved,
@@ -115,8 +116,8 @@ pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
             model: problem.model,
             unknowns: problem.disc.len(),
             bandwidths: problem.disc.bandwidths(),
-            atol_u: crate::solve::effective_atol(&problem.disc, case).0,
-            atol_phi: crate::solve::effective_atol(&problem.disc, case).1,
+            atol_u,
+            atol_phi,
             sundials_version: sundials_wrap::library_version(),
         },
         status: if outcome.ok() { "ok" } else { "failed" },
@@ -170,17 +171,18 @@ pub fn steady_state(case: &Case) -> Steady {
             sc.phi(zz)
         }
     };
-    let breaks = if frozen { step_breaks(case, depth) } else { vec![] };
+    let breaks = if frozen { step_breaks(case.initial.kind, case.initial.phi, depth) } else { vec![] };
     let phi: Vec<f64> = z.iter().map(|&zz| phi_fn(zz)).collect();
     let exact = steady_velocity(&p, &phi_fn, FrictionForm::Exact, &z, &breaks);
     let paper = steady_velocity(&p, &phi_fn, FrictionForm::Paper34, &z, &breaks);
     Steady { z, phi, u: exact.u, u_paper34: paper.u, mu_c: exact.mu_c }
 }
 
-fn step_breaks(case: &Case, depth: f64) -> Vec<f64> {
-    match case.initial.kind {
-        InitialKind::Graded => vec![case.initial.phi * depth],
-        InitialKind::Inverse => vec![(1.0 - case.initial.phi) * depth],
+/// Depths where a step profile of `kind` with mean `phi` jumps.
+fn step_breaks(kind: InitialKind, phi: f64, depth: f64) -> Vec<f64> {
+    match kind {
+        InitialKind::Graded => vec![phi * depth],
+        InitialKind::Inverse => vec![(1.0 - phi) * depth],
         _ => vec![],
     }
 }
@@ -192,11 +194,8 @@ pub fn rhomboid(case: &Case, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let phibar = case.initial.phi;
     let depth = p.depth;
     let one = |kind: InitialKind| {
-        let c = case.clone();
-        let mut cc = c;
-        cc.initial.kind = kind;
         let f = move |zz: f64| point_phi(kind, phibar, zz / depth);
-        steady_velocity(&p, &f, FrictionForm::Exact, z, &step_breaks(&cc, depth)).u
+        steady_velocity(&p, &f, FrictionForm::Exact, z, &step_breaks(kind, phibar, depth)).u
     };
     (one(InitialKind::Graded), one(InitialKind::Inverse))
 }
