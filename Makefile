@@ -13,11 +13,11 @@ deps:
 build: deps
 	$(CARGO) build --release --workspace
 
-# The paper's default case (figure 3, R_d = 2): time integration, then the
-# exact steady state for comparison. Outputs in out/fig3-rd2/.
+# The paper's default case (figure 3, R_d = 2): time integration (10 output
+# times per decade for the space-time chart), the exact steady state, and the
+# charts (profiles, spacetime, rhomboid as .svg and .png). Outputs in out/fig3-rd2/.
 run: deps
-	$(CARGO) run --release --bin granstokes -- run fig3-rd2
-	$(CARGO) run --release --bin granstokes -- steady fig3-rd2
+	$(CARGO) run --release --bin granstokes -- run fig3-rd2 --set output.per_decade=10 --plot
 
 test: deps
 	$(CARGO) test --release --workspace

@@ -2,7 +2,7 @@
 # Installs the Debian packages granstokes needs, skipping those present.
 # Runs `apt-get update` once, only when something is missing.
 set -euo pipefail
-packages=(libsundials-dev libclang-dev libsuitesparse-dev valgrind)
+packages=(libsundials-dev libclang-dev libsuitesparse-dev valgrind fonts-dejavu-core)
 missing=()
 for p in "${packages[@]}"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

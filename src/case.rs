@@ -316,6 +316,31 @@ pub struct Output {
     /// Output times in `t_hat = u_w t / H`.
     #[serde(default = "d_times")]
     pub times: Vec<f64>,
+    /// Adds this many log-spaced times per decade between the first and the
+    /// last of `times` (for smooth space–time charts); 0 adds none.
+    #[serde(default)]
+    pub per_decade: u32,
+}
+
+impl Output {
+    /// `times` with `per_decade` log-spaced times per decade added between
+    /// the first and the last (idempotent: applying it twice changes nothing).
+    fn expanded(&self) -> Vec<f64> {
+        let (Some(&first), Some(&last)) = (self.times.first(), self.times.last()) else { return self.times.clone() };
+        if self.per_decade == 0 || first <= 0.0 || last <= first {
+            return self.times.clone();
+        }
+        let mut all = self.times.clone();
+        let (a, b) = (first.log10(), last.log10());
+        let steps = ((b - a) * self.per_decade as f64).ceil() as usize;
+        for k in 1..steps {
+            let t = 10f64.powf(a + (b - a) * k as f64 / steps as f64);
+            all.push(t);
+        }
+        all.sort_by(f64::total_cmp);
+        all.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
+        all
+    }
 }
 fn d_times() -> Vec<f64> {
     vec![1.0, 10.0, 100.0, 1e3, 1e4, 1e5]
@@ -442,6 +467,12 @@ impl Case {
         Self::from_table(table, sets, &base)
     }
 
+    /// This case with `--set`-style overrides applied, validated again.
+    pub fn with_sets(&self, sets: &[(String, toml::Value)]) -> Result<Case, InputError> {
+        let table = toml::Table::try_from(self).map_err(|e| InputError::new("CASE", format!("cannot re-read the case: {e}")))?;
+        Self::from_table(table, sets, Path::new("."))
+    }
+
     /// Builds a case from a TOML table (an empty one gives the defaults).
     pub fn from_table(mut table: toml::Table, sets: &[(String, toml::Value)], base: &Path) -> Result<Case, InputError> {
         for (k, v) in sets {
@@ -459,7 +490,11 @@ impl Case {
                 case.initial.file = Some(base.join(f));
             }
         }
+        if case.output.per_decade > 1000 {
+            return Err(InputError::new("output.per_decade", format!("at most 1000, got {}", case.output.per_decade)));
+        }
         case.validate()?;
+        case.output.times = case.output.expanded();
         Ok(case)
     }
 

@@ -33,6 +33,8 @@ pub enum RunError {
     Csv(#[from] csv::Error),
     #[error("output: {0}")]
     Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Chart(#[from] crate::chart::ChartError),
 }
 
 impl RunError {

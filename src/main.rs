@@ -8,7 +8,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+use granstokes::batch::{parse_tolerances, GridAxis, Shard};
 use granstokes::case::{builtin_cases, parse_set, Case};
+use granstokes::stability::StabilityOptions;
+use granstokes::sweep::{parse_methods, SweepOptions};
 use granstokes::error::{InputError, RunError};
 use granstokes::params::Params;
 use granstokes::run::{default_out_dir, phibar, run_case, write_steady};
@@ -42,6 +45,9 @@ enum Command {
         /// Output directory (default out/<case name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also write the exact steady state and draw the charts (as `plot`).
+        #[arg(long)]
+        plot: bool,
     },
     /// The exact steady state by quadrature (MODEL.md §4), no time stepping;
     /// writes steady.csv (with the paper's (3.4) variant as u_hat_paper34),
@@ -53,12 +59,71 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Print the time scales and numbers of MODEL.md §5 (h, A_reg, t_gamma,
-    /// t_nu, t_f, t_D, Sc, Pe_sr).
+    /// t_nu, t_f, t_D, Sc, Pe_sr); with --grid, map Sc and Pe_sr over one or
+    /// two case keys (figure 7) into scales-map.csv and charts.
     Scales {
         #[command(flatten)]
         case: CaseArgs,
         #[arg(long, value_enum, default_value_t = Format::Table)]
         format: Format,
+        /// An axis KEY=FROM..TO:COUNT[:log], e.g. wall.friction=0.4..1.2:33 (up to two).
+        #[arg(long = "grid", value_name = "KEY=FROM..TO:COUNT")]
+        grids: Vec<String>,
+        /// Output directory of a map (default out/<case name>/scales).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Work against precision: every method at every tolerance, errors
+    /// against a reference at rtol 1e-12 (checked with IDA), wall time and
+    /// counters; writes sweep.csv, sweep.json and the work-precision chart.
+    Sweep {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Comma-separated methods: words bdf|adams|ida, band|dense|klu|gmres|fixedpoint,
+        /// dq, noprec (e.g. bdf-band,bdf-klu,ida-band,bdf-gmres-noprec), or `default`
+        /// (bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band).
+        #[arg(long, default_value = "default")]
+        methods: String,
+        /// Relative tolerances FROM..TO (one per decade) or FROM..TO:COUNT.
+        #[arg(long, default_value = "1e-3..1e-10", allow_hyphen_values = true)]
+        rtol: String,
+        /// solver.atol = FACTOR × rtol at each tolerance.
+        #[arg(long, default_value_t = 1e-2)]
+        atol_factor: f64,
+        /// Tolerance of the reference (BDF + band), checked against IDA + band.
+        #[arg(long, default_value_t = 1e-12)]
+        reference_rtol: f64,
+        /// Timed runs per point after one warm-up; the minimum is reported.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+        #[command(flatten)]
+        batch: BatchArgs,
+        /// Output directory (default out/<case name>/sweep).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Where methods fail: outcome of each method over a grid of one or two
+    /// case keys; writes stability.csv and a chart per method.
+    Stability {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// An axis KEY=FROM..TO:COUNT[:log], e.g. mixture.chi_mu=-0.1..0.1:11 (one or two).
+        #[arg(long = "grid", value_name = "KEY=FROM..TO:COUNT", required = true)]
+        grids: Vec<String>,
+        /// Comma-separated methods (see `sweep --help`).
+        #[arg(long, default_value = "bdf-band")]
+        methods: String,
+        #[command(flatten)]
+        batch: BatchArgs,
+        /// Output directory (default out/<case name>/stability).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Draw the charts (SVG and PNG) of a directory written by run, steady,
+    /// convergence, sweep, stability or scales --grid.
+    Plot {
+        /// The directory.
+        dir: PathBuf,
     },
     /// The error against the exact steady state (MODEL.md §4) as the grid
     /// doubles, with the observed orders; writes convergence.csv.
@@ -73,6 +138,43 @@ enum Command {
     },
     /// List the built-in cases (data/cases/).
     Cases,
+}
+
+#[derive(clap::Args)]
+struct BatchArgs {
+    /// solver.max_steps of each run (CVODE/IDA steps per output interval):
+    /// a run that needs more reports TOO_MUCH_WORK instead of running on.
+    #[arg(long, default_value_t = 50_000)]
+    max_steps: i64,
+    /// Parallel runs (default: all cores). Timings are cleanest with 1.
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run only part i of n (e.g. 2/8) of the list of runs; the parts' CSV
+    /// files, concatenated in order, are the whole (only part 1 has the header).
+    #[arg(long, value_name = "i/n")]
+    shard: Option<String>,
+}
+
+impl BatchArgs {
+    fn shard(&self) -> Result<Shard, InputError> {
+        self.shard.as_deref().map(Shard::parse).transpose().map(|s| s.unwrap_or(Shard::WHOLE))
+    }
+    fn check(&self) -> Result<(), InputError> {
+        if self.max_steps < 1 {
+            return Err(InputError::new("--max-steps", "must be at least 1"));
+        }
+        if self.jobs == Some(0) {
+            return Err(InputError::new("--jobs", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+fn print_written(files: &[PathBuf]) {
+    if !files.is_empty() {
+        let names: Vec<String> = files.iter().filter_map(|f| f.file_name()).map(|f| f.to_string_lossy().into_owned()).collect();
+        eprintln!("charts: {}", names.join(", "));
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -121,7 +223,7 @@ fn main() -> ExitCode {
 
 fn dispatch(cmd: Command) -> Result<(), RunError> {
     match cmd {
-        Command::Run { case, out } => {
+        Command::Run { case, out, plot } => {
             let case = load(&case)?;
             let dir = out.unwrap_or_else(|| default_out_dir(&case));
             eprintln!(
@@ -141,26 +243,28 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
                 }
                 Err(_) => {}
             }
+            if plot && matches!(result, Ok(_) | Err(RunError::Solver { .. })) {
+                print_steady(&case, &write_steady(&case, &dir)?);
+                print_written(&granstokes::plot::plot_dir(&dir)?);
+            }
             result.map(drop)
         }
         Command::Steady { case, out } => {
             let case = load(&case)?;
             let dir = out.unwrap_or_else(|| default_out_dir(&case));
-            let s = write_steady(&case, &dir)?;
-            let p = Params::new(&case);
-            eprintln!(
-                "steady state of {}: mubar p / p_w = {:.6}, u_hat(top cell) = {:.6}, phi from {:.6} to {:.6}",
-                case.name,
-                s.mu_c,
-                s.u[0] / p.u_w,
-                s.phi.first().unwrap_or(&f64::NAN),
-                s.phi.last().unwrap_or(&f64::NAN)
-            );
+            print_steady(&case, &write_steady(&case, &dir)?);
             eprintln!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
             Ok(())
         }
-        Command::Scales { case, format } => {
+        Command::Scales { case, format, grids, out } => {
             let case = load(&case)?;
+            if !grids.is_empty() {
+                let axes = grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
+                let dir = out.unwrap_or_else(|| default_out_dir(&case).join("scales"));
+                let rows = granstokes::run::scales_map(&case, &axes, &dir)?;
+                eprintln!("{} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", rows.len(), dir.display());
+                return Ok(());
+            }
             let s = Scales::new(&Params::new(&case), phibar(&case));
             match format {
                 Format::Table => emit(&s.table()),
@@ -180,7 +284,75 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
             for r in &rows {
                 eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
             }
-            eprintln!("wrote {}/convergence.csv", dir.display());
+            eprintln!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
+            Ok(())
+        }
+        Command::Sweep { case, methods, rtol, atol_factor, reference_rtol, repeat, batch, out } => {
+            let case = load(&case)?;
+            batch.check()?;
+            if !(reference_rtol > 0.0 && reference_rtol < 1.0) {
+                return Err(InputError::new("--reference-rtol", "must lie in (0, 1)").into());
+            }
+            let opts = SweepOptions {
+                methods: parse_methods(&methods)?,
+                rtols: parse_tolerances(&rtol)?,
+                atol_factor,
+                reference_rtol,
+                repeats: repeat,
+                max_steps: batch.max_steps,
+                jobs: batch.jobs,
+                shard: batch.shard()?,
+            };
+            let dir = out.unwrap_or_else(|| default_out_dir(&case).join("sweep"));
+            eprintln!(
+                "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference bdf-band at rtol {:e}",
+                case.name, case.grid.cells, opts.methods.len(), opts.rtols.len(), opts.shard.index, opts.shard.count, reference_rtol
+            );
+            let (rows, rec) = granstokes::sweep::sweep(&case, &opts, &dir)?;
+            eprintln!(
+                "reference {} ({} steps, {:.3} s) vs {}: max difference u_hat {:.2e}, phi {:.2e}",
+                rec.method, rec.steps, rec.wall_seconds, rec.check_method, rec.difference_u_hat, rec.difference_phi
+            );
+            eprintln!("{:<18} {:>8} {:>11} {:>11} {:>10} {:>8} {:>8}  status", "method", "rtol", "err u_hat", "err phi", "wall (s)", "steps", "rhs");
+            for r in &rows {
+                eprintln!(
+                    "{:<18} {:>8.1e} {:>11.3e} {:>11.3e} {:>10.4} {:>8} {:>8}  {}",
+                    r.method, r.rtol, r.error_u_hat_max, r.error_phi_max, r.wall_seconds, r.steps, r.rhs_evals + r.rhs_evals_jac,
+                    if r.ok() { "ok".to_string() } else { format!("failed at t_hat {:.3e}: {}", r.t_hat_reached, r.flag) }
+                );
+            }
+            if opts.shard.is_whole() {
+                print_written(&granstokes::plot::work_precision_chart(&dir, &rows)?);
+            }
+            eprintln!("wrote {}/sweep.csv", dir.display());
+            Ok(())
+        }
+        Command::Stability { case, grids, methods, batch, out } => {
+            let case = load(&case)?;
+            batch.check()?;
+            let axes = grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
+            let opts = StabilityOptions { axes, methods: parse_methods(&methods)?, max_steps: batch.max_steps, jobs: batch.jobs, shard: batch.shard()? };
+            let dir = out.unwrap_or_else(|| default_out_dir(&case).join("stability"));
+            let rows = granstokes::stability::stability(&case, &opts, &dir)?;
+            let mut counts: Vec<(String, usize)> = Vec::new();
+            for r in &rows {
+                let key = format!("{}: {}", r.method, r.outcome);
+                match counts.iter_mut().find(|(k, _)| *k == key) {
+                    Some((_, n)) => *n += 1,
+                    None => counts.push((key, 1)),
+                }
+            }
+            for (k, n) in &counts {
+                eprintln!("  {k:<40} {n:>5}");
+            }
+            if opts.shard.is_whole() {
+                print_written(&granstokes::plot::stability_charts(&dir, &rows)?);
+            }
+            eprintln!("{} runs; wrote {}/stability.csv", rows.len(), dir.display());
+            Ok(())
+        }
+        Command::Plot { dir } => {
+            print_written(&granstokes::plot::plot_dir(&dir)?);
             Ok(())
         }
         Command::Cases => {
@@ -194,9 +366,25 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
     }
 }
 
+fn print_steady(case: &Case, s: &granstokes::run::Steady) {
+    let p = Params::new(case);
+    eprintln!(
+        "steady state of {}: mubar p / p_w = {:.6}, u_hat(top cell) = {:.6}, phi from {:.6} to {:.6}",
+        case.name,
+        s.mu_c,
+        s.u[0] / p.u_w,
+        s.phi.first().unwrap_or(&f64::NAN),
+        s.phi.last().unwrap_or(&f64::NAN)
+    );
+}
+
+/// The history table; with many output times, only the decades and the last.
 fn print_history(h: &[granstokes::output::Summary]) {
+    let decade = |t: f64| t > 0.0 && (t.log10() - t.log10().round()).abs() < 1e-9;
+    let rows: Vec<&granstokes::output::Summary> =
+        h.iter().enumerate().filter(|(k, s)| h.len() <= 12 || decade(s.t_hat) || *k + 1 == h.len()).map(|(_, s)| s).collect();
     eprintln!("{:>10} {:>12} {:>14} {:>12} {:>12} {:>12} {:>9}", "t_hat", "t (s)", "u_hat(cell 0)", "mean phi", "phi com", "phi min", "steps");
-    for s in h {
+    for s in rows {
         eprintln!(
             "{:>10.3e} {:>12.4e} {:>14.6} {:>12.9} {:>12.6} {:>12.3e} {:>9}",
             s.t_hat, s.t, s.u_hat_wall_cell, s.phi_mean, s.phi_com_z_hat, s.phi_min, s.steps

@@ -20,6 +20,7 @@ fn convergence_command_reports_second_order() {
     let cells: Vec<usize> = rows.iter().map(|r| r[col("cells")].parse().unwrap()).collect();
     assert_eq!(cells, [25, 50, 100]);
     let last = &rows[2];
+    common_chart(&dir);
     for k in ["order_phi", "order_u_hat"] {
         let o: f64 = last[col(k)].parse().unwrap();
         // Measured 1.83 (phi) and 1.97 (u) between 50 and 100 cells.
@@ -32,4 +33,12 @@ fn convergence_command_reports_second_order() {
     assert_eq!(code, Some(2));
     assert!(err.contains("`--cells`"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+mod common;
+
+/// The log–log chart exists, parses, and labels its axes.
+fn common_chart(dir: &std::path::Path) {
+    let t = common::check_chart(&dir.join("convergence"));
+    assert!(t.iter().any(|x| x == "cells N") && t.iter().any(|x| x.contains("slope")), "{t:?}");
 }

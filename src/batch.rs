@@ -1,0 +1,234 @@
+//! What the many-run commands (`sweep`, `stability`, `scales --grid`)
+//! share: parameter axes `KEY=FROM..TO:COUNT`, tolerance ranges, the
+//! `--shard i/n` split, and running independent cases in parallel (rayon)
+//! with a progress bar on stderr (indicatif; hidden when stderr is not a
+//! terminal).
+//!
+//! Every run builds its own SUNDIALS context, so runs share no solver state.
+
+use std::io::IsTerminal;
+use std::ops::Range;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::case::Case;
+use crate::error::InputError;
+
+/// One axis of a parameter grid: a dotted case key and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GridAxis {
+    pub key: String,
+    pub values: Vec<f64>,
+    /// The key is an integer field (e.g. `grid.cells`): values are rounded.
+    pub integer: bool,
+    pub log: bool,
+}
+
+impl GridAxis {
+    /// Parses `KEY=FROM..TO:COUNT` or `KEY=FROM..TO:COUNT:log` (COUNT values,
+    /// evenly spaced, or evenly in log for `:log`), checking the key against
+    /// `case` (the flag is named in errors as `flag`).
+    pub fn parse(spec: &str, case: &Case, flag: &str) -> Result<GridAxis, InputError> {
+        let bad = |why: String| InputError::new(flag, format!("`{spec}`: {why}"));
+        let (key, range) = spec.split_once('=').ok_or_else(|| bad("expected KEY=FROM..TO:COUNT".into()))?;
+        let key = key.trim().to_string();
+        let mut parts = range.split(':');
+        let span = parts.next().unwrap_or_default();
+        let count = parts.next().ok_or_else(|| bad("expected FROM..TO:COUNT".into()))?;
+        let log = match parts.next() {
+            None => false,
+            Some("log") => true,
+            Some(o) => return Err(bad(format!("unknown spacing `{o}` (only `log`)"))),
+        };
+        let (from, to) = span.split_once("..").ok_or_else(|| bad("expected FROM..TO".into()))?;
+        let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(format!("`{s}` is not a number")));
+        let (from, to) = (num(from)?, num(to)?);
+        let count: usize = count.trim().parse().map_err(|_| bad(format!("COUNT `{count}` is not a whole number")))?;
+        if count == 0 {
+            return Err(bad("COUNT must be at least 1".into()));
+        }
+        if log && (from <= 0.0 || to <= 0.0) {
+            return Err(bad("a log axis needs positive ends".into()));
+        }
+        let kind = case_value(case, &key);
+        let integer = matches!(kind, Some(toml::Value::Integer(_)));
+        if let Some(v) = &kind {
+            if !matches!(v, toml::Value::Integer(_) | toml::Value::Float(_)) {
+                return Err(bad(format!("`{key}` is not a numeric key")));
+            }
+        }
+        let values = spaced(from, to, count, log)
+            .into_iter()
+            .map(|v| if integer { v.round() } else { v })
+            .collect();
+        Ok(GridAxis { key, values, integer, log })
+    }
+
+    /// The `--set` pair for value `v`.
+    pub fn set(&self, v: f64) -> (String, toml::Value) {
+        let value = if self.integer { toml::Value::Integer(v.round() as i64) } else { toml::Value::Float(v) };
+        (self.key.clone(), value)
+    }
+}
+
+/// `count` values from `from` to `to` inclusive, evenly or log-evenly spaced.
+/// Values are rounded to 12 significant digits (so `-0.1..0.1:9` gives
+/// -0.075, not -0.07500000000000001).
+pub fn spaced(from: f64, to: f64, count: usize, log: bool) -> Vec<f64> {
+    if count == 1 {
+        return vec![from];
+    }
+    let round = |v: f64| format!("{v:.11e}").parse::<f64>().unwrap_or(v);
+    (0..count)
+        .map(|k| {
+            let s = k as f64 / (count - 1) as f64;
+            if log {
+                10f64.powf(from.log10() + s * (to.log10() - from.log10()))
+            } else {
+                from + s * (to - from)
+            }
+        })
+        .map(round)
+        .collect()
+}
+
+/// The value of a dotted key in a case (`None` when the key is unset or unknown).
+pub fn case_value(case: &Case, key: &str) -> Option<toml::Value> {
+    let mut v = toml::Value::try_from(case).ok()?;
+    for part in key.split('.') {
+        v = v.as_table()?.get(part)?.clone();
+    }
+    Some(v)
+}
+
+/// Tolerances `FROM..TO` (one per decade) or `FROM..TO:COUNT` (log-spaced).
+pub fn parse_tolerances(spec: &str) -> Result<Vec<f64>, InputError> {
+    let bad = |why: &str| InputError::new("--rtol", format!("`{spec}`: {why}"));
+    let (span, count) = match spec.split_once(':') {
+        Some((s, c)) => (s, Some(c.trim().parse::<usize>().map_err(|_| bad("COUNT is not a whole number"))?)),
+        None => (spec, None),
+    };
+    let (a, b) = match span.split_once("..") {
+        Some((a, b)) => (a, b),
+        None => (span, span),
+    };
+    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad("expected FROM..TO, e.g. 1e-3..1e-10"));
+    let (a, b) = (num(a)?, num(b)?);
+    if !(a > 0.0 && b > 0.0 && a < 1.0 && b < 1.0) {
+        return Err(bad("tolerances must lie in (0, 1)"));
+    }
+    let count = count.unwrap_or_else(|| ((a.log10() - b.log10()).abs().round() as usize) + 1);
+    if count == 0 {
+        return Err(bad("COUNT must be at least 1"));
+    }
+    Ok(spaced(a, b, count, true))
+}
+
+/// `--shard i/n`: the i-th (1-based) of n contiguous, disjoint parts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    pub fn parse(spec: &str) -> Result<Shard, InputError> {
+        let bad = || InputError::new("--shard", format!("`{spec}`: expected i/n with 1 <= i <= n"));
+        let (i, n) = spec.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if index == 0 || count == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The items of this shard out of `total`: shard i of n takes
+    /// `[total (i-1)/n, total i/n)`, so the shards in order are the whole.
+    pub fn range(&self, total: usize) -> Range<usize> {
+        (total * (self.index - 1) / self.count)..(total * self.index / self.count)
+    }
+
+    pub fn is_whole(&self) -> bool {
+        self.count == 1
+    }
+
+    /// Only the first shard writes the CSV header, so that `cat` of the
+    /// shards' files, in order, is the whole file.
+    pub fn writes_header(&self) -> bool {
+        self.index == 1
+    }
+}
+
+/// Runs `f` on every item, on `jobs` threads (all cores when `None`),
+/// keeping the order, with a progress bar labelled `what` on a terminal.
+pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: Option<usize>, what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let bar = if std::io::stderr().is_terminal() { ProgressBar::new(items.len() as u64) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(what.to_string());
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(j) = jobs {
+        builder = builder.num_threads(j.max(1));
+    }
+    let pool = builder.build().expect("a thread pool");
+    let out = pool.install(|| {
+        items
+            .par_iter()
+            .map(|it| {
+                let r = f(it);
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_partition_in_order() {
+        for total in [0, 1, 5, 12, 13] {
+            for n in 1..6 {
+                let mut all = Vec::new();
+                for i in 1..=n {
+                    all.extend(Shard { index: i, count: n }.range(total));
+                }
+                assert_eq!(all, (0..total).collect::<Vec<_>>());
+            }
+        }
+        assert!(Shard::parse("0/2").is_err() && Shard::parse("3/2").is_err() && Shard::parse("x").is_err());
+        assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
+    }
+
+    #[test]
+    fn tolerance_ranges_are_decades() {
+        let t = parse_tolerances("1e-3..1e-10").unwrap();
+        assert_eq!(t.len(), 8);
+        assert!((t[7] / 1e-10 - 1.0).abs() < 1e-9);
+        assert_eq!(parse_tolerances("1e-4..1e-6:5").unwrap().len(), 5);
+        assert!(parse_tolerances("2..1e-3").is_err());
+    }
+
+    #[test]
+    fn grid_axes_know_integer_keys() {
+        let c = Case::default();
+        let a = GridAxis::parse("grid.cells=50..200:4", &c, "--grid").unwrap();
+        assert!(a.integer);
+        assert_eq!(a.values, vec![50.0, 100.0, 150.0, 200.0]);
+        let b = GridAxis::parse("mixture.chi_mu=-0.1..0.1:3", &c, "--grid").unwrap();
+        assert!(!b.integer && (b.values[1]).abs() < 1e-15);
+        let e = GridAxis::parse("wall.condition=0..1:2", &c, "--grid").unwrap_err();
+        assert_eq!(e.key, "--grid");
+        assert!(GridAxis::parse("grid.cells=1..2", &c, "--grid").is_err());
+    }
+}

@@ -1,0 +1,460 @@
+//! `granstokes sweep`: work against precision. For each method (integrator
+//! × linear solver × Jacobian, [`MethodSpec`]) and each tolerance, the
+//! error against a tight reference on the same grid and the cost.
+//!
+//! The reference is CVODE BDF + band + analytic Jacobian at
+//! `--reference-rtol` (default 1e-12); it is checked against IDA + band at
+//! the same tolerance, and both and their difference are recorded in
+//! `sweep.json`. Errors are max norms over the cells of `u_hat` and `phi`,
+//! at every output time (their maximum) and at the final time. Cost is the
+//! minimum wall time of `k` runs after one warm-up, and the counters.
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::batch::{run_all, Shard};
+use crate::case::{Case, Integrator, JacobianKind, LinearSolverKind, NonlinearKind, PreconditionerKind};
+use crate::error::{InputError, RunError};
+use crate::output::write_json;
+use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
+
+/// One method: the `solver.*` choices a sweep varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MethodSpec {
+    pub integrator: Integrator,
+    pub nonlinear: NonlinearKind,
+    pub linear_solver: LinearSolverKind,
+    pub jacobian: JacobianKind,
+    pub preconditioner: PreconditionerKind,
+}
+
+/// The methods of `--methods default`.
+pub const DEFAULT_METHODS: &str = "bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band";
+
+impl MethodSpec {
+    /// Parses a name made of `-`-separated words, in any order: an
+    /// integrator `bdf | adams | ida`; a linear solver `band | dense | klu |
+    /// gmres` (default band) or `fixedpoint` (no linear solver, CVODE only);
+    /// `dq` for difference-quotient Jacobians (GMRES always uses them);
+    /// `noprec` for GMRES without the band preconditioner.
+    /// Examples: `bdf-band`, `bdf-band-dq`, `ida-klu`, `bdf-gmres-noprec`,
+    /// `adams-fixedpoint`.
+    pub fn parse(name: &str) -> Result<MethodSpec, InputError> {
+        let bad = |why: String| InputError::new("--methods", format!("`{name}`: {why}"));
+        let mut m = MethodSpec {
+            integrator: Integrator::Bdf,
+            nonlinear: NonlinearKind::Newton,
+            linear_solver: LinearSolverKind::Band,
+            jacobian: JacobianKind::Analytic,
+            preconditioner: PreconditionerKind::Band,
+        };
+        let mut seen_integrator = false;
+        for w in name.trim().split('-') {
+            match w {
+                "bdf" | "adams" | "ida" => {
+                    if seen_integrator {
+                        return Err(bad("names two integrators".into()));
+                    }
+                    seen_integrator = true;
+                    m.integrator = match w {
+                        "bdf" => Integrator::Bdf,
+                        "adams" => Integrator::Adams,
+                        _ => Integrator::Ida,
+                    };
+                }
+                "band" => m.linear_solver = LinearSolverKind::Band,
+                "dense" => m.linear_solver = LinearSolverKind::Dense,
+                "klu" => m.linear_solver = LinearSolverKind::Klu,
+                "gmres" => m.linear_solver = LinearSolverKind::Gmres,
+                "fixedpoint" => m.nonlinear = NonlinearKind::FixedPoint,
+                "dq" => m.jacobian = JacobianKind::Dq,
+                "analytic" => m.jacobian = JacobianKind::Analytic,
+                "noprec" => m.preconditioner = PreconditionerKind::None,
+                o => {
+                    return Err(bad(format!(
+                        "unknown word `{o}` (integrator bdf|adams|ida; band|dense|klu|gmres|fixedpoint; dq; noprec)"
+                    )))
+                }
+            }
+        }
+        if !seen_integrator {
+            return Err(bad("names no integrator (bdf, adams or ida)".into()));
+        }
+        if m.linear_solver == LinearSolverKind::Gmres {
+            m.jacobian = JacobianKind::Dq;
+        }
+        if m.integrator == Integrator::Ida && m.linear_solver == LinearSolverKind::Gmres {
+            m.preconditioner = PreconditionerKind::None;
+        }
+        Ok(m)
+    }
+
+    /// The canonical name (what `parse` reads back).
+    pub fn name(&self) -> String {
+        let i = match self.integrator {
+            Integrator::Bdf => "bdf",
+            Integrator::Adams => "adams",
+            Integrator::Ida => "ida",
+        };
+        if self.nonlinear == NonlinearKind::FixedPoint {
+            return format!("{i}-fixedpoint");
+        }
+        let ls = match self.linear_solver {
+            LinearSolverKind::Band => "band",
+            LinearSolverKind::Dense => "dense",
+            LinearSolverKind::Klu => "klu",
+            LinearSolverKind::Gmres => "gmres",
+        };
+        let mut s = format!("{i}-{ls}");
+        if self.jacobian == JacobianKind::Dq && self.linear_solver != LinearSolverKind::Gmres {
+            s.push_str("-dq");
+        }
+        if self.linear_solver == LinearSolverKind::Gmres
+            && self.preconditioner == PreconditionerKind::None
+            && self.integrator != Integrator::Ida
+        {
+            s.push_str("-noprec");
+        }
+        s
+    }
+
+    /// Writes the method into a case's `solver.*` and checks the pairing.
+    pub fn apply(&self, case: &Case) -> Result<Case, InputError> {
+        let mut c = case.clone();
+        c.solver.integrator = self.integrator;
+        c.solver.nonlinear = self.nonlinear;
+        c.solver.linear_solver = self.linear_solver;
+        c.solver.jacobian = self.jacobian;
+        c.solver.preconditioner = self.preconditioner;
+        c.validate().map_err(|e| InputError::new("--methods", format!("{}: {e}", self.name())))?;
+        Ok(c)
+    }
+}
+
+/// `--methods`: a comma-separated list, or `default`.
+pub fn parse_methods(list: &str) -> Result<Vec<MethodSpec>, InputError> {
+    let list = if list.trim() == "default" { DEFAULT_METHODS } else { list };
+    let methods = list.split(',').filter(|s| !s.trim().is_empty()).map(MethodSpec::parse).collect::<Result<Vec<_>, _>>()?;
+    if methods.is_empty() {
+        return Err(InputError::new("--methods", "no method given"));
+    }
+    Ok(methods)
+}
+
+/// Max-norm differences `(u_hat, phi)` of two states on the same grid.
+pub fn state_difference(p: &Problem, a: &[f64], b: &[f64]) -> (f64, f64) {
+    let d = &p.disc;
+    let (mut eu, mut ep) = (0.0f64, 0.0f64);
+    for i in 0..d.n {
+        eu = eu.max((d.u(a, i) - d.u(b, i)).abs());
+        ep = ep.max((d.phi(a, i) - d.phi(b, i)).abs());
+    }
+    (eu, ep)
+}
+
+/// Errors of `snaps` against `reference` at the output times both reached:
+/// `(max u_hat, max phi, final u_hat, final phi)`; the final ones are NaN
+/// when `snaps` stopped early. The initial state (index 0) is not compared.
+pub fn errors_against(p: &Problem, snaps: &[Snapshot], reference: &[Snapshot]) -> (f64, f64, f64, f64) {
+    let (mut mu, mut mp) = (f64::NAN, f64::NAN);
+    for (s, r) in snaps.iter().zip(reference).skip(1) {
+        let (eu, ep) = state_difference(p, &s.y, &r.y);
+        mu = if mu.is_nan() { eu } else { mu.max(eu) };
+        mp = if mp.is_nan() { ep } else { mp.max(ep) };
+    }
+    if snaps.len() == reference.len() && snaps.len() > 1 {
+        let (fu, fp) = state_difference(p, &snaps[snaps.len() - 1].y, &reference[reference.len() - 1].y);
+        (mu, mp, fu, fp)
+    } else {
+        (mu, mp, f64::NAN, f64::NAN)
+    }
+}
+
+/// One row of `sweep.csv`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SweepRow {
+    pub method: String,
+    pub rtol: f64,
+    pub atol: f64,
+    pub cells: usize,
+    /// `ok` or `failed`.
+    pub status: String,
+    /// The SUNDIALS flag of a failure (empty when ok).
+    pub flag: String,
+    pub t_hat_reached: f64,
+    pub error_u_hat_max: f64,
+    pub error_phi_max: f64,
+    pub error_u_hat_final: f64,
+    pub error_phi_final: f64,
+    /// Minimum over `repeats` timed runs (after one warm-up), seconds.
+    pub wall_seconds: f64,
+    pub repeats: usize,
+    pub steps: i64,
+    pub rhs_evals: i64,
+    pub rhs_evals_jac: i64,
+    pub jac_evals: i64,
+    pub lin_setups: i64,
+    pub nonlin_iters: i64,
+    pub err_test_fails: i64,
+}
+
+impl SweepRow {
+    /// The larger of the two errors over all output times (the chart's x).
+    pub fn error_max(&self) -> f64 {
+        self.error_u_hat_max.max(self.error_phi_max)
+    }
+    pub fn ok(&self) -> bool {
+        self.status == "ok"
+    }
+}
+
+/// The options of a sweep besides the case.
+#[derive(Clone, Debug)]
+pub struct SweepOptions {
+    pub methods: Vec<MethodSpec>,
+    pub rtols: Vec<f64>,
+    /// `solver.atol = atol_factor × rtol` at each tolerance.
+    pub atol_factor: f64,
+    pub reference_rtol: f64,
+    /// Timed runs per point (after one warm-up).
+    pub repeats: usize,
+    pub max_steps: i64,
+    pub jobs: Option<usize>,
+    pub shard: Shard,
+}
+
+/// The reference and its check, as recorded in `sweep.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReferenceRecord {
+    pub method: String,
+    pub rtol: f64,
+    pub atol: f64,
+    pub wall_seconds: f64,
+    pub steps: i64,
+    pub check_method: String,
+    pub check_wall_seconds: f64,
+    /// Max over output times of the max-norm difference between the two.
+    pub difference_u_hat: f64,
+    pub difference_phi: f64,
+}
+
+#[derive(Serialize)]
+struct SweepRecord<'a> {
+    case: &'a Case,
+    reference: &'a ReferenceRecord,
+    methods: Vec<String>,
+    rtols: &'a [f64],
+    atol_factor: f64,
+    repeats: usize,
+    max_steps: i64,
+    shard: String,
+    jobs: usize,
+}
+
+fn with_tolerance(case: &Case, rtol: f64, atol: f64, max_steps: i64) -> Case {
+    let mut c = case.clone();
+    c.solver.rtol = rtol;
+    c.solver.atol = atol;
+    c.solver.max_steps = max_steps;
+    c
+}
+
+fn complete(case: &Case, what: &str) -> Result<(Problem, Outcome), RunError> {
+    let p = Problem::new(case)?;
+    let o = simulate_quiet(&p)?;
+    match &o.error {
+        Some(e) => {
+            eprintln!("granstokes sweep: the {what} failed at t_hat = {:e}", o.t_hat_reached);
+            Err(RunError::Solver { t_hat: o.t_hat_reached, source: e.clone() })
+        }
+        None => Ok((p, o)),
+    }
+}
+
+/// Computes the reference (and its check) for `case`.
+pub fn reference(case: &Case, rtol: f64, atol_factor: f64) -> Result<(Problem, Outcome, ReferenceRecord), RunError> {
+    let atol = atol_factor * rtol;
+    let refm = MethodSpec::parse("bdf-band")?;
+    let chkm = MethodSpec::parse("ida-band")?;
+    let rc = with_tolerance(&refm.apply(case)?, rtol, atol, case.solver.max_steps.max(2_000_000));
+    let cc = with_tolerance(&chkm.apply(case)?, rtol, atol, case.solver.max_steps.max(2_000_000));
+    let (p, o) = complete(&rc, "reference (bdf-band)")?;
+    let (_, oc) = complete(&cc, "reference check (ida-band)")?;
+    let (du, dp, _, _) = errors_against(&p, &oc.snapshots, &o.snapshots);
+    let rec = ReferenceRecord {
+        method: refm.name(),
+        rtol,
+        atol,
+        wall_seconds: o.integrate_seconds,
+        steps: o.stats.steps,
+        check_method: chkm.name(),
+        check_wall_seconds: oc.integrate_seconds,
+        difference_u_hat: du,
+        difference_phi: dp,
+    };
+    Ok((p, o, rec))
+}
+
+/// Runs one method at one tolerance: a warm-up, then `repeats` timed runs.
+fn measure(case: &Case, problem: &Problem, reference: &[Snapshot], repeats: usize) -> SweepRow {
+    let method = MethodSpec {
+        integrator: case.solver.integrator,
+        nonlinear: case.solver.nonlinear,
+        linear_solver: case.solver.linear_solver,
+        jacobian: case.solver.jacobian,
+        preconditioner: case.solver.preconditioner,
+    };
+    let mut row = SweepRow {
+        method: method.name(),
+        rtol: case.solver.rtol,
+        atol: case.solver.atol,
+        cells: problem.disc.n,
+        status: "failed".into(),
+        flag: String::new(),
+        t_hat_reached: 0.0,
+        error_u_hat_max: f64::NAN,
+        error_phi_max: f64::NAN,
+        error_u_hat_final: f64::NAN,
+        error_phi_final: f64::NAN,
+        wall_seconds: f64::NAN,
+        repeats: 0,
+        steps: 0,
+        rhs_evals: 0,
+        rhs_evals_jac: 0,
+        jac_evals: 0,
+        lin_setups: 0,
+        nonlin_iters: 0,
+        err_test_fails: 0,
+    };
+    let p = match Problem::new(case) {
+        Ok(p) => p,
+        Err(e) => {
+            row.flag = format!("invalid: {e}");
+            return row;
+        }
+    };
+    let mut best = f64::INFINITY;
+    let mut last = None;
+    for k in 0..=repeats {
+        let t0 = Instant::now();
+        let o = match simulate_quiet(&p) {
+            Ok(o) => o,
+            Err(e) => {
+                row.flag = e.to_string();
+                return row;
+            }
+        };
+        let wall = t0.elapsed().as_secs_f64();
+        if k > 0 || repeats == 0 {
+            best = best.min(wall);
+            row.repeats += 1;
+        }
+        let failed = !o.ok();
+        last = Some(o);
+        if failed {
+            // A failure is timed once: repeating it teaches nothing.
+            best = best.min(wall);
+            break;
+        }
+    }
+    let o = last.expect("at least one run");
+    let (mu, mp, fu, fp) = errors_against(&p, &o.snapshots, reference);
+    let s = &o.stats;
+    row.status = if o.ok() { "ok".into() } else { "failed".into() };
+    row.flag = o.error.as_ref().map(|e| e.flag_name().map(str::to_string).unwrap_or_else(|| e.to_string())).unwrap_or_default();
+    row.t_hat_reached = o.t_hat_reached;
+    row.error_u_hat_max = mu;
+    row.error_phi_max = mp;
+    row.error_u_hat_final = fu;
+    row.error_phi_final = fp;
+    row.wall_seconds = best;
+    row.steps = s.steps;
+    row.rhs_evals = s.rhs_evals;
+    row.rhs_evals_jac = s.rhs_evals_jac;
+    row.jac_evals = s.jac_evals;
+    row.lin_setups = s.lin_setups;
+    row.nonlin_iters = s.nonlin_iters;
+    row.err_test_fails = s.err_test_fails;
+    row
+}
+
+/// `granstokes sweep`: every method at every tolerance (this shard's part
+/// of the method-major list), in parallel. Writes `sweep.csv` (the header
+/// only in shard 1) and `sweep.json`; returns the rows and the reference.
+pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<SweepRow>, ReferenceRecord), RunError> {
+    if opts.repeats > 1000 {
+        return Err(InputError::new("--repeat", "at most 1000").into());
+    }
+    if !(opts.atol_factor > 0.0 && opts.atol_factor.is_finite()) {
+        return Err(InputError::new("--atol-factor", "must be positive").into());
+    }
+    let mut points = Vec::new();
+    for m in &opts.methods {
+        let mc = m.apply(case)?;
+        for &r in &opts.rtols {
+            points.push(with_tolerance(&mc, r, opts.atol_factor * r, opts.max_steps));
+        }
+    }
+    let range = opts.shard.range(points.len());
+    let (problem, refo, rec) = reference(case, opts.reference_rtol, opts.atol_factor)?;
+    let rows = run_all(&points[range], opts.jobs, "sweep", |c| measure(c, &problem, &refo.snapshots, opts.repeats));
+    std::fs::create_dir_all(out_dir)?;
+    write_rows(&out_dir.join("sweep.csv"), &rows, opts.shard.writes_header())?;
+    let record = SweepRecord {
+        case,
+        reference: &rec,
+        methods: opts.methods.iter().map(MethodSpec::name).collect(),
+        rtols: &opts.rtols,
+        atol_factor: opts.atol_factor,
+        repeats: opts.repeats,
+        max_steps: opts.max_steps,
+        shard: format!("{}/{}", opts.shard.index, opts.shard.count),
+        jobs: opts.jobs.unwrap_or_else(rayon::current_num_threads),
+    };
+    let json = if opts.shard.is_whole() { "sweep.json".to_string() } else { format!("sweep-shard-{}-of-{}.json", opts.shard.index, opts.shard.count) };
+    write_json(&out_dir.join(json), &record)?;
+    Ok((rows, rec))
+}
+
+/// Writes rows as CSV, with or without the header line.
+pub fn write_rows<T: Serialize>(path: &Path, rows: &[T], header: bool) -> Result<(), RunError> {
+    let mut w = csv::WriterBuilder::new().has_headers(header).from_path(path)?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Reads rows written by [`write_rows`] (with the header).
+pub fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>, RunError> {
+    let mut r = csv::Reader::from_path(path)?;
+    let rows = r.deserialize().collect::<Result<Vec<T>, _>>()?;
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip() {
+        for n in ["bdf-band", "bdf-band-dq", "bdf-klu", "bdf-dense", "bdf-gmres", "bdf-gmres-noprec", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-dense-dq", "ida-gmres"] {
+            assert_eq!(MethodSpec::parse(n).unwrap().name(), n);
+        }
+        assert_eq!(MethodSpec::parse("band-bdf").unwrap().name(), "bdf-band");
+        assert!(MethodSpec::parse("rk4").is_err());
+        assert!(MethodSpec::parse("band").is_err());
+        assert!(MethodSpec::parse("bdf-ida").is_err());
+        assert_eq!(parse_methods("default").unwrap().len(), 6);
+    }
+
+    #[test]
+    fn invalid_pairings_are_refused_naming_the_flag() {
+        let e = MethodSpec::parse("bdf-klu-dq").unwrap().apply(&Case::default()).unwrap_err();
+        assert_eq!(e.key, "--methods");
+        assert!(MethodSpec::parse("ida-fixedpoint").unwrap().apply(&Case::default()).is_err());
+    }
+}
