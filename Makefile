@@ -3,7 +3,7 @@
 
 CARGO ?= cargo
 
-.PHONY: all deps build run test memcheck clean
+.PHONY: all deps build run test memcheck bench bench-peers bench-scaling clean
 
 all: build
 
@@ -25,6 +25,31 @@ test: deps
 
 memcheck: deps
 	scripts/memcheck.sh
+
+# Speed (not part of `make test`; README, "Performance"). Outputs in bench/out/.
+bench: deps
+	$(CARGO) bench --bench solver
+
+# granstokes against SciPy's solve_ivp (BDF, Radau, LSODA; in a local virtual
+# environment) and diffsol's BDF, on fig3-rd2 with N = 200, at the same error.
+VENV := bench/peers/.venv
+PEER_CASE ?= fig3-rd2
+PEER_CELLS ?= 200
+PEER_TARGET ?= 1e-6
+bench-peers:
+	@scripts/deps.sh python3-venv
+	$(CARGO) build --release --example peers
+	$(CARGO) build --release --manifest-path bench/diffsol-peer/Cargo.toml
+	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
+	$(VENV)/bin/pip install -q -r bench/peers/requirements.txt
+	$(CARGO) run --release --example peers -- $(PEER_CASE) $(PEER_CELLS) bench/out $(PEER_TARGET)
+	bench/diffsol-peer/target/release/diffsol-peer bench/out
+	$(VENV)/bin/python bench/peers/scipy_peer.py bench/out
+	$(VENV)/bin/python bench/peers/table.py bench/out | tee bench/out/peers.txt
+
+# Wall time against N (100 ... 100 000) for band, KLU and dense, with the fitted exponent.
+bench-scaling: deps
+	$(CARGO) run --release --example scaling -- bench/out | tee bench/out/scaling.txt
 
 clean:
 	$(CARGO) clean

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian packages granstokes needs, skipping those present.
-# Runs `apt-get update` once, only when something is missing.
+# Runs `apt-get update` once, only when something is missing. Extra package
+# names on the command line are added (`make bench-peers` adds python3-venv).
 set -euo pipefail
-packages=(libsundials-dev libclang-dev libsuitesparse-dev valgrind fonts-dejavu-core)
+packages=(libsundials-dev libclang-dev libsuitesparse-dev valgrind fonts-dejavu-core "$@")
 missing=()
 for p in "${packages[@]}"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

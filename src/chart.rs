@@ -238,6 +238,7 @@ pub fn colour(k: Option<usize>) -> RGBColor {
 fn category_colour(name: &str, k: usize) -> RGBColor {
     match name {
         "ok" => RGBColor(90, 180, 90),
+        "ok, not at the steady state" => RGBColor(190, 225, 150),
         _ => [RGBColor(215, 48, 39), RGBColor(253, 174, 97), RGBColor(116, 173, 209), RGBColor(69, 117, 180), RGBColor(120, 120, 120), RGBColor(190, 110, 190)][k % 6],
     }
 }

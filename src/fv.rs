@@ -325,17 +325,24 @@ impl Discretisation {
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind.
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
+        self.jacobian_entries(y, &mut |row, col, v| jac.add(row, col, v));
+    }
+
+    /// The analytic Jacobian as a stream of `(row, column, value)`
+    /// contributions to be summed (an entry may come more than once, from
+    /// the two faces of a cell); no SUNDIALS matrix needed.
+    pub fn jacobian_entries(&self, y: &[f64], add: &mut dyn FnMut(usize, usize, f64)) {
         for f in 0..=self.n {
             let fc = self.face(y, f);
             let mut apply = |cell: usize, sign: f64| {
                 if let Some(row) = self.iu(cell) {
                     for &(col, v) in &fc.ds[..fc.ns] {
-                        jac.add(row, col, sign * self.cu * v);
+                        add(row, col, sign * self.cu * v);
                     }
                 }
                 if let Some(row) = self.iphi(cell) {
                     for &(col, v) in &fc.df[..fc.nf] {
-                        jac.add(row, col, -sign * self.cphi * v);
+                        add(row, col, -sign * self.cphi * v);
                     }
                 }
             };
@@ -346,6 +353,12 @@ impl Discretisation {
                 apply(f, -1.0);
             }
         }
+    }
+
+    /// The Jacobian–vector product `jv = (df/dy)(y) v`.
+    pub fn jacobian_times(&self, y: &[f64], v: &[f64], jv: &mut [f64]) {
+        jv.fill(0.0);
+        self.jacobian_entries(y, &mut |row, col, val| jv[row] += val * v[col]);
     }
 
     /// The (row, column) entries the stencil can fill, for a sparse pattern.

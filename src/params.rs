@@ -7,7 +7,7 @@
 use crate::case::{Case, PressureProfile, WallCondition};
 use crate::rheology::Rheology;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct Params {
     pub rho: f64,
     pub phi_solid: f64,

@@ -24,7 +24,7 @@
 
 use crate::case::{Joint, Law, Rheology as RheologyCase};
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct Rheology {
     pub law: Law,
     pub mu1: f64,
@@ -104,7 +104,7 @@ impl Rheology {
     /// mu(I) for `I >= 0`, with the joint below `I_min`.
     pub fn mu(&self, i: f64) -> f64 {
         if self.joint == Joint::Smooth {
-            let s = i.hypot(self.i_min);
+            let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
             return i / s * self.mu_law(s);
         }
         if i < self.i_min {
@@ -118,7 +118,7 @@ impl Rheology {
     pub fn dmu(&self, i: f64) -> f64 {
         if self.joint == Joint::Smooth {
             // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
-            let s = i.hypot(self.i_min);
+            let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
             let r = i / s;
             return (1.0 - r * r) / s * self.mu_law(s) + r * r * self.dmu_law(s);
         }

@@ -5,8 +5,11 @@
 //! of [0, 1] beyond `10 (rtol + atol_phi)` (MODEL.md §3: the scheme keeps
 //! `phi` in [0, 1] up to the tolerance); a non-finite state; an invalid
 //! point (the case's own checks refuse it). For points that finish, the
-//! final state's distance from the exact steady state (MODEL.md §4) says
-//! whether the answer is also right.
+//! final state's distance from the exact steady state (MODEL.md §4) is
+//! recorded; beyond [`STEADY_BOUND`] the outcome is "ok, not at the steady
+//! state": the run worked, but the last output is not the fully sheared,
+//! segregated state of §4 (not yet there, or a region stopped shearing, where
+//! segregation and diffusion stop with the shear rate).
 
 use std::path::Path;
 use std::time::Instant;
@@ -21,8 +24,9 @@ use crate::solve::{simulate_quiet, Problem};
 use crate::sweep::{write_rows, MethodSpec};
 
 /// The outcome categories, in the order of the charts' legends.
-pub const OUTCOMES: [&str; 8] = [
+pub const OUTCOMES: [&str; 9] = [
     "ok",
+    "ok, not at the steady state",
     "too much work",
     "convergence failure",
     "error-test failure",
@@ -31,6 +35,10 @@ pub const OUTCOMES: [&str; 8] = [
     "other solver failure",
     "invalid input",
 ];
+
+/// Distance (max norm, in phi or u_hat) from the exact steady state above
+/// which a finished run is "ok, not at the steady state".
+pub const STEADY_BOUND: f64 = 1e-2;
 
 /// One row of `stability.csv`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -163,6 +171,9 @@ fn point(base: &Case, method: &MethodSpec, axes: &[GridAxis], at: (f64, f64), ma
         }
         row.steady_error_phi = ep;
         row.steady_error_u_hat = eu;
+        if ep.max(eu) > STEADY_BOUND {
+            row.outcome = "ok, not at the steady state".into();
+        }
     }
     row
 }

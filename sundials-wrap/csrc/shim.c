@@ -15,3 +15,270 @@ double *gs_band_element(SUNMatrix A, sunindextype i, sunindextype j) {
 double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
   return &SM_ELEMENT_D(A, i, j);
 }
+
+/* ------------------------------------------------------------------------
+ * Optimised kernels. Debian's libsundials 6.4.1 (bookworm) is compiled
+ * without optimisation (`objdump -d` shows -O0 code: every local spilled to
+ * the stack), so its serial vector operations and its band LU dominated a
+ * solve. These replacements, compiled here with the crate's optimisation
+ * level, are installed into the ops tables of the vectors and band solvers
+ * that sundials-wrap creates (clones inherit the ops), unless
+ * GRANSTOKES_PLAIN_SUNDIALS is set. They compute the same quantities as
+ * SUNDIALS' serial N_Vector and SUNLINSOL_BAND (tests/fast_kernels.rs
+ * compares them against the originals).
+ * ---------------------------------------------------------------------- */
+#include <math.h>
+#include <stdlib.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_band.h>
+
+#define LEN(v) (NV_LENGTH_S(v))
+#define DAT(v) (NV_DATA_S(v))
+
+static void fast_linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x), *yd = DAT(y);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = a * xd[i] + b * yd[i];
+}
+
+static void fast_scale(realtype c, N_Vector x, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = c * xd[i];
+}
+
+static void fast_const(realtype c, N_Vector z) {
+  sunindextype n = LEN(z);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = c;
+}
+
+static void fast_prod(N_Vector x, N_Vector y, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x), *yd = DAT(y);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] * yd[i];
+}
+
+static void fast_div(N_Vector x, N_Vector y, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x), *yd = DAT(y);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] / yd[i];
+}
+
+static void fast_abs(N_Vector x, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = fabs(xd[i]);
+}
+
+static void fast_inv(N_Vector x, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = 1.0 / xd[i];
+}
+
+static void fast_addconst(N_Vector x, realtype b, N_Vector z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x);
+  realtype *zd = DAT(z);
+  for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
+}
+
+static realtype fast_wsqrsumlocal(N_Vector x, N_Vector w) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x), *wd = DAT(w);
+  realtype s = 0.0;
+  for (sunindextype i = 0; i < n; i++) {
+    realtype p = xd[i] * wd[i];
+    s += p * p;
+  }
+  return s;
+}
+
+static realtype fast_wrmsnorm(N_Vector x, N_Vector w) {
+  return sqrt(fast_wsqrsumlocal(x, w) / (realtype)LEN(x));
+}
+
+static realtype fast_maxnorm(N_Vector x) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x);
+  realtype m = 0.0;
+  for (sunindextype i = 0; i < n; i++) {
+    realtype a = fabs(xd[i]);
+    if (a > m) m = a;
+  }
+  return m;
+}
+
+static realtype fast_dotprod(N_Vector x, N_Vector y) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x), *yd = DAT(y);
+  realtype s = 0.0;
+  for (sunindextype i = 0; i < n; i++) s += xd[i] * yd[i];
+  return s;
+}
+
+/* z = sum_k c[k] X[k]; z may be X[0]. */
+static int fast_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z) {
+  sunindextype n = LEN(z);
+  realtype *zd = DAT(z);
+  if (nv < 1) return -1;
+  const realtype *x0 = DAT(X[0]);
+  for (sunindextype i = 0; i < n; i++) zd[i] = c[0] * x0[i];
+  for (int k = 1; k < nv; k++) {
+    const realtype *xk = DAT(X[k]);
+    realtype ck = c[k];
+    for (sunindextype i = 0; i < n; i++) zd[i] += ck * xk[i];
+  }
+  return 0;
+}
+
+/* Z[k] = a[k] x + Y[k]. */
+static int fast_scaleaddmulti(int nv, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z) {
+  sunindextype n = LEN(x);
+  const realtype *xd = DAT(x);
+  if (nv < 1) return -1;
+  for (int k = 0; k < nv; k++) {
+    const realtype *yk = DAT(Y[k]);
+    realtype *zk = DAT(Z[k]);
+    realtype ak = a[k];
+    for (sunindextype i = 0; i < n; i++) zk[i] = ak * xd[i] + yk[i];
+  }
+  return 0;
+}
+
+static int plain_sundials(void) {
+  const char *e = getenv("GRANSTOKES_PLAIN_SUNDIALS");
+  return e != NULL && e[0] != '\0' && e[0] != '0';
+}
+
+int gs_fast_kernels_enabled(void) { return !plain_sundials(); }
+
+void gs_fast_vector_ops(N_Vector v) {
+  if (v == NULL || N_VGetVectorID(v) != SUNDIALS_NVEC_SERIAL || plain_sundials()) return;
+  N_Vector_Ops o = v->ops;
+  o->nvlinearsum = fast_linearsum;
+  o->nvscale = fast_scale;
+  o->nvconst = fast_const;
+  o->nvprod = fast_prod;
+  o->nvdiv = fast_div;
+  o->nvabs = fast_abs;
+  o->nvinv = fast_inv;
+  o->nvaddconst = fast_addconst;
+  o->nvwsqrsumlocal = fast_wsqrsumlocal;
+  o->nvwrmsnorm = fast_wrmsnorm;
+  o->nvmaxnorm = fast_maxnorm;
+  o->nvdotprod = fast_dotprod;
+  o->nvlinearcombination = fast_linearcombination;
+  o->nvscaleaddmulti = fast_scaleaddmulti;
+}
+
+/* Band LU with partial pivoting in SUNDIALS' band storage: column j holds
+ * rows j - smu .. j + ml at cols[j][i - j + smu]; rows above j - mu are the
+ * fill-in space. The factors overwrite A, the row interchanges go to p.
+ * Returns 0, or k + 1 when the pivot of column k is zero. */
+static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, sunindextype ml,
+                                sunindextype smu, sunindextype *p) {
+/* A(i, j) for rows j - smu <= i <= j + ml. */
+#define AB(i, j) (a[(j)][(i) - (j) + smu])
+  /* The fill-in rows start as zeros. */
+  for (sunindextype j = 0; j < n; j++) {
+    realtype *cj = a[j];
+    for (sunindextype r = 0; r < smu - mu; r++) cj[r] = 0.0;
+  }
+  for (sunindextype k = 0; k < n; k++) {
+    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
+    sunindextype l = k;
+    realtype big = fabs(AB(k, k));
+    for (sunindextype i = k + 1; i <= last; i++) {
+      if (fabs(AB(i, k)) > big) {
+        big = fabs(AB(i, k));
+        l = i;
+      }
+    }
+    p[k] = l;
+    if (AB(l, k) == 0.0) return k + 1;
+    sunindextype jlast = k + smu < n - 1 ? k + smu : n - 1;
+    if (l != k) {
+      for (sunindextype j = k; j <= jlast; j++) {
+        realtype t = AB(l, j);
+        AB(l, j) = AB(k, j);
+        AB(k, j) = t;
+      }
+    }
+    realtype inv = 1.0 / AB(k, k);
+    realtype *lk = &AB(k + 1 <= last ? k + 1 : k, k); /* the multipliers, contiguous */
+    sunindextype m = last - k;
+    for (sunindextype r = 0; r < m; r++) lk[r] *= inv;
+    for (sunindextype j = k + 1; j <= jlast; j++) {
+      realtype t = AB(k, j);
+      if (t != 0.0) {
+        realtype *cj = &AB(k + 1, j);
+        for (sunindextype r = 0; r < m; r++) cj[r] -= lk[r] * t;
+      }
+    }
+  }
+  return 0;
+}
+
+/* Solves with the factors of band_factor, in place in b. */
+static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunindextype ml,
+                       const sunindextype *p, realtype *b) {
+  for (sunindextype k = 0; k < n; k++) {
+    sunindextype l = p[k];
+    if (l != k) {
+      realtype t = b[l];
+      b[l] = b[k];
+      b[k] = t;
+    }
+    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
+    realtype bk = b[k];
+    for (sunindextype i = k + 1; i <= last; i++) b[i] -= AB(i, k) * bk;
+  }
+  for (sunindextype k = n - 1; k >= 0; k--) {
+    b[k] /= AB(k, k);
+    realtype bk = b[k];
+    sunindextype first = k - smu > 0 ? k - smu : 0;
+    for (sunindextype i = first; i < k; i++) b[i] -= AB(i, k) * bk;
+  }
+#undef AB
+}
+
+static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
+  SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
+  if (A == NULL || SUNMatGetID(A) != SUNMATRIX_BAND) {
+    c->last_flag = SUNLS_ILL_INPUT;
+    return SUNLS_ILL_INPUT;
+  }
+  sunindextype n = SM_COLUMNS_B(A), mu = SM_UBAND_B(A), ml = SM_LBAND_B(A), smu = SM_SUBAND_B(A);
+  sunindextype need = mu + ml < n - 1 ? mu + ml : n - 1;
+  if (smu < need) {
+    c->last_flag = SUNLS_ILL_INPUT;
+    return SUNLS_ILL_INPUT;
+  }
+  c->last_flag = band_factor(SM_COLS_B(A), n, mu, ml, smu, c->pivots);
+  return c->last_flag > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
+}
+
+static int fast_band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
+  (void)tol;
+  SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
+  N_VScale(1.0, b, x);
+  band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
+  c->last_flag = SUNLS_SUCCESS;
+  return SUNLS_SUCCESS;
+}
+
+/* Installs the band LU above into a SUNLinSol_Band; returns 1 if it did. */
+int gs_fast_band_solver(SUNLinearSolver S) {
+  if (S == NULL || plain_sundials()) return 0;
+  S->ops->setup = fast_band_setup;
+  S->ops->solve = fast_band_solve;
+  return 1;
+}

@@ -56,6 +56,14 @@ const _: () = assert!(
 /// Version of the SUNDIALS headers this crate was compiled against.
 pub const HEADER_VERSION: &str = env!("GS_SUNDIALS_HEADER_VERSION");
 
+/// Whether new vectors and band solvers get the shim's optimised kernels
+/// (csrc/shim.c): true unless `GRANSTOKES_PLAIN_SUNDIALS` is set (to
+/// anything but `0`), read each time a vector or solver is made.
+pub fn fast_kernels_enabled() -> bool {
+    // SAFETY: reads an environment variable.
+    unsafe { ffi::gs_fast_kernels_enabled() != 0 }
+}
+
 /// Version reported at run time by the linked SUNDIALS library
 /// (`SUNDIALSGetVersion`).
 pub fn library_version() -> String {

@@ -44,7 +44,11 @@ pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> R
         LinearSolver::Band { upper, lower } => {
             let m = Matrix::band(ctx, n, *upper, *lower)?;
             let r = unsafe { ffi::SUNLinSol_Band(y.raw, m.raw, c) };
-            (Some(m), LinSol(non_null(r, "SUNLinSol_Band")?))
+            let r = non_null(r, "SUNLinSol_Band")?;
+            // SAFETY: r is a live SUNLinSol_Band; its setup and solve become
+            // the shim's band LU (csrc/shim.c), same storage and pivots.
+            unsafe { ffi::gs_fast_band_solver(r) };
+            (Some(m), LinSol(r))
         }
         LinearSolver::Klu(p) => {
             if p.n() != n {

@@ -1,0 +1,83 @@
+"""Prints the peer comparison of `make bench-peers` from OUT_DIR/{granstokes,scipy,diffsol}.json.
+
+For each solver and variant: the loosest tolerance of the ladder at which the
+error against the common reference (max over the output times of the
+max-norm error in u_hat and in phi) reaches the target, its median wall time
+and RHS evaluations, and the ratio to granstokes' BDF + band at its own such
+tolerance. Variants that never reach the target, or fail, are listed with
+how and where.
+
+    python table.py OUT_DIR
+"""
+
+import json
+import math
+import os
+import platform
+import sys
+
+
+def load(out, name):
+    path = os.path.join(out, name + ".json")
+    if not os.path.exists(path):
+        return []
+    return json.load(open(path))
+
+
+def cpu():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def main():
+    out = sys.argv[1] if len(sys.argv) > 1 else "bench/out"
+    problem = json.load(open(os.path.join(out, "problem.json")))
+    target = problem["target_error"]
+    rows = load(out, "granstokes") + load(out, "diffsol") + load(out, "scipy")
+    variants = []
+    for r in rows:
+        key = (r["peer"], r["variant"])
+        if key not in variants:
+            variants.append(key)
+    base = next((r for r in rows if r["peer"] == "granstokes" and r["variant"] == "bdf-band" and r.get("timed")), None)
+    print("granstokes peer comparison: %s, N = %d (%d unknowns), target error %.0e in u_hat and phi" % (
+        problem["case"], problem["cells"], problem["unknowns"], target))
+    print("reference: %s at rtol %.0e, checked against %s: differ by %.1e (u_hat), %.1e (phi)" % (
+        problem["reference"]["method"], problem["reference"]["rtol"], problem["reference"]["check_method"],
+        problem["reference"]["difference_u_hat"], problem["reference"]["difference_phi"]))
+    print("machine: %s, %d cores; %s" % (cpu(), os.cpu_count(), platform.platform()))
+    print()
+    head = "%-11s %-24s %9s %10s %10s %11s %9s %9s %9s" % ("solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS")
+    print(head)
+    print("-" * len(head))
+    notes = []
+    for peer, variant in variants:
+        mine = [r for r in rows if r["peer"] == peer and r["variant"] == variant]
+        timed = next((r for r in mine if r.get("timed")), None)
+        if timed is not None:
+            rt = timed["wall_seconds"] / base["wall_seconds"] if base else float("nan")
+            rr = timed["rhs_evals"] / base["rhs_evals"] if base else float("nan")
+            print("%-11s %-24s %9.1e %10.2e %10.2e %11.4f %9d %9.1f %9.2f" % (
+                peer, variant, timed["rtol"], timed["error_u_hat"], timed["error_phi"], timed["wall_seconds"], timed["rhs_evals"], rt, rr))
+        else:
+            last = mine[-1]
+            if last["ok"]:
+                why = "never reached %.0e: best error %.2e at rtol %.1e" % (target, min(max(r["error_u_hat"], r["error_phi"]) for r in mine if r["ok"]), last["rtol"])
+            else:
+                where = last.get("t_reached")
+                why = "failed at rtol %.1e%s: %s" % (last["rtol"], "" if where is None or (isinstance(where, float) and math.isnan(where)) else " (t_hat %.3g)" % where, last["flag"])
+            print("%-11s %-24s %9s %10s %10s %11s %9s %9s %9s" % (peer, variant, "-", "-", "-", "-", "-", "-", "-"))
+            notes.append("%s %s: %s" % (peer, variant, why))
+    print()
+    print("x time, x RHS: ratio to granstokes bdf-band (median wall time of the whole solve, RHS evaluations incl. Jacobian ones).")
+    for n in notes:
+        print("not in the table: " + n)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,123 @@
+//! The granstokes side of `make bench-peers` (README, "Performance").
+//!
+//!     cargo run --release --example peers -- [CASE] [CELLS] [OUT_DIR] [TARGET]
+//!
+//! Writes `OUT_DIR/problem.json` — the resolved parameters, grid, initial
+//! state, output times, absolute-tolerance rule and the reference states
+//! (CVODE BDF + band at rtol 1e-12, checked against IDA) that the SciPy and
+//! diffsol peers read, with a check vector (`y`, `f(y)`, `v`, `J(y) v`) each
+//! peer must reproduce before it is timed — and `OUT_DIR/granstokes.json`:
+//! granstokes' own runs, walking the tolerance ladder from loose to tight
+//! until the error reaches TARGET, then timing that tolerance REPEATS times
+//! (median).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use granstokes::case::Case;
+use granstokes::solve::{creep_velocity_scale, simulate_quiet, Problem};
+use granstokes::sweep::{errors_against, reference, MethodSpec};
+use serde_json::json;
+
+const ATOL_FACTOR: f64 = 1e-2;
+const REPEATS: usize = 5;
+
+/// The tolerance ladder: half decades from 1e-3 to 1e-11.
+fn ladder() -> Vec<f64> {
+    (0..17).map(|k| 10f64.powf(-3.0 - 0.5 * k as f64)).collect()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let name = args.first().map(String::as_str).unwrap_or("fig3-rd2");
+    let cells: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(200);
+    let out = PathBuf::from(args.get(2).map(String::as_str).unwrap_or("bench/out"));
+    let target: f64 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1e-6);
+    std::fs::create_dir_all(&out)?;
+    let case = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells as i64))])?;
+
+    eprintln!("peers: reference for {name}, N = {cells} (BDF + band at rtol 1e-12, checked with IDA) ...");
+    let (problem, refo, rec) = reference(&case, 1e-12, ATOL_FACTOR)?;
+    eprintln!("peers: reference {} steps, {:.2} s; IDA check differs by {:.1e} (u_hat), {:.1e} (phi)", rec.steps, rec.wall_seconds, rec.difference_u_hat, rec.difference_phi);
+    let d = &problem.disc;
+    // A check state: the reference at the second output time, and a smooth v.
+    let y = refo.snapshots[2.min(refo.snapshots.len() - 1)].y.clone();
+    let mut f = vec![0.0; d.len()];
+    d.rhs(&y, &mut f);
+    let v: Vec<f64> = (0..d.len()).map(|k| (0.37 * k as f64).sin()).collect();
+    let mut jv = vec![0.0; d.len()];
+    d.jacobian_times(&y, &v, &mut jv);
+    let p_face: Vec<f64> = (0..=d.n).map(|k| problem.params.pressure(k as f64 * d.dz)).collect();
+    let problem_json = json!({
+        "case": name,
+        "cells": d.n,
+        "unknowns": d.len(),
+        "layout": "interleaved (u_hat_0, phi_0, u_hat_1, phi_1, ...)",
+        "params": &problem.params,
+        "dz": d.dz,
+        "p_face": p_face,
+        "y0": &problem.y0,
+        "times": &case.output.times,
+        "atol_factor": ATOL_FACTOR,
+        "creep_velocity_scale": creep_velocity_scale(d),
+        "target_error": target,
+        "ladder": ladder(),
+        "repeats": REPEATS,
+        "reference": &rec,
+        "reference_states": refo.snapshots.iter().map(|s| &s.y).collect::<Vec<_>>(),
+        "check": { "y": y, "f": f, "v": v, "jv": jv },
+    });
+    std::fs::write(out.join("problem.json"), serde_json::to_string(&problem_json)?)?;
+
+    let mut rows = Vec::new();
+    for m in ["bdf-band", "bdf-klu", "ida-band", "bdf-band-dq"] {
+        let method = MethodSpec::parse(m)?;
+        let mut chosen = None;
+        for rtol in ladder() {
+            let mut c = method.apply(&case)?;
+            c.solver.rtol = rtol;
+            c.solver.atol = ATOL_FACTOR * rtol;
+            c.solver.max_steps = 200_000;
+            let p = Problem::new(&c)?;
+            let t0 = Instant::now();
+            let o = simulate_quiet(&p)?;
+            let wall = t0.elapsed().as_secs_f64();
+            let (eu, ep, _, _) = errors_against(&p, &o.snapshots, &refo.snapshots);
+            let row = json!({
+                "peer": "granstokes", "variant": m, "rtol": rtol, "ok": o.ok(),
+                "flag": o.error.as_ref().and_then(|e| e.flag_name().map(str::to_string)),
+                "t_reached": o.t_hat_reached, "error_u_hat": eu, "error_phi": ep,
+                "wall_seconds": wall, "rhs_evals": o.stats.rhs_evals + o.stats.rhs_evals_jac,
+                "jac_evals": o.stats.jac_evals, "steps": o.stats.steps, "timed": false,
+            });
+            eprintln!("peers: granstokes {m:<12} rtol {rtol:.2e}: error u {eu:.2e} phi {ep:.2e}, {wall:.3} s, {} steps", o.stats.steps);
+            rows.push(row);
+            if o.ok() && eu.max(ep) <= target {
+                chosen = Some((c, p));
+                break;
+            }
+        }
+        if let Some((c, p)) = chosen {
+            let times: Vec<f64> = (0..REPEATS)
+                .map(|_| {
+                    let t0 = Instant::now();
+                    let _ = simulate_quiet(&p);
+                    t0.elapsed().as_secs_f64()
+                })
+                .collect();
+            let last = rows.last_mut().expect("a row per run");
+            last["timed"] = json!(true);
+            last["wall_seconds"] = json!(median(times.clone()));
+            last["wall_all"] = json!(times);
+            eprintln!("peers: granstokes {m}: rtol {:.2e} reaches the target; median of {REPEATS}: {:.4} s", c.solver.rtol, last["wall_seconds"]);
+        }
+    }
+    std::fs::write(out.join("granstokes.json"), serde_json::to_string_pretty(&rows)?)?;
+    eprintln!("peers: wrote {}/problem.json and granstokes.json", out.display());
+    Ok(())
+}

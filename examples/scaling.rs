@@ -1,0 +1,102 @@
+//! Cost against grid size (README, "Performance"; `make bench-scaling`):
+//! whole solves of fig3-rd2 to t_hat = 1e5 with CVODE BDF + analytic
+//! Jacobian at rtol 1e-6 (atol 1e-8), band and KLU for N = 100 … 100 000,
+//! dense up to 800 cells. Prints wall time, steps and time per step and
+//! unknown, fits `wall ∝ N^k` per linear solver (least squares in log–log),
+//! and writes OUT_DIR/scaling.csv and the scaling chart.
+//!
+//!     cargo run --release --example scaling -- [OUT_DIR] [MAX_CELLS]
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use granstokes::case::Case;
+use granstokes::chart::{save, Axis, LineChart, Panel, Series, Style};
+use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::sweep::{write_rows, MethodSpec};
+
+#[derive(serde::Serialize)]
+struct Row {
+    method: String,
+    cells: usize,
+    unknowns: usize,
+    ok: bool,
+    steps: i64,
+    rhs_evals: i64,
+    jac_evals: i64,
+    wall_seconds: f64,
+    micros_per_step_per_unknown: f64,
+}
+
+/// Least-squares slope of log(y) against log(x).
+fn slope(pts: &[(f64, f64)]) -> f64 {
+    let n = pts.len() as f64;
+    let (lx, ly): (Vec<f64>, Vec<f64>) = pts.iter().map(|(x, y)| (x.ln(), y.ln())).unzip();
+    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
+    let sxy: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
+    sxy / sxx
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let out = PathBuf::from(args.first().map(String::as_str).unwrap_or("bench/out"));
+    let max: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
+    std::fs::create_dir_all(&out)?;
+    let grid = [100usize, 200, 400, 800, 1600, 3200, 10_000, 31_623, 100_000];
+    let mut rows = Vec::new();
+    println!("{:<10} {:>8} {:>9} {:>8} {:>9} {:>12} {:>16}", "method", "cells", "unknowns", "steps", "jac", "wall (s)", "µs/step/unknown");
+    for m in ["bdf-band", "bdf-klu", "bdf-dense"] {
+        for &n in grid.iter().filter(|&&n| n <= max && (m != "bdf-dense" || n <= 800)) {
+            let sets = [
+                ("grid.cells".to_string(), toml::Value::Integer(n as i64)),
+                ("solver.rtol".to_string(), toml::Value::Float(1e-6)),
+                ("solver.atol".to_string(), toml::Value::Float(1e-8)),
+            ];
+            let case = MethodSpec::parse(m)?.apply(&Case::load("fig3-rd2", &sets)?)?;
+            let p = Problem::new(&case)?;
+            let t0 = Instant::now();
+            let o = simulate_quiet(&p)?;
+            let wall = t0.elapsed().as_secs_f64();
+            let per = 1e6 * wall / (o.stats.steps.max(1) as f64 * p.disc.len() as f64);
+            println!(
+                "{m:<10} {n:>8} {:>9} {:>8} {:>9} {wall:>12.3} {per:>16.3}{}",
+                p.disc.len(),
+                o.stats.steps,
+                o.stats.jac_evals,
+                if o.ok() { String::new() } else { format!("  FAILED at t_hat {:.3e}", o.t_hat_reached) }
+            );
+            rows.push(Row {
+                method: m.into(),
+                cells: n,
+                unknowns: p.disc.len(),
+                ok: o.ok(),
+                steps: o.stats.steps,
+                rhs_evals: o.stats.rhs_evals,
+                jac_evals: o.stats.jac_evals,
+                wall_seconds: wall,
+                micros_per_step_per_unknown: per,
+            });
+        }
+    }
+    write_rows(&out.join("scaling.csv"), &rows, true)?;
+    let mut series = Vec::new();
+    for (k, m) in ["bdf-band", "bdf-klu", "bdf-dense"].iter().enumerate() {
+        let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == *m && r.ok).map(|r| (r.cells as f64, r.wall_seconds)).collect();
+        if pts.len() >= 2 {
+            let s = slope(&pts);
+            let steps: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == *m && r.ok).map(|r| (r.cells as f64, r.steps as f64)).collect();
+            println!("{m}: wall time ∝ N^{s:.2} (fit over N = {} … {}); steps ∝ N^{:.2}", pts[0].0, pts[pts.len() - 1].0, slope(&steps));
+            series.push(Series::new(&format!("{m}: N^{s:.2}"), pts, Style::LineMarkers, Some(k)));
+        }
+    }
+    if let Some(first) = rows.iter().find(|r| r.method == "bdf-band") {
+        let (n0, w0) = (first.cells as f64, first.wall_seconds);
+        let n1 = rows.iter().filter(|r| r.method == "bdf-band").map(|r| r.cells).max().unwrap_or(first.cells) as f64;
+        series.push(Series::new("N^1 (linear)", vec![(n0, w0), (n1, w0 * n1 / n0)], Style::Dashed, None));
+    }
+    let chart = LineChart::new("fig3-rd2 to t_hat = 1e5, BDF, rtol 1e-6", Axis::log("cells N"), Axis::log("wall time (s)"), series);
+    save(&out.join("scaling"), &[Panel::Line(chart.legend(granstokes::chart::Corner::UpperLeft))], 700, 520)?;
+    println!("wrote {}/scaling.csv, scaling.svg, scaling.png", out.display());
+    Ok(())
+}
