@@ -290,6 +290,12 @@ pub struct Solver {
     /// First step (in t_hat); default CVODE's own estimate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_step: Option<f64>,
+    /// CVODE: steps between linear-solver setups (CVodeSetLSetupFrequency; SUNDIALS' default 20).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lsetup_frequency: Option<i64>,
+    /// CVODE: steps between Jacobian evaluations (CVodeSetJacEvalFrequency; default 51).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jac_eval_frequency: Option<i64>,
 }
 fn d_integrator() -> Integrator {
     Integrator::Bdf

@@ -252,13 +252,13 @@ fn uniq(v: impl Iterator<Item = f64>) -> Vec<f64> {
     out
 }
 
+/// A log axis for positive, geometrically spaced values spanning a factor 4 or more.
 fn axis_for(key: &str, values: &[f64]) -> Axis {
-    let pos = values.iter().all(|v| *v > 0.0);
-    let log = pos && values.len() > 2 && {
-        let r = values[values.len() - 1] / values[0];
-        r > 50.0 && ((values[1] / values[0]).ln() - (values[2] / values[1]).ln()).abs() < 1e-6
-    };
-    if log {
+    let geometric = values.len() > 2
+        && values.iter().all(|v| *v > 0.0)
+        && values[values.len() - 1] / values[0] >= 4.0
+        && values.windows(3).all(|w| ((w[1] / w[0]).ln() - (w[2] / w[1]).ln()).abs() < 1e-6 * (w[1] / w[0]).ln().abs().max(1.0));
+    if geometric {
         Axis::log(key)
     } else {
         Axis::lin(key)

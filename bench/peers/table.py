@@ -3,8 +3,8 @@
 For each solver and variant: the loosest tolerance of the ladder at which the
 error against the common reference (max over the output times of the
 max-norm error in u_hat and in phi) reaches the target, its median wall time
-and RHS evaluations, and the ratio to granstokes' BDF + band at its own such
-tolerance. Variants that never reach the target, or fail, are listed with
+and RHS evaluations, and the ratio to granstokes' fastest variant at its own
+such tolerance. Variants that never reach the target, or fail, are listed with
 how and where.
 
     python table.py OUT_DIR
@@ -44,7 +44,9 @@ def main():
         key = (r["peer"], r["variant"])
         if key not in variants:
             variants.append(key)
-    base = next((r for r in rows if r["peer"] == "granstokes" and r["variant"] == "bdf-band" and r.get("timed")), None)
+    # The baseline: granstokes' fastest variant at the target (what a granstokes user would pick).
+    mine = [r for r in rows if r["peer"] == "granstokes" and r.get("timed")]
+    base = min(mine, key=lambda r: r["wall_seconds"]) if mine else None
     print("granstokes peer comparison: %s, N = %d (%d unknowns), target error %.0e in u_hat and phi" % (
         problem["case"], problem["cells"], problem["unknowns"], target))
     print("reference: %s at rtol %.0e, checked against %s: differ by %.1e (u_hat), %.1e (phi)" % (
@@ -74,7 +76,9 @@ def main():
             print("%-11s %-24s %9s %10s %10s %11s %9s %9s %9s" % (peer, variant, "-", "-", "-", "-", "-", "-", "-"))
             notes.append("%s %s: %s" % (peer, variant, why))
     print()
-    print("x time, x RHS: ratio to granstokes bdf-band (median wall time of the whole solve, RHS evaluations incl. Jacobian ones).")
+    print("x time, x RHS: ratio to granstokes %s, its fastest variant at the target (median wall time of the whole solve;" % (base["variant"] if base else "-"))
+    print("RHS evaluations including those for Jacobians). Each variant runs at the loosest tolerance of the half-decade ladder")
+    print("at which its error (max over the output times, u_hat and phi) is at most the target.")
     for n in notes:
         print("not in the table: " + n)
 

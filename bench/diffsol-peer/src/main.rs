@@ -24,6 +24,9 @@ use serde_json::{json, Value};
 type M = FaerSparseMat<f64>;
 type LS = FaerSparseLU<f64>;
 
+/// Steps allowed per solve (diffsol counts them over the whole solve).
+const MAX_STEPS: usize = 100_000;
+
 struct RunResult {
     ok: bool,
     flag: Option<String>,
@@ -88,7 +91,8 @@ fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool) -> RunRe
             return RunResult { ok: false, flag: Some(format!("build: {e}")), t_reached: 0.0, states: vec![], wall: 0.0, rhs: 0, steps: 0 }
         }
     };
-    problem.ode_options.max_number_timesteps = 1_000_000;
+    // A run that needs more steps than this counts as failed (the FD form at the start from rest).
+    problem.ode_options.max_number_timesteps = MAX_STEPS;
     let mut states = vec![p.y0.clone()];
     let mut flag = None;
     let mut steps = 0;
