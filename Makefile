@@ -47,7 +47,8 @@ bench-peers:
 	$(VENV)/bin/python bench/peers/scipy_peer.py bench/out
 	$(VENV)/bin/python bench/peers/table.py bench/out | tee bench/out/peers.txt
 
-# Wall time against N (100 ... 100 000) for band, KLU and dense, with the fitted exponent.
+# Wall time against N for band, KLU and dense: whole solves to N = 1600, the cost of
+# 300 steps to N = 100 000, with the fitted exponents.
 bench-scaling: deps
 	$(CARGO) run --release --example scaling -- bench/out | tee bench/out/scaling.txt
 

@@ -1,11 +1,17 @@
-//! Cost against grid size (README, "Performance"; `make bench-scaling`):
-//! whole solves of fig3-rd2 to t_hat = 1e5 with CVODE BDF + analytic
-//! Jacobian at rtol 1e-6 (atol 1e-8), band and KLU for N = 100 … 100 000,
-//! dense up to 800 cells. Prints wall time, steps and time per step and
-//! unknown, fits `wall ∝ N^k` per linear solver (least squares in log–log),
-//! and writes OUT_DIR/scaling.csv and the scaling chart.
+//! Cost against grid size (README, "Performance"; `make bench-scaling`),
+//! fig3-rd2 with CVODE BDF + analytic Jacobian at rtol 1e-6 (atol 1e-8):
 //!
-//!     cargo run --release --example scaling -- [OUT_DIR] [MAX_CELLS]
+//! - whole solves to t_hat = 1e5 for N = 100 … WHOLE_MAX (default 1600),
+//!   band and KLU, dense up to 400 cells;
+//! - the cost of a step: the first STEPS (300) steps from rest, band and
+//!   KLU, for N = 100 … 100 000 (a whole solve at 100 000 cells would take
+//!   hours, because the number of steps grows with N; see the README).
+//!
+//! Prints wall time, steps and time per step and unknown, fits `wall ∝ N^k`
+//! per linear solver (least squares in log–log), and writes
+//! OUT_DIR/scaling.csv and the scaling chart.
+//!
+//!     cargo run --release --example scaling -- [OUT_DIR] [MAX_CELLS] [WHOLE_MAX]
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -15,8 +21,14 @@ use granstokes::chart::{save, Axis, LineChart, Panel, Series, Style};
 use granstokes::solve::{simulate_quiet, Problem};
 use granstokes::sweep::{write_rows, MethodSpec};
 
+const STEPS: i64 = 300;
+/// Dense LU is O(N^3) per factorisation (and Debian's is unoptimised): 200 cells take seconds.
+const DENSE_MAX: usize = 400;
+
 #[derive(serde::Serialize)]
 struct Row {
+    /// `whole` (to t_hat = 1e5) or `steps` (the first STEPS steps).
+    kind: String,
     method: String,
     cells: usize,
     unknowns: usize,
@@ -43,60 +55,80 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(args.first().map(String::as_str).unwrap_or("bench/out"));
     let max: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
     std::fs::create_dir_all(&out)?;
+    let whole_max: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(1600);
     let grid = [100usize, 200, 400, 800, 1600, 3200, 10_000, 31_623, 100_000];
     let mut rows = Vec::new();
-    println!("{:<10} {:>8} {:>9} {:>8} {:>9} {:>12} {:>16}", "method", "cells", "unknowns", "steps", "jac", "wall (s)", "µs/step/unknown");
-    for m in ["bdf-band", "bdf-klu", "bdf-dense"] {
-        for &n in grid.iter().filter(|&&n| n <= max && (m != "bdf-dense" || n <= 800)) {
-            let sets = [
-                ("grid.cells".to_string(), toml::Value::Integer(n as i64)),
-                ("solver.rtol".to_string(), toml::Value::Float(1e-6)),
-                ("solver.atol".to_string(), toml::Value::Float(1e-8)),
-            ];
-            let case = MethodSpec::parse(m)?.apply(&Case::load("fig3-rd2", &sets)?)?;
-            let p = Problem::new(&case)?;
-            let t0 = Instant::now();
-            let o = simulate_quiet(&p)?;
-            let wall = t0.elapsed().as_secs_f64();
-            let per = 1e6 * wall / (o.stats.steps.max(1) as f64 * p.disc.len() as f64);
-            println!(
-                "{m:<10} {n:>8} {:>9} {:>8} {:>9} {wall:>12.3} {per:>16.3}{}",
-                p.disc.len(),
-                o.stats.steps,
-                o.stats.jac_evals,
-                if o.ok() { String::new() } else { format!("  FAILED at t_hat {:.3e}", o.t_hat_reached) }
-            );
-            rows.push(Row {
-                method: m.into(),
-                cells: n,
-                unknowns: p.disc.len(),
-                ok: o.ok(),
-                steps: o.stats.steps,
-                rhs_evals: o.stats.rhs_evals,
-                jac_evals: o.stats.jac_evals,
-                wall_seconds: wall,
-                micros_per_step_per_unknown: per,
-            });
+    println!("{:<6} {:<10} {:>8} {:>9} {:>8} {:>9} {:>12} {:>16}", "kind", "method", "cells", "unknowns", "steps", "jac", "wall (s)", "µs/step/unknown");
+    for kind in ["whole", "steps"] {
+        for m in ["bdf-band", "bdf-klu", "bdf-dense"] {
+            let cap = match (kind, m) {
+                (_, "bdf-dense") => DENSE_MAX,
+                ("whole", _) => whole_max,
+                _ => max,
+            };
+            for &n in grid.iter().filter(|&&n| n <= max.min(cap)) {
+                let sets = [
+                    ("grid.cells".to_string(), toml::Value::Integer(n as i64)),
+                    ("solver.rtol".to_string(), toml::Value::Float(1e-6)),
+                    ("solver.atol".to_string(), toml::Value::Float(1e-8)),
+                ];
+                let mut case = MethodSpec::parse(m)?.apply(&Case::load("fig3-rd2", &sets)?)?;
+                if kind == "steps" {
+                    // Stops with TOO_MUCH_WORK after STEPS steps: what is timed is those steps.
+                    case.solver.max_steps = STEPS;
+                    case.output.times = vec![1e5];
+                }
+                let p = Problem::new(&case)?;
+                let t0 = Instant::now();
+                let o = simulate_quiet(&p)?;
+                let wall = t0.elapsed().as_secs_f64();
+                let per = 1e6 * wall / (o.stats.steps.max(1) as f64 * p.disc.len() as f64);
+                let ok = if kind == "steps" { o.stats.steps == STEPS } else { o.ok() };
+                println!(
+                    "{kind:<6} {m:<10} {n:>8} {:>9} {:>8} {:>9} {wall:>12.3} {per:>16.3}{}",
+                    p.disc.len(),
+                    o.stats.steps,
+                    o.stats.jac_evals,
+                    if ok { String::new() } else { format!("  FAILED at t_hat {:.3e}", o.t_hat_reached) }
+                );
+                rows.push(Row {
+                    kind: kind.into(),
+                    method: m.into(),
+                    cells: n,
+                    unknowns: p.disc.len(),
+                    ok,
+                    steps: o.stats.steps,
+                    rhs_evals: o.stats.rhs_evals,
+                    jac_evals: o.stats.jac_evals,
+                    wall_seconds: wall,
+                    micros_per_step_per_unknown: per,
+                });
+            }
         }
     }
     write_rows(&out.join("scaling.csv"), &rows, true)?;
-    let mut series = Vec::new();
-    for (k, m) in ["bdf-band", "bdf-klu", "bdf-dense"].iter().enumerate() {
-        let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == *m && r.ok).map(|r| (r.cells as f64, r.wall_seconds)).collect();
-        if pts.len() >= 2 {
-            let s = slope(&pts);
-            let steps: Vec<(f64, f64)> = rows.iter().filter(|r| r.method == *m && r.ok).map(|r| (r.cells as f64, r.steps as f64)).collect();
-            println!("{m}: wall time ∝ N^{s:.2} (fit over N = {} … {}); steps ∝ N^{:.2}", pts[0].0, pts[pts.len() - 1].0, slope(&steps));
-            series.push(Series::new(&format!("{m}: N^{s:.2}"), pts, Style::LineMarkers, Some(k)));
+    let mut panels = Vec::new();
+    for (kind, title) in [("whole", "whole solves to t_hat = 1e5"), ("steps", "the first 300 steps")] {
+        let mut series = Vec::new();
+        for (k, m) in ["bdf-band", "bdf-klu", "bdf-dense"].iter().enumerate() {
+            let sel: Vec<&Row> = rows.iter().filter(|r| r.kind == kind && r.method == *m && r.ok).collect();
+            let pts: Vec<(f64, f64)> = sel.iter().map(|r| (r.cells as f64, r.wall_seconds)).collect();
+            if pts.len() >= 2 {
+                let s = slope(&pts);
+                let steps: Vec<(f64, f64)> = sel.iter().map(|r| (r.cells as f64, r.steps as f64)).collect();
+                println!("{kind} {m}: wall time ∝ N^{s:.2} (fit over N = {} … {}); steps ∝ N^{:.2}", pts[0].0, pts[pts.len() - 1].0, slope(&steps));
+                series.push(Series::new(&format!("{m}: N^{s:.2}"), pts, Style::LineMarkers, Some(k)));
+            }
         }
+        if let Some(first) = rows.iter().find(|r| r.kind == kind && r.method == "bdf-band") {
+            let (n0, w0) = (first.cells as f64, first.wall_seconds);
+            let n1 = rows.iter().filter(|r| r.kind == kind && r.method == "bdf-band").map(|r| r.cells).max().unwrap_or(first.cells) as f64;
+            series.push(Series::new("N^1 (linear)", vec![(n0, w0), (n1, w0 * n1 / n0)], Style::Dashed, None));
+        }
+        let chart = LineChart::new(&format!("fig3-rd2, BDF, rtol 1e-6: {title}"), Axis::log("cells N"), Axis::log("wall time (s)"), series);
+        panels.push(Panel::Line(chart.legend(granstokes::chart::Corner::UpperLeft)));
     }
-    if let Some(first) = rows.iter().find(|r| r.method == "bdf-band") {
-        let (n0, w0) = (first.cells as f64, first.wall_seconds);
-        let n1 = rows.iter().filter(|r| r.method == "bdf-band").map(|r| r.cells).max().unwrap_or(first.cells) as f64;
-        series.push(Series::new("N^1 (linear)", vec![(n0, w0), (n1, w0 * n1 / n0)], Style::Dashed, None));
-    }
-    let chart = LineChart::new("fig3-rd2 to t_hat = 1e5, BDF, rtol 1e-6", Axis::log("cells N"), Axis::log("wall time (s)"), series);
-    save(&out.join("scaling"), &[Panel::Line(chart.legend(granstokes::chart::Corner::UpperLeft))], 700, 520)?;
+    save(&out.join("scaling"), &panels, 640, 520)?;
     println!("wrote {}/scaling.csv, scaling.svg, scaling.png", out.display());
     Ok(())
 }
