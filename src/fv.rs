@@ -185,14 +185,15 @@ impl Discretisation {
         y
     }
 
-    /// Stress `sigma = s(g) p (1 - chi phi) mu(I)` and its derivatives in g and phi.
-    fn stress(&self, g: f64, phi: f64, p: f64) -> (f64, f64, f64) {
+    /// Stress `sigma = s(g) p (1 - chi phi) mu(I)` and its derivatives in g
+    /// and phi (zeros unless `D`: the right-hand side needs no derivatives).
+    #[inline(always)]
+    fn stress<const D: bool>(&self, g: f64, phi: f64, p: f64) -> (f64, f64, f64) {
         let pr = &self.p;
         let (d, dd) = pr.dbar(phi);
         let sq = (p / pr.rho).sqrt();
         let i = g.abs() * d / sq;
-        let (m, dm) = (pr.rheology.mu(i), pr.rheology.dmu(i));
-        let c = 1.0 - pr.chi_mu * phi;
+        let m = pr.rheology.mu(i);
         let s = if g > 0.0 {
             1.0
         } else if g < 0.0 {
@@ -200,12 +201,18 @@ impl Discretisation {
         } else {
             0.0
         };
+        let c = 1.0 - pr.chi_mu * phi;
+        if !D {
+            return (s * p * c * m, 0.0, 0.0);
+        }
+        let dm = pr.rheology.dmu(i);
         (s * p * c * m, p * c * dm * d / sq, s * p * (-pr.chi_mu * m + c * dm * g.abs() * dd / sq))
     }
 
     /// Segregation flux at an interior face and its derivatives in
-    /// (gammadot, phi_L, phi_R).
-    fn seg_flux(&self, gd: f64, l: f64, r: f64, p: f64) -> (f64, f64, f64, f64) {
+    /// (gammadot, phi_L, phi_R) (zeros unless `D`).
+    #[inline(always)]
+    fn seg_flux<const D: bool>(&self, gd: f64, l: f64, r: f64, p: f64) -> (f64, f64, f64, f64) {
         let pr = &self.p;
         let phif = 0.5 * (l + r);
         let (d, dd) = pr.dbar(phif);
@@ -227,13 +234,20 @@ impl Discretisation {
         let dw_r = 0.5 * dw_f - theta * l;
         let grad = (r - l) / self.dz;
         let b = c1 * br * w - pr.a * grad;
+        if !D {
+            let d2 = d * d;
+            return (gd * d2 * b, 0.0, 0.0, 0.0);
+        }
         let db_l = c1 * (0.5 * dbr * w + br * dw_l) + pr.a / self.dz;
         let db_r = c1 * (0.5 * dbr * w + br * dw_r) - pr.a / self.dz;
         let d2 = d * d;
         (gd * d2 * b, d2 * b, gd * (d * dd * b + d2 * db_l), gd * (d * dd * b + d2 * db_r))
     }
 
-    fn face(&self, y: &[f64], f: usize) -> Face {
+    /// The stress and segregation flux at face `f`, with their derivatives
+    /// when `D` (the Jacobian) and without (the right-hand side).
+    #[inline(always)]
+    fn face<const D: bool>(&self, y: &[f64], f: usize) -> Face {
         let n = self.n;
         let mut out = Face::default();
         let p = self.p_face[f];
@@ -267,7 +281,7 @@ impl Discretisation {
             if f == 0 && self.p.wall == WallCondition::Stress {
                 out.sigma = -self.p.mu_w * self.p.p_w;
             } else {
-                let (s, dsg, dsp) = self.stress(g, phif, p);
+                let (s, dsg, dsp) = self.stress::<D>(g, phif, p);
                 out.sigma = s;
                 out.push_s(iul, dsg * dl);
                 out.push_s(iur, dsg * dr);
@@ -280,7 +294,7 @@ impl Discretisation {
             }
         }
         if let (Some(_), Some(_), true) = (cl, cr, self.iphi(0).is_some()) {
-            let (fl, dfg, dfl, dfr) = self.seg_flux(g.abs(), phi_l, phi_r, p);
+            let (fl, dfg, dfl, dfr) = self.seg_flux::<D>(g.abs(), phi_l, phi_r, p);
             out.flux = fl;
             let sg = if g > 0.0 {
                 1.0
@@ -301,7 +315,7 @@ impl Discretisation {
     pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
         ydot.fill(0.0);
         for f in 0..=self.n {
-            let fc = self.face(y, f);
+            let fc = self.face::<false>(y, f);
             if let Some(i) = f.checked_sub(1) {
                 // Bottom face of cell f-1.
                 if let Some(k) = self.iu(i) {
@@ -333,7 +347,7 @@ impl Discretisation {
     /// the two faces of a cell); no SUNDIALS matrix needed.
     pub fn jacobian_entries(&self, y: &[f64], add: &mut dyn FnMut(usize, usize, f64)) {
         for f in 0..=self.n {
-            let fc = self.face(y, f);
+            let fc = self.face::<true>(y, f);
             let mut apply = |cell: usize, sign: f64| {
                 if let Some(row) = self.iu(cell) {
                     for &(col, v) in &fc.ds[..fc.ns] {
@@ -379,7 +393,7 @@ impl Discretisation {
 
     /// Cell-centred velocity, concentration, shear rate, I and mubar.
     pub fn cells(&self, y: &[f64]) -> Vec<CellState> {
-        let mut faces: Vec<f64> = (0..=self.n).map(|f| self.face(y, f).g).collect();
+        let mut faces: Vec<f64> = (0..=self.n).map(|f| self.face::<false>(y, f).g).collect();
         if self.p.wall == WallCondition::Stress && self.iu(0).is_some() {
             // A stress plate fixes sigma, not u: the plate's shear rate is the
             // one that stress implies, `I_inv(mu_w p_w / (p (1 - chi phi)))`
