@@ -88,10 +88,10 @@ enum Command {
         #[arg(long, default_value = "1e-3..1e-10", allow_hyphen_values = true)]
         rtol: String,
         /// solver.atol = FACTOR × rtol at each tolerance.
-        #[arg(long, default_value_t = 1e-2)]
+        #[arg(long, default_value = "1e-2")]
         atol_factor: f64,
         /// Tolerance of the reference (BDF + band), checked against IDA + band.
-        #[arg(long, default_value_t = 1e-12)]
+        #[arg(long, default_value = "1e-12")]
         reference_rtol: f64,
         /// Timed runs per point after one warm-up; the minimum is reported.
         #[arg(long, default_value_t = 3)]
