@@ -305,7 +305,7 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
             };
             let dir = out.unwrap_or_else(|| default_out_dir(&case).join("sweep"));
             eprintln!(
-                "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference bdf-band at rtol {:e}",
+                "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
                 case.name, case.grid.cells, opts.methods.len(), opts.rtols.len(), opts.shard.index, opts.shard.count, reference_rtol
             );
             let (rows, rec) = granstokes::sweep::sweep(&case, &opts, &dir)?;

@@ -4,8 +4,8 @@
 //!
 //! The reference is CVODE BDF + band + analytic Jacobian at
 //! `--reference-rtol` (default 1e-12); it is checked against IDA + band at
-//! the same tolerance, and both and their difference are recorded in
-//! `sweep.json`. Errors are max norms over the cells of `u_hat` and `phi`,
+//! the same tolerance (for the quasi-static DAE: IDA + band, checked with
+//! IDA + KLU), and both and their difference are recorded in `sweep.json`. Errors are max norms over the cells of `u_hat` and `phi`,
 //! at every output time (their maximum) and at the final time. Cost is the
 //! minimum wall time of `k` runs after one warm-up, and the counters.
 
@@ -276,8 +276,10 @@ fn complete(case: &Case, what: &str) -> Result<(Problem, Outcome), RunError> {
 /// Computes the reference (and its check) for `case`.
 pub fn reference(case: &Case, rtol: f64, atol_factor: f64) -> Result<(Problem, Outcome, ReferenceRecord), RunError> {
     let atol = atol_factor * rtol;
-    let refm = MethodSpec::parse("bdf-band")?;
-    let chkm = MethodSpec::parse("ida-band")?;
+    // The quasi-static model is a DAE: IDA only (band, checked with KLU).
+    let quasi = case.resolved_model() == crate::case::ModelKind::QuasiStatic;
+    let refm = MethodSpec::parse(if quasi { "ida-band" } else { "bdf-band" })?;
+    let chkm = MethodSpec::parse(if quasi { "ida-klu" } else { "ida-band" })?;
     let rc = with_tolerance(&refm.apply(case)?, rtol, atol, case.solver.max_steps.max(2_000_000));
     let cc = with_tolerance(&chkm.apply(case)?, rtol, atol, case.solver.max_steps.max(2_000_000));
     let (p, o) = complete(&rc, "reference (bdf-band)")?;

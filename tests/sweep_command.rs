@@ -92,3 +92,20 @@ fn shards_concatenate_into_the_whole_sweep() {
     assert!(err.contains("`--methods`") && err.contains("solver.jacobian"), "{err}");
     let _ = std::fs::remove_dir_all(&base);
 }
+
+#[test]
+fn quasi_static_sweep_uses_an_ida_reference() {
+    let dir = tmpdir("sweep-qs");
+    let (code, err) = granstokes(&[
+        "sweep", "fig3-rd2", "--set", "model=quasi-static", "--set", "solver.integrator=ida", "--set", "grid.cells=30",
+        "--methods", "ida-band", "--rtol", "1e-4..1e-5", "--repeat", "0", "--out", dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let rec: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(rec["reference"]["method"], "ida-band");
+    assert_eq!(rec["reference"]["check_method"], "ida-klu");
+    let (h, rows) = read_csv(&dir.join("sweep.csv"));
+    let st = h.iter().position(|x| x == "status").unwrap();
+    assert!(rows.len() == 2 && rows.iter().all(|r| r[st] == "ok"), "{rows:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
