@@ -50,6 +50,7 @@ bench-peers:
 # Wall time against N for band, KLU and dense: whole solves to N = 1600, the cost of
 # 300 steps to N = 100 000, with the fitted exponents.
 bench-scaling: deps
+	mkdir -p bench/out
 	$(CARGO) run --release --example scaling -- bench/out | tee bench/out/scaling.txt
 
 clean:
