@@ -10,6 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -294,32 +295,50 @@ fn runs(x: &Axis, y: &Axis, pts: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-fn draw_line<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) -> Result<(), String> {
-    let all: Vec<(f64, f64)> = c.series.iter().flat_map(|s| runs(&c.x, &c.y, &s.points)).flatten().collect();
-    let xr = c.x.span(all.iter().map(|p| p.0));
-    let yr = c.y.span(all.iter().map(|p| p.1));
+type Frame<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The titled, labelled axes of one panel over drawing ranges `xr`, `yr`;
+/// `grid` draws the light mesh lines (not under a coloured grid).
+fn frame<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    x: &Axis,
+    y: &Axis,
+    xr: (f64, f64),
+    yr: (f64, f64),
+    grid: bool,
+) -> Result<Frame<'a, DB>, String> {
     let mut chart = ChartBuilder::on(area)
-        .caption(&c.title, (FAMILY, 20))
+        .caption(title, (FAMILY, 20))
         .margin(14)
         .x_label_area_size(48)
         .y_label_area_size(72)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
         .map_err(s)?;
-    let (xa, ya) = (c.x.clone(), c.y.clone());
+    let (xa, ya) = (x.clone(), y.clone());
     let (xs, ys) = (xr.1 - xr.0, yr.1 - yr.0);
     let xf = move |v: &f64| xa.tick(*v, xs);
     let yf = move |v: &f64| ya.tick(*v, ys);
-    chart
-        .configure_mesh()
-        .x_desc(c.x.label.as_str())
-        .y_desc(c.y.label.as_str())
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x.label.as_str())
+        .y_desc(y.label.as_str())
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(s)?;
+        .light_line_style(RGBColor(235, 235, 235));
+    if !grid {
+        mesh.disable_mesh();
+    }
+    mesh.draw().map_err(s)?;
+    Ok(chart)
+}
+
+fn draw_line<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, c: &LineChart) -> Result<(), String> {
+    let all: Vec<(f64, f64)> = c.series.iter().flat_map(|s| runs(&c.x, &c.y, &s.points)).flatten().collect();
+    let xr = c.x.span(all.iter().map(|p| p.0));
+    let yr = c.y.span(all.iter().map(|p| p.1));
+    let mut chart = frame(area, &c.title, &c.x, &c.y, xr, yr, true)?;
     let mut labelled = false;
     for se in &c.series {
         let col = colour(se.colour);
@@ -397,28 +416,7 @@ fn draw_grid<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: &GridChart) -
         }
     };
     let (xr, yr) = (tight(&xe, g.x.inverted), tight(&ye, g.y.inverted));
-    let mut chart = ChartBuilder::on(&main)
-        .caption(&g.title, (FAMILY, 20))
-        .margin(14)
-        .x_label_area_size(48)
-        .y_label_area_size(72)
-        .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-        .map_err(s)?;
-    let (xa, ya) = (g.x.clone(), g.y.clone());
-    let (xs, ys) = (xr.1 - xr.0, yr.1 - yr.0);
-    let xf = move |v: &f64| xa.tick(*v, xs);
-    let yf = move |v: &f64| ya.tick(*v, ys);
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(g.x.label.as_str())
-        .y_desc(g.y.label.as_str())
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .label_style((FAMILY, 14))
-        .axis_desc_style((FAMILY, 16))
-        .draw()
-        .map_err(s)?;
+    let mut chart = frame(&main, &g.title, &g.x, &g.y, xr, yr, false)?;
     let (nx, ny) = (g.xs.len(), g.ys.len());
     let scale = match &g.fill {
         Fill::Values { values, log, .. } => {

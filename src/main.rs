@@ -261,8 +261,8 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
             if !grids.is_empty() {
                 let axes = grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
                 let dir = out.unwrap_or_else(|| default_out_dir(&case).join("scales"));
-                let rows = granstokes::run::scales_map(&case, &axes, &dir)?;
-                eprintln!("{} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", rows.len(), dir.display());
+                let points = granstokes::run::scales_map(&case, &axes, &dir)?;
+                eprintln!("{points} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", dir.display());
                 return Ok(());
             }
             let s = Scales::new(&Params::new(&case), phibar(&case));

@@ -292,36 +292,19 @@ pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path) -> Resul
     Ok(rows)
 }
 
-/// One row of `scales-map.csv`: the numbers of MODEL.md §5 at one point.
-#[derive(Clone, Debug, Serialize)]
-pub struct ScalesRow {
-    pub key_x: String,
-    pub x: f64,
-    pub key_y: String,
-    pub y: f64,
-    pub muhat_w: f64,
-    pub inertial_number: f64,
-    pub t_gamma: f64,
-    pub t_nu: f64,
-    pub t_f: f64,
-    #[serde(rename = "t_D")]
-    pub t_d: f64,
-    #[serde(rename = "Sc")]
-    pub sc: f64,
-    #[serde(rename = "Pe_sr")]
-    pub pe_sr: f64,
-}
-
 /// `granstokes scales --grid`: the scales of MODEL.md §5 over one or two
 /// case keys (the maps of the paper's figure 7). Writes `scales-map.csv`
 /// and the `sc-map` and `pe_sr-map` charts. A point the case's checks refuse
 /// is an input error naming the key.
-pub fn scales_map(case: &Case, axes: &[crate::batch::GridAxis], out_dir: &Path) -> Result<Vec<ScalesRow>, RunError> {
+pub fn scales_map(case: &Case, axes: &[crate::batch::GridAxis], out_dir: &Path) -> Result<usize, RunError> {
     if axes.is_empty() || axes.len() > 2 {
         return Err(crate::error::InputError::new("--grid", "give one or two axes").into());
     }
+    std::fs::create_dir_all(out_dir)?;
+    let mut w = csv::Writer::from_path(out_dir.join("scales-map.csv"))?;
     let ys: Vec<f64> = axes.get(1).map(|a| a.values.clone()).unwrap_or_else(|| vec![f64::NAN]);
-    let mut rows = Vec::new();
+    let key_y = axes.get(1).map(|a| a.key.clone()).unwrap_or_default();
+    let mut points = 0;
     for &y in &ys {
         for &x in &axes[0].values {
             let mut sets = vec![axes[0].set(x)];
@@ -329,25 +312,18 @@ pub fn scales_map(case: &Case, axes: &[crate::batch::GridAxis], out_dir: &Path) 
                 sets.push(a.set(y));
             }
             let c = case.with_sets(&sets)?;
-            let s = Scales::new(&Params::new(&c), phibar(&c));
-            rows.push(ScalesRow {
-                key_x: axes[0].key.clone(),
-                x,
-                key_y: axes.get(1).map(|a| a.key.clone()).unwrap_or_default(),
-                y,
-                muhat_w: s.muhat_w,
-                inertial_number: s.inertial_number,
-                t_gamma: s.t_gamma,
-                t_nu: s.t_nu,
-                t_f: s.t_f,
-                t_d: s.t_d,
-                sc: s.sc,
-                pe_sr: s.pe_sr,
-            });
+            // The columns are the fields of `Scales` (as in scales.json), after the point.
+            let value = serde_json::to_value(Scales::new(&Params::new(&c), phibar(&c)))?;
+            let fields = value.as_object().expect("Scales serialises as an object");
+            if points == 0 {
+                w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned()))?;
+            }
+            let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
+            w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string()))))?;
+            points += 1;
         }
     }
-    std::fs::create_dir_all(out_dir)?;
-    crate::sweep::write_rows(&out_dir.join("scales-map.csv"), &rows, true)?;
+    w.flush()?;
     crate::plot::scales_charts(out_dir)?;
-    Ok(rows)
+    Ok(points)
 }
