@@ -19,7 +19,8 @@ use std::time::Instant;
 use granstokes::case::Case;
 use granstokes::chart::{save, Axis, LineChart, Panel, Series, Style};
 use granstokes::solve::{simulate_quiet, Problem};
-use granstokes::sweep::{write_rows, MethodSpec};
+use granstokes::output::write_rows;
+use granstokes::sweep::MethodSpec;
 
 const STEPS: i64 = 300;
 /// Dense LU is O(N^3) per factorisation (and Debian's is unoptimised): 200 cells take seconds.

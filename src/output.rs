@@ -1,13 +1,14 @@
 //! Output files: `profiles.csv` and `history.csv` (written and flushed at
 //! each output time, so a failed run keeps what it computed), and
 //! `run.json`, the record of the resolved case, the solver, its statistics
-//! and the outcome.
+//! and the outcome; `write_rows`/`read_rows` for the CSV tables of the
+//! many-run commands (sweep, stability, convergence, scaling).
 
 use std::fs::File;
 use std::io::Write;
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::RunError;
 use crate::fv::Discretisation;
@@ -113,4 +114,21 @@ pub fn write_columns(path: &Path, names: &[&str], columns: &[&[f64]]) -> Result<
     }
     w.flush()?;
     Ok(())
+}
+
+/// Writes rows as CSV, with or without the header line.
+pub fn write_rows<T: Serialize>(path: &Path, rows: &[T], header: bool) -> Result<(), RunError> {
+    let mut w = csv::WriterBuilder::new().has_headers(header).from_path(path)?;
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// Reads rows written by [`write_rows`] (with the header).
+pub fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>, RunError> {
+    let mut r = csv::Reader::from_path(path)?;
+    let rows = r.deserialize().collect::<Result<Vec<T>, _>>()?;
+    Ok(rows)
 }

@@ -19,7 +19,8 @@ use crate::chart::{save, Axis, Corner, Fill, GridChart, LineChart, Panel, Series
 use crate::error::{InputError, RunError};
 use crate::run::ConvergenceRow;
 use crate::stability::{StabilityRow, OUTCOMES};
-use crate::sweep::{read_rows, SweepRow};
+use crate::output::read_rows;
+use crate::sweep::SweepRow;
 
 const W: u32 = 640;
 const H: u32 = 520;

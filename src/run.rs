@@ -234,14 +234,21 @@ pub fn steady_errors(case: &Case) -> Result<(f64, f64, Outcome, Problem), RunErr
     if let Some(e) = &outcome.error {
         return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
     }
-    let exact = steady_state(case);
-    let (d, y) = (&problem.disc, &outcome.last().y);
+    let (ep, eu) = steady_distance(&problem, &outcome.last().y);
+    Ok((ep, eu, outcome, problem))
+}
+
+/// Max-norm distances `(phi, u_hat)` of the state `y` of `problem` from the
+/// exact steady state of MODEL.md §4 at the cell centres.
+pub fn steady_distance(problem: &Problem, y: &[f64]) -> (f64, f64) {
+    let exact = steady_state(&problem.case);
+    let d = &problem.disc;
     let (mut ep, mut eu) = (0.0f64, 0.0f64);
     for i in 0..d.n {
         ep = ep.max((d.phi(y, i) - exact.phi[i]).abs());
         eu = eu.max((d.u(y, i) - exact.u[i] / problem.params.u_w).abs());
     }
-    Ok((ep, eu, outcome, problem))
+    (ep, eu)
 }
 
 /// One row of `granstokes convergence`.
@@ -283,11 +290,7 @@ pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path) -> Resul
         n *= 2;
     }
     std::fs::create_dir_all(out_dir)?;
-    let mut w = csv::Writer::from_path(out_dir.join("convergence.csv"))?;
-    for r in &rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
+    crate::output::write_rows(&out_dir.join("convergence.csv"), &rows, true)?;
     crate::plot::convergence_chart(out_dir, &rows)?;
     Ok(rows)
 }

@@ -19,9 +19,10 @@ use serde::{Deserialize, Serialize};
 use crate::batch::{run_all, GridAxis, Shard};
 use crate::case::Case;
 use crate::error::{InputError, RunError};
-use crate::run::steady_state;
+use crate::output::write_rows;
+use crate::run::steady_distance;
 use crate::solve::{simulate_quiet, Problem};
-use crate::sweep::{write_rows, MethodSpec};
+use crate::sweep::MethodSpec;
 
 /// The outcome categories, in the order of the charts' legends.
 pub const OUTCOMES: [&str; 9] = [
@@ -162,13 +163,7 @@ fn point(base: &Case, method: &MethodSpec, axes: &[GridAxis], at: (f64, f64), ma
         row.outcome = "phi out of [0,1]".into();
     } else {
         row.outcome = "ok".into();
-        let exact = steady_state(&case);
-        let y = &o.last().y;
-        let (mut ep, mut eu) = (0.0f64, 0.0f64);
-        for i in 0..d.n {
-            ep = ep.max((d.phi(y, i) - exact.phi[i]).abs());
-            eu = eu.max((d.u(y, i) - exact.u[i] / problem.params.u_w).abs());
-        }
+        let (ep, eu) = steady_distance(&problem, &o.last().y);
         row.steady_error_phi = ep;
         row.steady_error_u_hat = eu;
         if ep.max(eu) > STEADY_BOUND {

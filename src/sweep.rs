@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use crate::batch::{run_all, Shard};
 use crate::case::{Case, Integrator, JacobianKind, LinearSolverKind, NonlinearKind, PreconditionerKind};
 use crate::error::{InputError, RunError};
-use crate::output::write_json;
+use crate::output::{write_json, write_rows};
 use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
 
 /// One method: the `solver.*` choices a sweep varies.
@@ -300,7 +300,7 @@ pub fn reference(case: &Case, rtol: f64, atol_factor: f64) -> Result<(Problem, O
 }
 
 /// Runs one method at one tolerance: a warm-up, then `repeats` timed runs.
-fn measure(case: &Case, problem: &Problem, reference: &[Snapshot], repeats: usize) -> SweepRow {
+fn measure(case: &Case, reference: &[Snapshot], repeats: usize) -> SweepRow {
     let method = MethodSpec {
         integrator: case.solver.integrator,
         nonlinear: case.solver.nonlinear,
@@ -312,7 +312,7 @@ fn measure(case: &Case, problem: &Problem, reference: &[Snapshot], repeats: usiz
         method: method.name(),
         rtol: case.solver.rtol,
         atol: case.solver.atol,
-        cells: problem.disc.n,
+        cells: case.grid.cells as usize,
         status: "failed".into(),
         flag: String::new(),
         t_hat_reached: 0.0,
@@ -400,8 +400,8 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         }
     }
     let range = opts.shard.range(points.len());
-    let (problem, refo, rec) = reference(case, opts.reference_rtol, opts.atol_factor)?;
-    let rows = run_all(&points[range], opts.jobs, "sweep", |c| measure(c, &problem, &refo.snapshots, opts.repeats));
+    let (_, refo, rec) = reference(case, opts.reference_rtol, opts.atol_factor)?;
+    let rows = run_all(&points[range], opts.jobs, "sweep", |c| measure(c, &refo.snapshots, opts.repeats));
     std::fs::create_dir_all(out_dir)?;
     write_rows(&out_dir.join("sweep.csv"), &rows, opts.shard.writes_header())?;
     let record = SweepRecord {
@@ -418,23 +418,6 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     let json = if opts.shard.is_whole() { "sweep.json".to_string() } else { format!("sweep-shard-{}-of-{}.json", opts.shard.index, opts.shard.count) };
     write_json(&out_dir.join(json), &record)?;
     Ok((rows, rec))
-}
-
-/// Writes rows as CSV, with or without the header line.
-pub fn write_rows<T: Serialize>(path: &Path, rows: &[T], header: bool) -> Result<(), RunError> {
-    let mut w = csv::WriterBuilder::new().has_headers(header).from_path(path)?;
-    for r in rows {
-        w.serialize(r)?;
-    }
-    w.flush()?;
-    Ok(())
-}
-
-/// Reads rows written by [`write_rows`] (with the header).
-pub fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>, RunError> {
-    let mut r = csv::Reader::from_path(path)?;
-    let rows = r.deserialize().collect::<Result<Vec<T>, _>>()?;
-    Ok(rows)
 }
 
 #[cfg(test)]

@@ -122,17 +122,12 @@ fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool) -> RunRe
     RunResult { ok: flag.is_none(), flag, t_reached, states, wall: t0.elapsed().as_secs_f64(), rhs: count.get(), steps }
 }
 
+/// Max over the output times (after t = 0) of granstokes' own max-norm differences.
 fn errors(p: &Problem, states: &[Vec<f64>], reference: &[Vec<f64>]) -> (f64, f64) {
-    let d = &p.disc;
-    let (mut eu, mut ep) = (f64::NAN, f64::NAN);
-    for (s, r) in states.iter().zip(reference).skip(1) {
-        for i in 0..d.n {
-            let (a, b) = ((d.u(s, i) - d.u(r, i)).abs(), (d.phi(s, i) - d.phi(r, i)).abs());
-            eu = if eu.is_nan() { a } else { eu.max(a) };
-            ep = if ep.is_nan() { b } else { ep.max(b) };
-        }
-    }
-    (eu, ep)
+    states.iter().zip(reference).skip(1).fold((f64::NAN, f64::NAN), |(eu, ep), (s, r)| {
+        let (a, b) = granstokes::sweep::state_difference(p, s, r);
+        (eu.max(a), ep.max(b))
+    })
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
