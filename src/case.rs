@@ -290,12 +290,23 @@ pub struct Solver {
     /// First step (in t_hat); default CVODE's own estimate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub init_step: Option<f64>,
-    /// CVODE: steps between linear-solver setups (CVodeSetLSetupFrequency; SUNDIALS' default 20).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub lsetup_frequency: Option<i64>,
-    /// CVODE: steps between Jacobian evaluations (CVodeSetJacEvalFrequency; default 51).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub jac_eval_frequency: Option<i64>,
+    /// CVODE: at most this many steps between linear-solver setups
+    /// (CVodeSetLSetupFrequency). Default 5, not SUNDIALS' 20: README,
+    /// "Performance", "Fresh Jacobians".
+    #[serde(default = "d_lsetup_frequency")]
+    pub lsetup_frequency: i64,
+    /// CVODE: at most this many steps between Jacobian evaluations
+    /// (CVodeSetJacEvalFrequency). Default 1 (a fresh Jacobian at every
+    /// setup), not SUNDIALS' 51: cells crossing the branch joint `I_1` of
+    /// mu(I) change the Jacobian within a step.
+    #[serde(default = "d_jac_eval_frequency")]
+    pub jac_eval_frequency: i64,
+}
+fn d_lsetup_frequency() -> i64 {
+    5
+}
+fn d_jac_eval_frequency() -> i64 {
+    1
 }
 fn d_integrator() -> Integrator {
     Integrator::Bdf
@@ -599,6 +610,11 @@ impl Case {
         if let Some(h) = s.init_step {
             if !(h > 0.0) {
                 return Err(InputError::new("solver.init_step", format!("must be > 0, got {h}")));
+            }
+        }
+        for (k, v) in [("solver.lsetup_frequency", s.lsetup_frequency), ("solver.jac_eval_frequency", s.jac_eval_frequency)] {
+            if v < 1 {
+                return Err(InputError::new(k, format!("must be >= 1 (steps), got {v}")));
             }
         }
         if let Some(q) = s.max_order {

@@ -84,6 +84,10 @@ pub struct Discretisation {
     /// Cell width (m).
     pub dz: f64,
     p_face: Vec<f64>,
+    /// Per face: `sqrt(rho / p)` (I = |g| dbar sqrt(rho/p)) and the
+    /// segregation coefficient `B rho g (R_d - 1) / p` (params.rs).
+    inv_sq: Vec<f64>,
+    c1: Vec<f64>,
     /// Concentration of the momentum model (frozen).
     phi_frozen: Vec<f64>,
     cu: f64,
@@ -97,8 +101,12 @@ impl Discretisation {
         let n = phi0.len();
         let h = p.depth;
         let dz = h / n as f64;
-        let p_face = (0..=n).map(|f| p.pressure(f as f64 * dz)).collect();
+        let p_face: Vec<f64> = (0..=n).map(|f| p.pressure(f as f64 * dz)).collect();
+        let inv_sq = p_face.iter().map(|&pf| (p.rho / pf).sqrt()).collect();
+        let c1 = p_face.iter().map(|&pf| p.seg_coefficient(pf)).collect();
         Discretisation {
+            inv_sq,
+            c1,
             cu: n as f64 / (p.rho * p.phi_solid * p.u_w * p.u_w),
             cphi: n as f64 / p.u_w,
             gs: p.u_w * n as f64 / h,
@@ -188,11 +196,11 @@ impl Discretisation {
     /// Stress `sigma = s(g) p (1 - chi phi) mu(I)` and its derivatives in g
     /// and phi (zeros unless `D`: the right-hand side needs no derivatives).
     #[inline(always)]
-    fn stress<const D: bool>(&self, g: f64, phi: f64, p: f64) -> (f64, f64, f64) {
+    fn stress<const D: bool>(&self, g: f64, phi: f64, f: usize) -> (f64, f64, f64) {
         let pr = &self.p;
+        let (p, isq) = (self.p_face[f], self.inv_sq[f]);
         let (d, dd) = pr.dbar(phi);
-        let sq = (p / pr.rho).sqrt();
-        let i = g.abs() * d / sq;
+        let i = g.abs() * d * isq;
         let m = pr.rheology.mu(i);
         let s = if g > 0.0 {
             1.0
@@ -206,17 +214,17 @@ impl Discretisation {
             return (s * p * c * m, 0.0, 0.0);
         }
         let dm = pr.rheology.dmu(i);
-        (s * p * c * m, p * c * dm * d / sq, s * p * (-pr.chi_mu * m + c * dm * g.abs() * dd / sq))
+        (s * p * c * m, p * c * dm * d * isq, s * p * (-pr.chi_mu * m + c * dm * g.abs() * dd * isq))
     }
 
     /// Segregation flux at an interior face and its derivatives in
     /// (gammadot, phi_L, phi_R) (zeros unless `D`).
     #[inline(always)]
-    fn seg_flux<const D: bool>(&self, gd: f64, l: f64, r: f64, p: f64) -> (f64, f64, f64, f64) {
+    fn seg_flux<const D: bool>(&self, gd: f64, l: f64, r: f64, f: usize) -> (f64, f64, f64, f64) {
         let pr = &self.p;
         let phif = 0.5 * (l + r);
         let (d, dd) = pr.dbar(phif);
-        let c1 = pr.seg_coefficient(p);
+        let c1 = self.c1[f];
         let eps = pr.eps();
         let br = 1.0 + eps * (1.0 - phif);
         let dbr = -eps;
@@ -250,7 +258,6 @@ impl Discretisation {
     fn face<const D: bool>(&self, y: &[f64], f: usize) -> Face {
         let n = self.n;
         let mut out = Face::default();
-        let p = self.p_face[f];
         let has_u = self.iu(0).is_some();
         // The velocity gradient and its derivatives (dg/du_L, dg/du_R).
         let (g, dl, dr) = if !has_u {
@@ -281,7 +288,7 @@ impl Discretisation {
             if f == 0 && self.p.wall == WallCondition::Stress {
                 out.sigma = -self.p.mu_w * self.p.p_w;
             } else {
-                let (s, dsg, dsp) = self.stress::<D>(g, phif, p);
+                let (s, dsg, dsp) = self.stress::<D>(g, phif, f);
                 out.sigma = s;
                 out.push_s(iul, dsg * dl);
                 out.push_s(iur, dsg * dr);
@@ -294,7 +301,7 @@ impl Discretisation {
             }
         }
         if let (Some(_), Some(_), true) = (cl, cr, self.iphi(0).is_some()) {
-            let (fl, dfg, dfl, dfr) = self.seg_flux::<D>(g.abs(), phi_l, phi_r, p);
+            let (fl, dfg, dfl, dfr) = self.seg_flux::<D>(g.abs(), phi_l, phi_r, f);
             out.flux = fl;
             let sg = if g > 0.0 {
                 1.0
@@ -314,58 +321,121 @@ impl Discretisation {
     /// The right-hand side `ydot = f(y)`.
     pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
         ydot.fill(0.0);
-        for f in 0..=self.n {
-            let fc = self.face::<false>(y, f);
-            if let Some(i) = f.checked_sub(1) {
-                // Bottom face of cell f-1.
-                if let Some(k) = self.iu(i) {
-                    ydot[k] += self.cu * fc.sigma;
-                }
-                if let Some(k) = self.iphi(i) {
-                    ydot[k] -= self.cphi * fc.flux;
-                }
+        if self.len() == 2 * self.n {
+            // Both fields, interleaved: the wall faces through face(), the
+            // interior ones in a loop without the per-model index lookups
+            // (the same formulas: stress() and seg_flux()).
+            self.add_face(0, &self.face::<false>(y, 0), ydot);
+            self.add_face(self.n, &self.face::<false>(y, self.n), ydot);
+            for f in 1..self.n {
+                let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
+                let g = self.gs * (ur - ul);
+                let sigma = self.stress::<false>(g, 0.5 * (pl + pr), f).0;
+                let flux = self.seg_flux::<false>(g.abs(), pl, pr, f).0;
+                ydot[2 * f - 2] += self.cu * sigma;
+                ydot[2 * f - 1] -= self.cphi * flux;
+                ydot[2 * f] -= self.cu * sigma;
+                ydot[2 * f + 1] += self.cphi * flux;
             }
-            if f < self.n {
-                // Top face of cell f.
-                if let Some(k) = self.iu(f) {
-                    ydot[k] -= self.cu * fc.sigma;
-                }
-                if let Some(k) = self.iphi(f) {
-                    ydot[k] += self.cphi * fc.flux;
-                }
+            return;
+        }
+        for f in 0..=self.n {
+            self.add_face(f, &self.face::<false>(y, f), ydot);
+        }
+    }
+
+    /// Adds face `f`'s stress and flux to the cells on both sides.
+    #[inline(always)]
+    fn add_face(&self, f: usize, fc: &Face, ydot: &mut [f64]) {
+        if let Some(i) = f.checked_sub(1) {
+            // Bottom face of cell f-1.
+            if let Some(k) = self.iu(i) {
+                ydot[k] += self.cu * fc.sigma;
+            }
+            if let Some(k) = self.iphi(i) {
+                ydot[k] -= self.cphi * fc.flux;
+            }
+        }
+        if f < self.n {
+            // Top face of cell f.
+            if let Some(k) = self.iu(f) {
+                ydot[k] -= self.cu * fc.sigma;
+            }
+            if let Some(k) = self.iphi(f) {
+                ydot[k] += self.cphi * fc.flux;
             }
         }
     }
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind.
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
+        if let Some(mut add) = jac.band_adder() {
+            return self.jacobian_entries(y, &mut add);
+        }
         self.jacobian_entries(y, &mut |row, col, v| jac.add(row, col, v));
     }
 
     /// The analytic Jacobian as a stream of `(row, column, value)`
     /// contributions to be summed (an entry may come more than once, from
     /// the two faces of a cell); no SUNDIALS matrix needed.
-    pub fn jacobian_entries(&self, y: &[f64], add: &mut dyn FnMut(usize, usize, f64)) {
+    pub fn jacobian_entries(&self, y: &[f64], add: &mut impl FnMut(usize, usize, f64)) {
+        if self.len() == 2 * self.n {
+            // Both fields, interleaved: wall faces through face(), interior
+            // faces directly (the entries face::<true>() would list).
+            self.add_face_entries(0, &self.face::<true>(y, 0), add);
+            self.add_face_entries(self.n, &self.face::<true>(y, self.n), add);
+            let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
+            for f in 1..self.n {
+                let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
+                let g = gs * (ur - ul);
+                let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
+                let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
+                let sg = if g > 0.0 {
+                    1.0
+                } else if g < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                // d(sigma, F)/d(u_L, phi_L, u_R, phi_R), columns 2f-2 .. 2f+1.
+                let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
+                let dfu = dfg * sg * gs;
+                let df = [-dfu, dfl, dfu, dfr];
+                for (c, (&vs, &vf)) in ds.iter().zip(&df).enumerate() {
+                    let col = 2 * f - 2 + c;
+                    add(2 * f - 2, col, cu * vs);
+                    add(2 * f - 1, col, -cphi * vf);
+                    add(2 * f, col, -cu * vs);
+                    add(2 * f + 1, col, cphi * vf);
+                }
+            }
+            return;
+        }
         for f in 0..=self.n {
-            let fc = self.face::<true>(y, f);
-            let mut apply = |cell: usize, sign: f64| {
-                if let Some(row) = self.iu(cell) {
-                    for &(col, v) in &fc.ds[..fc.ns] {
-                        add(row, col, sign * self.cu * v);
-                    }
+            self.add_face_entries(f, &self.face::<true>(y, f), add);
+        }
+    }
+
+    /// The Jacobian contributions of face `f` to the cells on both sides.
+    #[inline(always)]
+    fn add_face_entries(&self, f: usize, fc: &Face, add: &mut impl FnMut(usize, usize, f64)) {
+        let mut apply = |cell: usize, sign: f64| {
+            if let Some(row) = self.iu(cell) {
+                for &(col, v) in &fc.ds[..fc.ns] {
+                    add(row, col, sign * self.cu * v);
                 }
-                if let Some(row) = self.iphi(cell) {
-                    for &(col, v) in &fc.df[..fc.nf] {
-                        add(row, col, -sign * self.cphi * v);
-                    }
+            }
+            if let Some(row) = self.iphi(cell) {
+                for &(col, v) in &fc.df[..fc.nf] {
+                    add(row, col, -sign * self.cphi * v);
                 }
-            };
-            if let Some(i) = f.checked_sub(1) {
-                apply(i, 1.0);
             }
-            if f < self.n {
-                apply(f, -1.0);
-            }
+        };
+        if let Some(i) = f.checked_sub(1) {
+            apply(i, 1.0);
+        }
+        if f < self.n {
+            apply(f, -1.0);
         }
     }
 

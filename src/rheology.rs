@@ -38,6 +38,9 @@ pub struct Rheology {
     pub i_min: f64,
     pub joint: Joint,
     mu_min: f64,
+    /// `ln A_reg` (the low branch's `ln(A_reg / I) = ln A_reg - ln I`).
+    #[serde(skip)]
+    ln_a_reg: f64,
 }
 
 impl Rheology {
@@ -55,8 +58,10 @@ impl Rheology {
             i_min: c.i_min,
             joint: c.joint,
             mu_min: 0.0,
+            ln_a_reg: 0.0,
         };
         r.a_reg = c.a_reg.unwrap_or_else(|| r.continuous_a_reg());
+        r.ln_a_reg = r.a_reg.ln();
         r.mu_min = r.mu_law(r.i_min);
         r
     }
@@ -85,7 +90,7 @@ impl Rheology {
         if i <= 0.0 {
             0.0
         } else if self.low_branch(i) {
-            (self.alpha / (self.a_reg / i).ln()).sqrt()
+            (self.alpha / (self.ln_a_reg - i.ln())).sqrt()
         } else {
             self.mu_upper(i)
         }
@@ -94,7 +99,7 @@ impl Rheology {
     /// `d mu_law / dI` without the joint.
     fn dmu_law(&self, i: f64) -> f64 {
         if self.low_branch(i) {
-            let l = (self.a_reg / i).ln();
+            let l = self.ln_a_reg - i.ln();
             (self.alpha / l).sqrt() / (2.0 * l * i)
         } else {
             self.dmu_upper(i)

@@ -152,12 +152,8 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     let ls = linear_solver(&disc, case)?;
     let has_matrix = ls.has_matrix();
     cv.set_linear_solver(ls)?;
-    if let Some(k) = s.lsetup_frequency {
-        cv.set_lsetup_frequency(k)?;
-    }
-    if let Some(k) = s.jac_eval_frequency {
-        cv.set_jac_eval_frequency(k)?;
-    }
+    cv.set_lsetup_frequency(s.lsetup_frequency)?;
+    cv.set_jac_eval_frequency(s.jac_eval_frequency)?;
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {

@@ -103,3 +103,33 @@ fn analytic_jacobian_matches_central_differences() {
         }
     }
 }
+
+/// The band path of `jacobian` (one storage lookup for all entries) writes
+/// exactly the entries of the generic path, for both wall conditions.
+#[test]
+fn band_jacobian_equals_dense_jacobian() {
+    let mut rng = Lcg(7);
+    for v in [&["grid.cells=9", "model=coupled"][..], &["grid.cells=9", "model=coupled", "wall.condition=stress", "pressure.profile=lithostatic"]] {
+        let c = case(v);
+        let p = Problem::new(&c).unwrap();
+        let d = &p.disc;
+        let n = d.len();
+        let mut y = p.y0.clone();
+        for i in 0..d.n {
+            y[2 * i] = (1.0 - i as f64 / d.n as f64) * (0.5 + rng.next());
+            y[2 * i + 1] = rng.next();
+        }
+        let mut dense = vec![0.0; n * n];
+        d.jacobian(&y, &mut JacMatrix::Dense { data: &mut dense, n });
+        let (upper, lower) = d.bandwidths();
+        let (smu, ldim) = (upper + lower, upper + 2 * lower + 1);
+        let mut band = vec![0.0; n * ldim];
+        d.jacobian(&y, &mut JacMatrix::Band { data: &mut band, n, ldim, smu, upper, lower });
+        for j in 0..n {
+            for i in 0..n {
+                let b = if i + upper >= j && i <= j + lower { band[j * ldim + smu + i - j] } else { 0.0 };
+                assert_eq!(b, dense[j * n + i], "{v:?}: entry ({i}, {j})");
+            }
+        }
+    }
+}

@@ -183,8 +183,9 @@ void gs_fast_vector_ops(N_Vector v) {
  * rows j - smu .. j + ml at cols[j][i - j + smu]; rows above j - mu are the
  * fill-in space. The factors overwrite A, the row interchanges go to p.
  * Returns 0, or k + 1 when the pivot of column k is zero. */
-static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, sunindextype ml,
-                                sunindextype smu, sunindextype *p) {
+static inline __attribute__((always_inline)) sunindextype band_factor_w(realtype **a, sunindextype n, sunindextype mu,
+                                                                         sunindextype ml, sunindextype smu,
+                                                                         sunindextype *p) {
 /* A(i, j) for rows j - smu <= i <= j + ml. */
 #define AB(i, j) (a[(j)][(i) - (j) + smu])
   /* The fill-in rows start as zeros. */
@@ -227,27 +228,67 @@ static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, s
   return 0;
 }
 
-/* Solves with the factors of band_factor, in place in b. */
-static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunindextype ml,
-                       const sunindextype *p, realtype *b) {
-  for (sunindextype k = 0; k < n; k++) {
+#undef AB
+
+/* band_factor_w with the bandwidths of the coupled model (mu = ml = 3) and of
+ * one field (1) as constants, so that its short loops unroll. */
+static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, sunindextype ml, sunindextype smu,
+                                sunindextype *p) {
+  if (mu == 3 && ml == 3 && smu == 6) return band_factor_w(a, n, 3, 3, 6, p);
+  if (mu == 1 && ml == 1 && smu == 2) return band_factor_w(a, n, 1, 1, 2, p);
+  return band_factor_w(a, n, mu, ml, smu, p);
+}
+
+/* Solves with the factors of band_factor, in place in b. Inlined into
+ * callers that pass small constant bandwidths, so that the short inner loops
+ * unroll; the rows near the end (k + ml >= n) are the general case. */
+static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sunindextype n, sunindextype smu,
+                                                                sunindextype ml, const sunindextype *p, realtype *b) {
+#define AB(i, j) (a[(j)][(i) - (j) + smu])
+  sunindextype bulk = n - ml > 0 ? n - ml : 0;
+  for (sunindextype k = 0; k < bulk; k++) {
     sunindextype l = p[k];
     if (l != k) {
       realtype t = b[l];
       b[l] = b[k];
       b[k] = t;
     }
-    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
     realtype bk = b[k];
-    for (sunindextype i = k + 1; i <= last; i++) b[i] -= AB(i, k) * bk;
+    const realtype *lk = &AB(k + 1, k);
+    for (sunindextype r = 0; r < ml; r++) b[k + 1 + r] -= lk[r] * bk;
   }
-  for (sunindextype k = n - 1; k >= 0; k--) {
+  for (sunindextype k = bulk; k < n; k++) {
+    sunindextype l = p[k];
+    if (l != k) {
+      realtype t = b[l];
+      b[l] = b[k];
+      b[k] = t;
+    }
+    realtype bk = b[k];
+    for (sunindextype i = k + 1; i < n; i++) b[i] -= AB(i, k) * bk;
+  }
+  for (sunindextype k = n - 1; k >= smu; k--) {
     b[k] /= AB(k, k);
     realtype bk = b[k];
-    sunindextype first = k - smu > 0 ? k - smu : 0;
-    for (sunindextype i = first; i < k; i++) b[i] -= AB(i, k) * bk;
+    const realtype *uk = &AB(k - smu, k);
+    for (sunindextype r = 0; r < smu; r++) b[k - smu + r] -= uk[r] * bk;
+  }
+  for (sunindextype k = (smu < n ? smu : n) - 1; k >= 0; k--) {
+    b[k] /= AB(k, k);
+    realtype bk = b[k];
+    for (sunindextype i = 0; i < k; i++) b[i] -= AB(i, k) * bk;
   }
 #undef AB
+}
+
+static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunindextype ml, const sunindextype *p,
+                       realtype *b) {
+  if (ml == 3 && smu == 6)
+    band_solve_w(a, n, 6, 3, p, b); /* the coupled model */
+  else if (ml == 1 && smu == 2)
+    band_solve_w(a, n, 2, 1, p, b); /* one field */
+  else
+    band_solve_w(a, n, smu, ml, p, b);
 }
 
 static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
@@ -280,5 +321,61 @@ int gs_fast_band_solver(SUNLinearSolver S) {
   if (S == NULL || plain_sundials()) return 0;
   S->ops->setup = fast_band_setup;
   S->ops->solve = fast_band_solve;
+  return 1;
+}
+
+/* Band matrix operations (SUNMatrix_Band's zero, copy, scale-add-identity,
+ * clone), which CVODE and IDA call at every linear-solver setup: the same
+ * arithmetic on the same entries as SUNDIALS' (columns j - mu .. j + ml of
+ * the stored band), optimised. A clone gets these ops too, so CVODE's saved
+ * Jacobian copy is fast as well. Dimensions that differ fall back to
+ * SUNDIALS' own SUNMatCopy_Band (which reallocates). */
+static void fast_band_ops(SUNMatrix A);
+
+static int fast_band_zero(SUNMatrix A) {
+  realtype *d = SM_DATA_B(A);
+  sunindextype n = SM_LDATA_B(A);
+  for (sunindextype k = 0; k < n; k++) d[k] = 0.0;
+  return SUNMAT_SUCCESS;
+}
+
+static int fast_band_copy(SUNMatrix A, SUNMatrix B) {
+  if (SUNMatGetID(B) != SUNMATRIX_BAND || SM_COLUMNS_B(A) != SM_COLUMNS_B(B) || SM_UBAND_B(A) != SM_UBAND_B(B) ||
+      SM_LBAND_B(A) != SM_LBAND_B(B) || SM_SUBAND_B(A) != SM_SUBAND_B(B))
+    return SUNMatCopy_Band(A, B);
+  const realtype *a = SM_DATA_B(A);
+  realtype *b = SM_DATA_B(B);
+  sunindextype n = SM_LDATA_B(A);
+  for (sunindextype k = 0; k < n; k++) b[k] = a[k];
+  return SUNMAT_SUCCESS;
+}
+
+static int fast_band_scaleaddi(realtype c, SUNMatrix A) {
+  sunindextype n = SM_COLUMNS_B(A), mu = SM_UBAND_B(A), ml = SM_LBAND_B(A);
+  for (sunindextype j = 0; j < n; j++) {
+    realtype *col = SM_COLUMN_B(A, j); /* points at the diagonal */
+    for (sunindextype i = -mu; i <= ml; i++) col[i] *= c;
+    col[0] += 1.0;
+  }
+  return SUNMAT_SUCCESS;
+}
+
+static SUNMatrix fast_band_clone(SUNMatrix A) {
+  SUNMatrix B = SUNMatClone_Band(A);
+  if (B != NULL) fast_band_ops(B);
+  return B;
+}
+
+static void fast_band_ops(SUNMatrix A) {
+  A->ops->zero = fast_band_zero;
+  A->ops->copy = fast_band_copy;
+  A->ops->scaleaddi = fast_band_scaleaddi;
+  A->ops->clone = fast_band_clone;
+}
+
+/* Installs the band matrix operations above; returns 1 if it did. */
+int gs_fast_band_matrix(SUNMatrix A) {
+  if (A == NULL || SUNMatGetID(A) != SUNMATRIX_BAND || plain_sundials()) return 0;
+  fast_band_ops(A);
   return 1;
 }

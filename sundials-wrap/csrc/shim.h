@@ -9,3 +9,4 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j);
 int gs_fast_kernels_enabled(void);
 void gs_fast_vector_ops(N_Vector v);
 int gs_fast_band_solver(SUNLinearSolver S);
+int gs_fast_band_matrix(SUNMatrix A);

@@ -26,8 +26,12 @@ impl Matrix {
         }
         // SAFETY: plain constructor; SUNDIALS 6 stores upper+lower extra
         // super-diagonals for the LU fill-in.
-        let raw = unsafe { ffi::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw) };
-        Ok(Matrix { raw: non_null(raw, "SUNBandMatrix")? })
+        let raw = non_null(unsafe { ffi::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw) }, "SUNBandMatrix")?;
+        // SAFETY: a live band matrix; installs the shim's optimised zero,
+        // copy, scale-add-identity and clone (csrc/shim.c) unless
+        // GRANSTOKES_PLAIN_SUNDIALS is set.
+        unsafe { ffi::gs_fast_band_matrix(raw) };
+        Ok(Matrix { raw })
     }
 
     pub(crate) fn sparse(ctx: &Context, p: &SparsePattern) -> Result<Self> {
@@ -178,6 +182,25 @@ impl<'a> JacMatrix<'a> {
     #[inline]
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
         *self.slot(i, j) += v;
+    }
+
+    /// For a band matrix, an adder `(i, j, v) -> J[i][j] += v` that resolves
+    /// the storage once, not at every entry as [`JacMatrix::add`] does (same
+    /// checks, same panic outside the band); `None` for other kinds.
+    pub fn band_adder(&mut self) -> Option<impl FnMut(usize, usize, f64) + use<'_, 'a>> {
+        match self {
+            JacMatrix::Band { data, n, ldim, smu, upper, lower } => {
+                let (n, ldim, smu, upper, lower) = (*n, *ldim, *smu, *upper, *lower);
+                Some(move |i: usize, j: usize, v: f64| {
+                    assert!(
+                        i < n && j < n && i + upper >= j && i <= j + lower,
+                        "entry ({i}, {j}) outside the band (upper {upper}, lower {lower})"
+                    );
+                    data[j * ldim + smu + i - j] += v;
+                })
+            }
+            _ => None,
+        }
     }
 
     /// Multiplies every stored entry by `c`.

@@ -1,0 +1,59 @@
+//! Diagnostic: the cost and error of solver variants against one reference
+//! (CVODE BDF + band at rtol 1e-12), to find where a start from rest spends
+//! its steps (README, "Performance").
+//!
+//!     cargo run --release --example tune -- CASE CELLS "METHOD[;KEY=VALUE...]" ...
+//!
+//! Each variant walks the half-decade rtol ladder (atol = 1e-2 rtol) from
+//! 1e-4 down to the first rtol whose error is at most 1e-6, printing steps,
+//! RHS evaluations, Jacobians, the wall time (best of 3) and the errors.
+
+use granstokes::case::{parse_set, Case};
+use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::sweep::{errors_against, reference, MethodSpec};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let name = &args[0];
+    let cells: i64 = args[1].parse()?;
+    let base = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells))])?;
+    let (problem, refo, _) = reference(&base, 1e-12, 1e-2)?;
+    for v in &args[2..] {
+        let mut parts = v.split(';');
+        let m = MethodSpec::parse(parts.next().unwrap())?;
+        let sets: Vec<_> = parts.map(|s| parse_set(s).expect("KEY=VALUE")).collect();
+        for k in 0..10 {
+            let rtol = 10f64.powf(-4.0 - 0.5 * k as f64);
+            let mut s = sets.clone();
+            s.push(("grid.cells".into(), toml::Value::Integer(cells)));
+            s.push(("solver.rtol".into(), toml::Value::Float(rtol)));
+            s.push(("solver.atol".into(), toml::Value::Float(1e-2 * rtol)));
+            let c = m.apply(&Case::load(name, &s)?)?;
+            let p = Problem::new(&c)?;
+            let mut best = f64::INFINITY;
+            let mut o = simulate_quiet(&p)?;
+            for _ in 0..2 {
+                let o2 = simulate_quiet(&p)?;
+                best = best.min(o2.integrate_seconds);
+                o = o2;
+            }
+            let (eu, ep, _, _) = errors_against(&problem, &o.snapshots, &refo.snapshots);
+            let st = &o.stats;
+            println!(
+                "{v:<50} rtol {rtol:.1e} {} steps {:>6} rhs {:>6} jac {:>5} setups {:>5} {:.4} s  err {:.2e} {:.2e}",
+                if o.ok() { "ok  " } else { "FAIL" },
+                st.steps, st.rhs_evals + st.rhs_evals_jac, st.jac_evals, st.lin_setups, best, eu, ep
+            );
+            if o.ok() && eu <= 1e-6 && ep <= 1e-6 {
+                if std::env::var("TUNE_DETAIL").is_ok() {
+                    for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
+                        let (du, dp) = granstokes::sweep::state_difference(&problem, &a.y, &b.y);
+                        println!("    t_hat {:.0e}: steps {:>6}  err u {du:.2e} phi {dp:.2e}", a.t_hat, a.steps);
+                    }
+                }
+                break;
+            }
+        }
+    }
+    Ok(())
+}
