@@ -22,9 +22,10 @@ use serde_json::json;
 const ATOL_FACTOR: f64 = 1e-2;
 const REPEATS: usize = 5;
 
-/// The tolerance ladder: half decades from 1e-3 to 1e-11.
+/// The tolerance ladder: quarter decades from 1e-3 to 1e-11 (fine enough
+/// that every solver lands within a factor 1.8 of the target error).
 fn ladder() -> Vec<f64> {
-    (0..17).map(|k| 10f64.powf(-3.0 - 0.5 * k as f64)).collect()
+    (0..33).map(|k| 10f64.powf(-3.0 - 0.25 * k as f64)).collect()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

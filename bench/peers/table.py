@@ -77,7 +77,7 @@ def main():
             notes.append("%s %s: %s" % (peer, variant, why))
     print()
     print("x time, x RHS: ratio to granstokes %s, its fastest variant at the target (median wall time of the whole solve;" % (base["variant"] if base else "-"))
-    print("RHS evaluations including those for Jacobians). Each variant runs at the loosest tolerance of the half-decade ladder")
+    print("RHS evaluations including those for Jacobians). Each variant runs at the loosest tolerance of the quarter-decade ladder")
     print("at which its error (max over the output times, u_hat and phi) is at most the target.")
     for n in notes:
         print("not in the table: " + n)

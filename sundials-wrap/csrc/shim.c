@@ -183,51 +183,68 @@ void gs_fast_vector_ops(N_Vector v) {
  * rows j - smu .. j + ml at cols[j][i - j + smu]; rows above j - mu are the
  * fill-in space. The factors overwrite A, the row interchanges go to p.
  * Returns 0, or k + 1 when the pivot of column k is zero. */
-static inline __attribute__((always_inline)) sunindextype band_factor_w(realtype **a, sunindextype n, sunindextype mu,
-                                                                         sunindextype ml, sunindextype smu,
-                                                                         sunindextype *p) {
 /* A(i, j) for rows j - smu <= i <= j + ml. */
 #define AB(i, j) (a[(j)][(i) - (j) + smu])
-  /* The fill-in rows start as zeros. */
-  for (sunindextype j = 0; j < n; j++) {
-    realtype *cj = a[j];
-    for (sunindextype r = 0; r < smu - mu; r++) cj[r] = 0.0;
+
+/* One column k of the elimination: m = rows below the diagonal, jlast = the
+ * last column it updates. Returns 0, or k + 1 for a zero pivot. */
+static inline __attribute__((always_inline)) sunindextype band_column(realtype **a, sunindextype k, sunindextype m,
+                                                                       sunindextype jlast, sunindextype smu,
+                                                                       sunindextype *p) {
+  sunindextype l = k;
+  realtype big = fabs(AB(k, k));
+  for (sunindextype i = k + 1; i <= k + m; i++) {
+    if (fabs(AB(i, k)) > big) {
+      big = fabs(AB(i, k));
+      l = i;
+    }
   }
-  for (sunindextype k = 0; k < n; k++) {
-    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
-    sunindextype l = k;
-    realtype big = fabs(AB(k, k));
-    for (sunindextype i = k + 1; i <= last; i++) {
-      if (fabs(AB(i, k)) > big) {
-        big = fabs(AB(i, k));
-        l = i;
-      }
+  p[k] = l;
+  if (AB(l, k) == 0.0) return k + 1;
+  if (l != k) {
+    for (sunindextype j = k; j <= jlast; j++) {
+      realtype t = AB(l, j);
+      AB(l, j) = AB(k, j);
+      AB(k, j) = t;
     }
-    p[k] = l;
-    if (AB(l, k) == 0.0) return k + 1;
-    sunindextype jlast = k + smu < n - 1 ? k + smu : n - 1;
-    if (l != k) {
-      for (sunindextype j = k; j <= jlast; j++) {
-        realtype t = AB(l, j);
-        AB(l, j) = AB(k, j);
-        AB(k, j) = t;
-      }
-    }
-    realtype inv = 1.0 / AB(k, k);
-    realtype *lk = &AB(k + 1 <= last ? k + 1 : k, k); /* the multipliers, contiguous */
-    sunindextype m = last - k;
-    for (sunindextype r = 0; r < m; r++) lk[r] *= inv;
-    for (sunindextype j = k + 1; j <= jlast; j++) {
-      realtype t = AB(k, j);
-      if (t != 0.0) {
-        realtype *cj = &AB(k + 1, j);
-        for (sunindextype r = 0; r < m; r++) cj[r] -= lk[r] * t;
-      }
+  }
+  realtype inv = 1.0 / AB(k, k);
+  realtype *lk = &AB(m > 0 ? k + 1 : k, k); /* the multipliers, contiguous */
+  for (sunindextype r = 0; r < m; r++) lk[r] *= inv;
+  for (sunindextype j = k + 1; j <= jlast; j++) {
+    realtype t = AB(k, j);
+    if (t != 0.0) {
+      realtype *cj = &AB(k + 1, j);
+      for (sunindextype r = 0; r < m; r++) cj[r] -= lk[r] * t;
     }
   }
   return 0;
 }
 
+/* Columns k < n - smu have the full ml rows below and smu columns right of
+ * the diagonal (constants when the caller's bandwidths are); the last smu
+ * columns are cut by the matrix's edge. */
+static inline __attribute__((always_inline)) sunindextype band_factor_w(realtype **a, sunindextype n, sunindextype mu,
+                                                                         sunindextype ml, sunindextype smu,
+                                                                         sunindextype *p) {
+  /* The fill-in rows start as zeros. */
+  for (sunindextype j = 0; j < n; j++) {
+    realtype *cj = a[j];
+    for (sunindextype r = 0; r < smu - mu; r++) cj[r] = 0.0;
+  }
+  sunindextype bulk = n - smu > 0 ? n - smu : 0;
+  for (sunindextype k = 0; k < bulk; k++) {
+    sunindextype e = band_column(a, k, ml, k + smu, smu, p);
+    if (e) return e;
+  }
+  for (sunindextype k = bulk; k < n; k++) {
+    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
+    sunindextype jlast = k + smu < n - 1 ? k + smu : n - 1;
+    sunindextype e = band_column(a, k, last - k, jlast, smu, p);
+    if (e) return e;
+  }
+  return 0;
+}
 #undef AB
 
 /* band_factor_w with the bandwidths of the coupled model (mu = ml = 3) and of
