@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use granstokes::case::Case;
-use granstokes::solve::{creep_velocity_scale, simulate_quiet, Problem};
+use granstokes::solve::{simulate_quiet, velocity_atol_cap, Problem};
 use granstokes::sweep::{errors_against, reference, MethodSpec};
 use serde_json::json;
 
@@ -65,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "y0": &problem.y0,
         "times": &case.output.times,
         "atol_factor": ATOL_FACTOR,
-        "creep_velocity_scale": creep_velocity_scale(d),
+        "velocity_atol_cap": velocity_atol_cap(d),
         "target_error": target,
         "ladder": ladder(),
         "repeats": REPEATS,

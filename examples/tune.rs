@@ -22,8 +22,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut parts = v.split(';');
         let m = MethodSpec::parse(parts.next().unwrap())?;
         let sets: Vec<_> = parts.map(|s| parse_set(s).expect("KEY=VALUE")).collect();
-        for k in 0..10 {
-            let rtol = 10f64.powf(-4.0 - 0.5 * k as f64);
+        for k in 0..14 {
+            let rtol = 10f64.powf(-4.0 - 0.25 * k as f64);
             let mut s = sets.clone();
             s.push(("grid.cells".into(), toml::Value::Integer(cells)));
             s.push(("solver.rtol".into(), toml::Value::Float(rtol)));

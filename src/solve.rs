@@ -96,16 +96,30 @@ pub fn creep_velocity_scale(disc: &Discretisation) -> f64 {
     p.rheology.i_min * (p.p_w / p.rho).sqrt() / p.d_l * disc.dz / p.u_w
 }
 
+/// The default cap of the velocity's absolute tolerance, as a fraction of
+/// the creep scale (README, "The start from rest").
+pub const CREEP_MARGIN: f64 = 0.1;
+
+/// The default cap of `u_hat`'s absolute tolerance:
+/// `CREEP_MARGIN * creep_velocity_scale`.
+pub fn velocity_atol_cap(disc: &Discretisation) -> f64 {
+    CREEP_MARGIN * creep_velocity_scale(disc)
+}
+
 /// The absolute tolerances actually used: `(u_hat, phi)`.
 ///
-/// `solver.atol_u` when given; otherwise `atol`, capped by the creep scale.
-/// A velocity tolerance looser than that lets the integrator's own errors
-/// put strain rates above I_min into a bed that should be at rest, where
-/// the stress is exponentially sensitive to the rate; it is what made the
-/// start from rest fail at loose tolerances (README, "The start from rest").
+/// `solver.atol_u` when given; otherwise `atol`, capped by a tenth of the
+/// creep scale ([`velocity_atol_cap`]). A velocity tolerance looser than
+/// the creep scale lets the integrator's own errors put strain rates above
+/// I_min into a bed that should be at rest, where the stress is
+/// exponentially sensitive to the rate; it is what made the start from rest
+/// fail at loose tolerances. At the creep scale itself, a still layer next
+/// to the graded interface can chatter (a sawtooth of amplitude atol_u whose
+/// strain rates straddle I_min) and stall the step size for a thousand
+/// steps; a tenth of it keeps that sawtooth below I_min.
 pub fn effective_atol(disc: &Discretisation, case: &Case) -> (f64, f64) {
     let s = &case.solver;
-    let u = s.atol_u.unwrap_or_else(|| s.atol.min(creep_velocity_scale(disc)));
+    let u = s.atol_u.unwrap_or_else(|| s.atol.min(velocity_atol_cap(disc)));
     (u, s.atol_phi.unwrap_or(s.atol))
 }
 

@@ -232,7 +232,7 @@ def run(model, pj, method, analytic, rtol, timeout):
     n2 = 2 * model.n
     af = pj["atol_factor"]
     atol = np.empty(n2)
-    atol[0::2] = min(af * rtol, pj["creep_velocity_scale"])
+    atol[0::2] = min(af * rtol, pj["velocity_atol_cap"])
     atol[1::2] = af * rtol
     times = pj["times"]
     kw = {}

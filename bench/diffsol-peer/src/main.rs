@@ -142,14 +142,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let times = f64s(&pj["times"]);
     let ladder = f64s(&pj["ladder"]);
     let target = pj["target_error"].as_f64().ok_or("target_error")?;
-    let (af, creep) = (pj["atol_factor"].as_f64().unwrap_or(1e-2), pj["creep_velocity_scale"].as_f64().unwrap_or(f64::INFINITY));
+    let (af, cap) = (pj["atol_factor"].as_f64().unwrap_or(1e-2), pj["velocity_atol_cap"].as_f64().unwrap_or(f64::INFINITY));
     let repeats = pj["repeats"].as_u64().unwrap_or(5) as usize;
     eprintln!("diffsol peer (diffsol 0.19.0, BDF + faer sparse LU): {name}, N = {cells}");
     let mut rows: Vec<Value> = Vec::new();
     for (variant, fd) in [("bdf-sparse-analytic-jv", false), ("bdf-sparse-fd-jv", true)] {
         let mut chosen = None;
         for &rtol in &ladder {
-            let atol: Vec<f64> = (0..p.disc.len()).map(|k| if p.disc.is_velocity(k) { (af * rtol).min(creep) } else { af * rtol }).collect();
+            let atol: Vec<f64> = (0..p.disc.len()).map(|k| if p.disc.is_velocity(k) { (af * rtol).min(cap) } else { af * rtol }).collect();
             let r = solve(&p, &times, rtol, &atol, fd);
             let (eu, ep) = if r.states.len() > 1 { errors(&p, &r.states, &reference) } else { (f64::NAN, f64::NAN) };
             eprintln!(
