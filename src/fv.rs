@@ -369,10 +369,45 @@ impl Discretisation {
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind.
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
-        if let Some(mut add) = jac.band_adder() {
-            return self.jacobian_entries(y, &mut add);
+        if let Some(mut band) = jac.band_adder() {
+            if self.len() == 2 * self.n {
+                // Both fields: each interior face fills one 4x4 block.
+                for f in [0, self.n] {
+                    self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| band.add(r, c, v));
+                }
+                for f in 1..self.n {
+                    band.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(y, f));
+                }
+                return;
+            }
+            return self.jacobian_entries(y, &mut |r, c, v| band.add(r, c, v));
         }
         self.jacobian_entries(y, &mut |row, col, v| jac.add(row, col, v));
+    }
+
+    /// The two-field model's Jacobian contributions of interior face `f`:
+    /// rows and columns `2f-2 .. 2f+1` (`u_L, phi_L, u_R, phi_R`), column by
+    /// column (`block[c][r]`).
+    #[inline(always)]
+    fn interior_block(&self, y: &[f64], f: usize) -> [[f64; 4]; 4] {
+        let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
+        let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
+        let g = gs * (ur - ul);
+        let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
+        let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
+        let sg = if g > 0.0 {
+            1.0
+        } else if g < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        // d(sigma, F)/d(u_L, phi_L, u_R, phi_R).
+        let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
+        let dfu = dfg * sg * gs;
+        let df = [-dfu, dfl, dfu, dfr];
+        // sigma and F enter cell f-1 (rows 2f-2, 2f-1) with +, cell f with -.
+        std::array::from_fn(|c| [cu * ds[c], -cphi * df[c], -cu * ds[c], cphi * df[c]])
     }
 
     /// The analytic Jacobian as a stream of `(row, column, value)`
@@ -381,32 +416,14 @@ impl Discretisation {
     pub fn jacobian_entries(&self, y: &[f64], add: &mut impl FnMut(usize, usize, f64)) {
         if self.len() == 2 * self.n {
             // Both fields, interleaved: wall faces through face(), interior
-            // faces directly (the entries face::<true>() would list).
+            // faces by their 4x4 blocks.
             self.add_face_entries(0, &self.face::<true>(y, 0), add);
             self.add_face_entries(self.n, &self.face::<true>(y, self.n), add);
-            let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
             for f in 1..self.n {
-                let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
-                let g = gs * (ur - ul);
-                let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
-                let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
-                let sg = if g > 0.0 {
-                    1.0
-                } else if g < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                };
-                // d(sigma, F)/d(u_L, phi_L, u_R, phi_R), columns 2f-2 .. 2f+1.
-                let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
-                let dfu = dfg * sg * gs;
-                let df = [-dfu, dfl, dfu, dfr];
-                for (c, (&vs, &vf)) in ds.iter().zip(&df).enumerate() {
-                    let col = 2 * f - 2 + c;
-                    add(2 * f - 2, col, cu * vs);
-                    add(2 * f - 1, col, -cphi * vf);
-                    add(2 * f, col, -cu * vs);
-                    add(2 * f + 1, col, cphi * vf);
+                for (c, col) in self.interior_block(y, f).iter().enumerate() {
+                    for (r, &v) in col.iter().enumerate() {
+                        add(2 * f - 2 + r, 2 * f - 2 + c, v);
+                    }
                 }
             }
             return;

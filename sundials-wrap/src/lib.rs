@@ -41,7 +41,7 @@ pub use callback::{CallbackError, CallbackResult};
 pub use cvode::Cvode;
 pub use error::Error;
 pub use ida::Ida;
-pub use matrix::{JacMatrix, SparsePattern};
+pub use matrix::{BandAdder, JacMatrix, SparsePattern};
 pub use options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
 pub use stats::Stats;
 

@@ -130,6 +130,50 @@ impl SparsePattern {
     }
 }
 
+/// Adds entries to a band [`JacMatrix`] (see [`JacMatrix::band_adder`]).
+pub struct BandAdder<'b> {
+    data: &'b mut [f64],
+    n: usize,
+    ldim: usize,
+    smu: usize,
+    upper: usize,
+    lower: usize,
+}
+
+impl BandAdder<'_> {
+    fn check(&self, i: usize, j: usize) {
+        assert!(
+            i < self.n && j < self.n && i + self.upper >= j && i <= j + self.lower,
+            "entry ({i}, {j}) outside the band (upper {}, lower {})",
+            self.upper,
+            self.lower
+        );
+    }
+
+    /// `J[i][j] += v`.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        self.check(i, j);
+        self.data[j * self.ldim + self.smu + i - j] += v;
+    }
+
+    /// `J[r0 + r][c0 + c] += block[c][r]` (a dense block, column by column),
+    /// checked at its corners: the band is convex, so the whole block is
+    /// inside it when they are.
+    #[inline]
+    pub fn add_block<const R: usize, const C: usize>(&mut self, r0: usize, c0: usize, block: &[[f64; R]; C]) {
+        self.check(r0, c0 + C - 1);
+        self.check(r0 + R - 1, c0);
+        for (c, col) in block.iter().enumerate() {
+            let j = c0 + c;
+            let at = j * self.ldim + self.smu + r0 - j;
+            for (slot, v) in self.data[at..at + R].iter_mut().zip(col) {
+                *slot += v;
+            }
+        }
+    }
+}
+
 /// The Jacobian matrix a callback fills: `J[i][j] = d f_i / d y_j`.
 ///
 /// It arrives zeroed. Entries outside the structure (the band, or the sparse
@@ -184,20 +228,13 @@ impl<'a> JacMatrix<'a> {
         *self.slot(i, j) += v;
     }
 
-    /// For a band matrix, an adder `(i, j, v) -> J[i][j] += v` that resolves
-    /// the storage once, not at every entry as [`JacMatrix::add`] does (same
-    /// checks, same panic outside the band); `None` for other kinds.
-    pub fn band_adder(&mut self) -> Option<impl FnMut(usize, usize, f64) + use<'_, 'a>> {
+    /// For a band matrix, a [`BandAdder`] that resolves the storage once,
+    /// not at every entry as [`JacMatrix::add`] does (same checks, same
+    /// panic outside the band); `None` for other kinds.
+    pub fn band_adder(&mut self) -> Option<BandAdder<'_>> {
         match self {
             JacMatrix::Band { data, n, ldim, smu, upper, lower } => {
-                let (n, ldim, smu, upper, lower) = (*n, *ldim, *smu, *upper, *lower);
-                Some(move |i: usize, j: usize, v: f64| {
-                    assert!(
-                        i < n && j < n && i + upper >= j && i <= j + lower,
-                        "entry ({i}, {j}) outside the band (upper {upper}, lower {lower})"
-                    );
-                    data[j * ldim + smu + i - j] += v;
-                })
+                Some(BandAdder { data, n: *n, ldim: *ldim, smu: *smu, upper: *upper, lower: *lower })
             }
             _ => None,
         }
