@@ -48,7 +48,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if std::env::var("TUNE_DETAIL").is_ok() {
                     for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
                         let (du, dp) = granstokes::sweep::state_difference(&problem, &a.y, &b.y);
-                        println!("    t_hat {:.0e}: steps {:>6}  err u {du:.2e} phi {dp:.2e}", a.t_hat, a.steps);
+                        let d = &problem.disc;
+                        let worst = |f: &dyn Fn(&[f64], usize) -> f64| (0..d.n).max_by(|&i, &j| (f(&a.y, i) - f(&b.y, i)).abs().total_cmp(&(f(&a.y, j) - f(&b.y, j)).abs())).unwrap();
+                        let (wu, wp) = (worst(&|y, i| d.u(y, i)), worst(&|y, i| d.phi(y, i)));
+                        println!("    t_hat {:.0e}: steps {:>6}  err u {du:.2e} (cell {wu}) phi {dp:.2e} (cell {wp}, phi {:.3})", a.t_hat, a.steps, d.phi(&b.y, wp));
                     }
                 }
                 break;

@@ -301,6 +301,11 @@ pub struct Solver {
     /// mu(I) change the Jacobian within a step.
     #[serde(default = "d_jac_eval_frequency")]
     pub jac_eval_frequency: i64,
+    /// Safety factor of the nonlinear convergence test
+    /// (CVodeSetNonlinConvCoef / IDASetNonlinConvCoef; SUNDIALS' defaults
+    /// 0.1 and 0.33).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nonlin_conv_coef: Option<f64>,
 }
 fn d_lsetup_frequency() -> i64 {
     5
@@ -606,6 +611,11 @@ impl Case {
         }
         if s.max_steps < 1 {
             return Err(InputError::new("solver.max_steps", format!("must be >= 1, got {}", s.max_steps)));
+        }
+        if let Some(c) = s.nonlin_conv_coef {
+            if !(c > 0.0) {
+                return Err(InputError::new("solver.nonlin_conv_coef", format!("must be > 0, got {c}")));
+            }
         }
         if let Some(h) = s.init_step {
             if !(h > 0.0) {

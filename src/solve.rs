@@ -168,6 +168,9 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     cv.set_linear_solver(ls)?;
     cv.set_lsetup_frequency(s.lsetup_frequency)?;
     cv.set_jac_eval_frequency(s.jac_eval_frequency)?;
+    if let Some(c) = s.nonlin_conv_coef {
+        cv.set_nonlin_conv_coef(c)?;
+    }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {
@@ -232,6 +235,9 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Id
     let ls = linear_solver(&disc, case)?;
     let has_matrix = ls.has_matrix();
     ida.set_linear_solver(ls)?;
+    if let Some(c) = s.nonlin_conv_coef {
+        ida.set_nonlin_conv_coef(c)?;
+    }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let (d, mask) = (disc.clone(), id);
         ida.set_jacobian(move |_t, cj, y, _yp, _r, jac| {
