@@ -1,11 +1,10 @@
 //! Cost against grid size (README, "Performance"; `make bench-scaling`),
 //! fig3-rd2 with CVODE BDF + analytic Jacobian at rtol 1e-6 (atol 1e-8):
 //!
-//! - whole solves to t_hat = 1e5 for N = 100 … WHOLE_MAX (default 1600),
+//! - whole solves to t_hat = 1e5 for N = 100 … WHOLE_MAX (default 100 000),
 //!   band and KLU, dense up to 400 cells;
 //! - the cost of a step: the first STEPS (300) steps from rest, band and
-//!   KLU, for N = 100 … 100 000 (a whole solve at 100 000 cells would take
-//!   hours, because the number of steps grows with N; see the README).
+//!   KLU, for N = 100 … MAX_CELLS (default 100 000).
 //!
 //! Prints wall time, steps and time per step and unknown, fits `wall ∝ N^k`
 //! per linear solver (least squares in log–log), and writes
@@ -56,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(args.first().map(String::as_str).unwrap_or("bench/out"));
     let max: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
     std::fs::create_dir_all(&out)?;
-    let whole_max: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(1600);
+    let whole_max: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
     let grid = [100usize, 200, 400, 800, 1600, 3200, 10_000, 31_623, 100_000];
     let mut rows = Vec::new();
     println!("{:<6} {:<10} {:>8} {:>9} {:>8} {:>9} {:>12} {:>16}", "kind", "method", "cells", "unknowns", "steps", "jac", "wall (s)", "µs/step/unknown");

@@ -61,6 +61,19 @@ impl Face {
     }
 }
 
+/// The sign of a velocity gradient, 0 at 0 (unlike `f64::signum`): the
+/// stress and the shear rate `|g|` of a still face.
+#[inline(always)]
+fn sign(g: f64) -> f64 {
+    if g > 0.0 {
+        1.0
+    } else if g < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// Cell-centred quantities for the output.
 #[derive(Clone, Copy, Debug)]
 pub struct CellState {
@@ -202,13 +215,7 @@ impl Discretisation {
         let (d, dd) = pr.dbar(phi);
         let i = g.abs() * d * isq;
         let m = pr.rheology.mu(i);
-        let s = if g > 0.0 {
-            1.0
-        } else if g < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = sign(g);
         let c = 1.0 - pr.chi_mu * phi;
         if !D {
             return (s * p * c * m, 0.0, 0.0);
@@ -303,13 +310,7 @@ impl Discretisation {
         if let (Some(_), Some(_), true) = (cl, cr, self.iphi(0).is_some()) {
             let (fl, dfg, dfl, dfr) = self.seg_flux::<D>(g.abs(), phi_l, phi_r, f);
             out.flux = fl;
-            let sg = if g > 0.0 {
-                1.0
-            } else if g < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
+            let sg = sign(g);
             out.push_f(iul, dfg * sg * dl);
             out.push_f(iur, dfg * sg * dr);
             out.push_f(ipl, dfl);
@@ -395,13 +396,7 @@ impl Discretisation {
         let g = gs * (ur - ul);
         let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
         let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
-        let sg = if g > 0.0 {
-            1.0
-        } else if g < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let sg = sign(g);
         // d(sigma, F)/d(u_L, phi_L, u_R, phi_R).
         let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
         let dfu = dfg * sg * gs;

@@ -256,6 +256,15 @@ static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, s
   return band_factor_w(a, n, mu, ml, smu, p);
 }
 
+/* Applies the row interchange of column k to b. */
+static inline void swap_rows(realtype *b, sunindextype k, sunindextype l) {
+  if (l != k) {
+    realtype t = b[l];
+    b[l] = b[k];
+    b[k] = t;
+  }
+}
+
 /* Solves with the factors of band_factor, in place in b. Inlined into
  * callers that pass small constant bandwidths, so that the short inner loops
  * unroll; the rows near the end (k + ml >= n) are the general case. */
@@ -264,23 +273,13 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
 #define AB(i, j) (a[(j)][(i) - (j) + smu])
   sunindextype bulk = n - ml > 0 ? n - ml : 0;
   for (sunindextype k = 0; k < bulk; k++) {
-    sunindextype l = p[k];
-    if (l != k) {
-      realtype t = b[l];
-      b[l] = b[k];
-      b[k] = t;
-    }
+    swap_rows(b, k, p[k]);
     realtype bk = b[k];
     const realtype *lk = &AB(k + 1, k);
     for (sunindextype r = 0; r < ml; r++) b[k + 1 + r] -= lk[r] * bk;
   }
   for (sunindextype k = bulk; k < n; k++) {
-    sunindextype l = p[k];
-    if (l != k) {
-      realtype t = b[l];
-      b[l] = b[k];
-      b[k] = t;
-    }
+    swap_rows(b, k, p[k]);
     realtype bk = b[k];
     for (sunindextype i = k + 1; i < n; i++) b[i] -= AB(i, k) * bk;
   }
