@@ -47,7 +47,7 @@ bench-peers:
 	$(VENV)/bin/python bench/peers/scipy_peer.py bench/out
 	$(VENV)/bin/python bench/peers/table.py bench/out | tee bench/out/peers.txt
 
-# Wall time against N for band, KLU and dense: whole solves to N = 1600, the cost of
+# Wall time against N for band, KLU and dense: whole solves to N = 100 000 (dense to 400), the cost of
 # 300 steps to N = 100 000, with the fitted exponents.
 bench-scaling: deps
 	mkdir -p bench/out

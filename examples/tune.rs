@@ -4,9 +4,11 @@
 //!
 //!     cargo run --release --example tune -- CASE CELLS "METHOD[;KEY=VALUE...]" ...
 //!
-//! Each variant walks the half-decade rtol ladder (atol = 1e-2 rtol) from
-//! 1e-4 down to the first rtol whose error is at most 1e-6, printing steps,
-//! RHS evaluations, Jacobians, the wall time (best of 3) and the errors.
+//! Each variant walks the quarter-decade rtol ladder (atol = 1e-2 rtol) from
+//! 1e-4 down to the first rtol whose error is at most 1e-6 (at most 14
+//! rungs), printing steps, RHS evaluations, Jacobians, the wall time (best
+//! of 2 after a warm-up) and the errors; with TUNE_DETAIL set, also the
+//! errors at each output time and the cell where each is largest.
 
 use granstokes::case::{parse_set, Case};
 use granstokes::solve::{simulate_quiet, Problem};
