@@ -32,58 +32,68 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
 #include <nvector/nvector_serial.h>
 #include <sunlinsol/sunlinsol_band.h>
 
+/* Element-wise kernels get an AVX2 clone, chosen at load time where the CPU
+ * has it (GCC's target_clones, an ifunc): the same operations per element
+ * (AVX2 alone does not enable FMA, so nothing is contracted), four at a
+ * time. Reductions stay scalar, in SUNDIALS' order. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define VEC __attribute__((target_clones("avx2", "default")))
+#else
+#define VEC
+#endif
+
 #define LEN(v) (NV_LENGTH_S(v))
 #define DAT(v) (NV_DATA_S(v))
 
-static void fast_linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+VEC static void fast_linearsum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x), *yd = DAT(y);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = a * xd[i] + b * yd[i];
 }
 
-static void fast_scale(realtype c, N_Vector x, N_Vector z) {
+VEC static void fast_scale(realtype c, N_Vector x, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = c * xd[i];
 }
 
-static void fast_const(realtype c, N_Vector z) {
+VEC static void fast_const(realtype c, N_Vector z) {
   sunindextype n = LEN(z);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = c;
 }
 
-static void fast_prod(N_Vector x, N_Vector y, N_Vector z) {
+VEC static void fast_prod(N_Vector x, N_Vector y, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x), *yd = DAT(y);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] * yd[i];
 }
 
-static void fast_div(N_Vector x, N_Vector y, N_Vector z) {
+VEC static void fast_div(N_Vector x, N_Vector y, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x), *yd = DAT(y);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] / yd[i];
 }
 
-static void fast_abs(N_Vector x, N_Vector z) {
+VEC static void fast_abs(N_Vector x, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = fabs(xd[i]);
 }
 
-static void fast_inv(N_Vector x, N_Vector z) {
+VEC static void fast_inv(N_Vector x, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x);
   realtype *zd = DAT(z);
   for (sunindextype i = 0; i < n; i++) zd[i] = 1.0 / xd[i];
 }
 
-static void fast_addconst(N_Vector x, realtype b, N_Vector z) {
+VEC static void fast_addconst(N_Vector x, realtype b, N_Vector z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x);
   realtype *zd = DAT(z);
@@ -125,7 +135,7 @@ static realtype fast_dotprod(N_Vector x, N_Vector y) {
 }
 
 /* z = sum_k c[k] X[k]; z may be X[0]. */
-static int fast_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z) {
+VEC static int fast_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z) {
   sunindextype n = LEN(z);
   realtype *zd = DAT(z);
   if (nv < 1) return -1;
@@ -140,7 +150,7 @@ static int fast_linearcombination(int nv, realtype *c, N_Vector *X, N_Vector z) 
 }
 
 /* Z[k] = a[k] x + Y[k]. */
-static int fast_scaleaddmulti(int nv, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z) {
+VEC static int fast_scaleaddmulti(int nv, realtype *a, N_Vector x, N_Vector *Y, N_Vector *Z) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x);
   if (nv < 1) return -1;
