@@ -8,7 +8,8 @@
 //! 1e-4 down to the first rtol whose error is at most 1e-6 (at most 14
 //! rungs), printing steps, RHS evaluations, Jacobians, the wall time (best
 //! of 2 after a warm-up) and the errors; with TUNE_DETAIL set, also the
-//! errors at each output time and the cell where each is largest.
+//! errors at each output time and the cell where each is largest; with
+//! TUNE_ALL set, every rung from 1e-5 to 1e-8 whatever the errors.
 
 use granstokes::case::{parse_set, Case};
 use granstokes::solve::{simulate_quiet, Problem};
@@ -24,8 +25,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut parts = v.split(';');
         let m = MethodSpec::parse(parts.next().unwrap())?;
         let sets: Vec<_> = parts.map(|s| parse_set(s).expect("KEY=VALUE")).collect();
-        for k in 0..14 {
+        for k in 0..17 {
             let rtol = 10f64.powf(-4.0 - 0.25 * k as f64);
+            if std::env::var("TUNE_ALL").is_ok() && k < 4 {
+                continue;
+            }
             let mut s = sets.clone();
             s.push(("grid.cells".into(), toml::Value::Integer(cells)));
             s.push(("solver.rtol".into(), toml::Value::Float(rtol)));
@@ -46,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if o.ok() { "ok  " } else { "FAIL" },
                 st.steps, st.rhs_evals + st.rhs_evals_jac, st.jac_evals, st.lin_setups, best, eu, ep
             );
-            if o.ok() && eu <= 1e-6 && ep <= 1e-6 {
+            if o.ok() && eu <= 1e-6 && ep <= 1e-6 && std::env::var("TUNE_ALL").is_err() {
                 if std::env::var("TUNE_DETAIL").is_ok() {
                     for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
                         let (du, dp) = granstokes::sweep::state_difference(&problem, &a.y, &b.y);
