@@ -27,7 +27,7 @@
 //! model, so the Jacobian is banded with upper and lower bandwidth 3; the
 //! single-field models are tridiagonal (bandwidths 1).
 
-use sundials_wrap::JacMatrix;
+use sundials_wrap::{BandAdder, JacMatrix};
 
 use crate::case::{ModelKind, WallCondition};
 use crate::params::Params;
@@ -71,6 +71,37 @@ fn sign(g: f64) -> f64 {
         -1.0
     } else {
         0.0
+    }
+}
+
+/// Where Jacobian contributions go: entry by entry, or (a band matrix) a
+/// dense 4x4 block at once.
+trait Sink {
+    fn add(&mut self, row: usize, col: usize, v: f64);
+    fn add_block(&mut self, r0: usize, c0: usize, block: &[[f64; 4]; 4]) {
+        for (c, col) in block.iter().enumerate() {
+            for (r, &v) in col.iter().enumerate() {
+                self.add(r0 + r, c0 + c, v);
+            }
+        }
+    }
+}
+
+/// A [`Sink`] that passes each entry to a closure.
+struct Each<F>(F);
+
+impl<F: FnMut(usize, usize, f64)> Sink for Each<F> {
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        (self.0)(row, col, v)
+    }
+}
+
+impl Sink for BandAdder<'_> {
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        BandAdder::add(self, row, col, v)
+    }
+    fn add_block(&mut self, r0: usize, c0: usize, block: &[[f64; 4]; 4]) {
+        BandAdder::add_block(self, r0, c0, block)
     }
 }
 
@@ -370,20 +401,10 @@ impl Discretisation {
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind.
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
-        if let Some(mut band) = jac.band_adder() {
-            if self.len() == 2 * self.n {
-                // Both fields: each interior face fills one 4x4 block.
-                for f in [0, self.n] {
-                    self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| band.add(r, c, v));
-                }
-                for f in 1..self.n {
-                    band.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(y, f));
-                }
-                return;
-            }
-            return self.jacobian_entries(y, &mut |r, c, v| band.add(r, c, v));
+        match jac.band_adder() {
+            Some(mut band) => self.entries(y, &mut band),
+            None => self.entries(y, &mut Each(|row, col, v| jac.add(row, col, v))),
         }
-        self.jacobian_entries(y, &mut |row, col, v| jac.add(row, col, v));
     }
 
     /// The two-field model's Jacobian contributions of interior face `f`:
@@ -409,22 +430,24 @@ impl Discretisation {
     /// contributions to be summed (an entry may come more than once, from
     /// the two faces of a cell); no SUNDIALS matrix needed.
     pub fn jacobian_entries(&self, y: &[f64], add: &mut impl FnMut(usize, usize, f64)) {
+        self.entries(y, &mut Each(add));
+    }
+
+    /// Every face's contributions into `sink`: in the two-field models the
+    /// interior faces as 4x4 blocks, the wall faces (and the one-field
+    /// models' faces) entry by entry.
+    fn entries(&self, y: &[f64], sink: &mut impl Sink) {
         if self.len() == 2 * self.n {
-            // Both fields, interleaved: wall faces through face(), interior
-            // faces by their 4x4 blocks.
-            self.add_face_entries(0, &self.face::<true>(y, 0), add);
-            self.add_face_entries(self.n, &self.face::<true>(y, self.n), add);
+            for f in [0, self.n] {
+                self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
+            }
             for f in 1..self.n {
-                for (c, col) in self.interior_block(y, f).iter().enumerate() {
-                    for (r, &v) in col.iter().enumerate() {
-                        add(2 * f - 2 + r, 2 * f - 2 + c, v);
-                    }
-                }
+                sink.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(y, f));
             }
             return;
         }
         for f in 0..=self.n {
-            self.add_face_entries(f, &self.face::<true>(y, f), add);
+            self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
         }
     }
 

@@ -241,8 +241,6 @@ impl Cvode {
         set_lsetup_frequency(n: i64) => CVodeSetLSetupFrequency as c_long;
         /// Safety factor of the nonlinear convergence test (default 0.1).
         set_nonlin_conv_coef(c: f64) => CVodeSetNonlinConvCoef;
-        /// Relative change of gamma = h l0 that forces a linear-solver setup (default 0.3).
-        set_delta_gamma_max_lsetup(d: f64) => CVodeSetDeltaGammaMaxLSetup;
         /// First step size (default: CVODE's estimate).
         set_init_step(h: f64) => CVodeSetInitStep;
         set_min_step(h: f64) => CVodeSetMinStep;

@@ -204,12 +204,8 @@ impl Ida {
         set_max_step(h: f64) => IDASetMaxStep;
         /// One-shot stop time, as for CVODE.
         set_stop_time(t: f64) => IDASetStopTime;
-        /// Maximum nonlinear iterations per step (default 4).
-        set_max_nonlin_iters(n: i32) => IDASetMaxNonlinIters;
         /// Safety factor of the nonlinear convergence test (default 0.33).
         set_nonlin_conv_coef(c: f64) => IDASetNonlinConvCoef;
-        /// Relative change of cj that forces a linear-solver setup (default 0.25).
-        set_delta_cj_lsetup(d: f64) => IDASetDeltaCjLSetup;
     }
 
     fn precheck(&self) -> Result<()> {
