@@ -6,6 +6,12 @@
 //! yield-like transition of mu(I) (I close to I_min).
 //!
 //!     cargo run --release --example trace_start -- [CASE] [KEY=VALUE ...]
+//!
+//! `TRACE_END=T` follows the steps to `t_hat = T` instead of the first
+//! output time (the first step is still chosen for the first output time, as
+//! in a run); `TRACE_AT=K` prints the cells (`TRACE_CELLS=A..B`, default
+//! all) after step K: velocity, concentration, I, the right-hand side and
+//! the weighted local errors (the two-field models).
 
 use std::rc::Rc;
 
@@ -20,10 +26,10 @@ fn main() {
     let p = Problem::new(&case).unwrap();
     let d = Rc::new(p.disc.clone());
     let mut cv = build_integrator(d.clone(), &p.y0, &case).unwrap();
-    let t_end = case.output.times[0];
+    let t_end = std::env::var("TRACE_END").ok().map(|v| v.parse::<f64>().unwrap()).unwrap_or(case.output.times[0]);
     let mut last_fails = 0;
     for k in 0..20_000 {
-        let t = match cv.step(t_end) {
+        let t = match cv.step(if k == 0 { case.output.times[0] } else { t_end }) {
             Ok(t) => t,
             Err(e) => {
                 println!("stopped: {e}");
@@ -42,6 +48,30 @@ fn main() {
                 "step {:>6} t_hat {:.4e} h {:.3e} order {} conv-fails {} worst cell {:>4} u_hat {:.3e} I {:.3e}",
                 s.steps, t, s.last_step, s.last_order, fails, cell, c.u_hat, c.inertial_number
             );
+        }
+        if std::env::var("TRACE_AT").ok().and_then(|v| v.parse::<i64>().ok()) == Some(s.steps) {
+            let y = cv.y();
+            let mut f = vec![0.0; y.len()];
+            d.rhs(y, &mut f);
+            let le = cv.weighted_local_errors().unwrap();
+            let cs = d.cells(y);
+            let (a, b) = std::env::var("TRACE_CELLS")
+                .ok()
+                .and_then(|v| v.split_once("..").map(|(a, b)| (a.parse().unwrap_or(0), b.parse().unwrap_or(d.n))))
+                .unwrap_or((0, d.n));
+            for i in a..b.min(d.n) {
+                let c = cs[i];
+                println!(
+                    "  cell {i} u_hat {:.6e} phi {:.6e} I {:.3e} du/dt {:.3e} dphi/dt {:.3e} weighted local error u {:.2e} phi {:.2e}",
+                    c.u_hat,
+                    c.phi,
+                    c.inertial_number,
+                    f[2 * i],
+                    f[2 * i + 1],
+                    le[2 * i],
+                    le[2 * i + 1]
+                );
+            }
         }
         if t >= t_end {
             break;
