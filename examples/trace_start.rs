@@ -27,6 +27,11 @@ fn main() {
     let d = Rc::new(p.disc.clone());
     let mut cv = build_integrator(d.clone(), &p.y0, &case).unwrap();
     let t_end = std::env::var("TRACE_END").ok().map(|v| v.parse::<f64>().unwrap()).unwrap_or(case.output.times[0]);
+    let trace_at: Option<i64> = std::env::var("TRACE_AT").ok().and_then(|v| v.parse().ok());
+    let (a, b) = std::env::var("TRACE_CELLS")
+        .ok()
+        .and_then(|v| v.split_once("..").map(|(a, b)| (a.parse().unwrap_or(0), b.parse().unwrap_or(d.n))))
+        .unwrap_or((0, d.n));
     let mut last_fails = 0;
     for k in 0..20_000 {
         let t = match cv.step(if k == 0 { case.output.times[0] } else { t_end }) {
@@ -49,16 +54,12 @@ fn main() {
                 s.steps, t, s.last_step, s.last_order, fails, cell, c.u_hat, c.inertial_number
             );
         }
-        if std::env::var("TRACE_AT").ok().and_then(|v| v.parse::<i64>().ok()) == Some(s.steps) {
+        if trace_at == Some(s.steps) {
             let y = cv.y();
             let mut f = vec![0.0; y.len()];
             d.rhs(y, &mut f);
             let le = cv.weighted_local_errors().unwrap();
             let cs = d.cells(y);
-            let (a, b) = std::env::var("TRACE_CELLS")
-                .ok()
-                .and_then(|v| v.split_once("..").map(|(a, b)| (a.parse().unwrap_or(0), b.parse().unwrap_or(d.n))))
-                .unwrap_or((0, d.n));
             for i in a..b.min(d.n) {
                 let c = cs[i];
                 println!(

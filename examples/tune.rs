@@ -5,8 +5,8 @@
 //!     cargo run --release --example tune -- CASE CELLS "METHOD[;KEY=VALUE...]" ...
 //!
 //! Each variant walks the quarter-decade rtol ladder (atol = 1e-2 rtol) from
-//! 1e-4 down to the first rtol whose error is at most 1e-6 (at most 14
-//! rungs), printing steps, RHS evaluations, Jacobians, the wall time (best
+//! 1e-4 down to the first rtol whose error is at most 1e-6 (1e-8 at the
+//! most), printing steps, RHS evaluations, Jacobians, the wall time (best
 //! of 2 after a warm-up) and the errors; with TUNE_DETAIL set, also the
 //! errors at each output time and the cell where each is largest; with
 //! TUNE_ALL set, every rung from 1e-5 to 1e-8 whatever the errors.
@@ -21,28 +21,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cells: i64 = args[1].parse()?;
     let base = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells))])?;
     let (problem, refo, _) = reference(&base, 1e-12, 1e-2)?;
+    let (all, detail) = (std::env::var("TUNE_ALL").is_ok(), std::env::var("TUNE_DETAIL").is_ok());
     for v in &args[2..] {
         let mut parts = v.split(';');
         let m = MethodSpec::parse(parts.next().unwrap())?;
         let sets: Vec<_> = parts.map(|s| parse_set(s).expect("KEY=VALUE")).collect();
-        for k in 0..17 {
+        for k in if all { 4 } else { 0 }..17 {
             let rtol = 10f64.powf(-4.0 - 0.25 * k as f64);
-            if std::env::var("TUNE_ALL").is_ok() && k < 4 {
-                continue;
-            }
             let mut s = sets.clone();
             s.push(("grid.cells".into(), toml::Value::Integer(cells)));
             s.push(("solver.rtol".into(), toml::Value::Float(rtol)));
             s.push(("solver.atol".into(), toml::Value::Float(1e-2 * rtol)));
             let c = m.apply(&Case::load(name, &s)?)?;
             let p = Problem::new(&c)?;
-            let mut best = f64::INFINITY;
-            let mut o = simulate_quiet(&p)?;
-            for _ in 0..2 {
-                let o2 = simulate_quiet(&p)?;
-                best = best.min(o2.integrate_seconds);
-                o = o2;
-            }
+            simulate_quiet(&p)?; // warm-up
+            let (o, o2) = (simulate_quiet(&p)?, simulate_quiet(&p)?);
+            let best = o.integrate_seconds.min(o2.integrate_seconds);
             let (eu, ep, _, _) = errors_against(&problem, &o.snapshots, &refo.snapshots);
             let st = &o.stats;
             println!(
@@ -50,8 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if o.ok() { "ok  " } else { "FAIL" },
                 st.steps, st.rhs_evals + st.rhs_evals_jac, st.jac_evals, st.lin_setups, best, eu, ep
             );
-            if o.ok() && eu <= 1e-6 && ep <= 1e-6 && std::env::var("TUNE_ALL").is_err() {
-                if std::env::var("TUNE_DETAIL").is_ok() {
+            if o.ok() && eu <= 1e-6 && ep <= 1e-6 && !all {
+                if detail {
                     for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
                         let (du, dp) = granstokes::sweep::state_difference(&problem, &a.y, &b.y);
                         let d = &problem.disc;

@@ -24,6 +24,9 @@
 
 use crate::case::{Joint, Law, Rheology as RheologyCase};
 
+/// A resolved law. Built by [`Rheology::new`], which also derives `mu_min`
+/// and `ln A_reg` from the public fields: change a law through its case,
+/// not by assigning these fields afterwards.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Rheology {
     pub law: Law,

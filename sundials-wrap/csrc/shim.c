@@ -351,9 +351,10 @@ int gs_fast_band_solver(SUNLinearSolver S) {
 }
 
 /* Band matrix operations (SUNMatrix_Band's zero, copy, scale-add-identity,
- * clone), which CVODE and IDA call at every linear-solver setup: the same
- * arithmetic on the same entries as SUNDIALS' (columns j - mu .. j + ml of
- * the stored band), optimised. A clone gets these ops too, so CVODE's saved
+ * clone), which CVODE and IDA call at every linear-solver setup, optimised.
+ * Zero and scale-add-identity touch the same entries as SUNDIALS' (the
+ * whole storage; rows j - mu .. j + ml of each column); copy copies the
+ * whole storage, fill-in rows included, which band_factor zeroes anyway. A clone gets these ops too, so CVODE's saved
  * Jacobian copy is fast as well. Dimensions that differ fall back to
  * SUNDIALS' own SUNMatCopy_Band (which reallocates). */
 static void fast_band_ops(SUNMatrix A);

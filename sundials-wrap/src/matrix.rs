@@ -141,20 +141,17 @@ pub struct BandAdder<'b> {
 }
 
 impl BandAdder<'_> {
-    fn check(&self, i: usize, j: usize) {
-        assert!(
-            i < self.n && j < self.n && i + self.upper >= j && i <= j + self.lower,
-            "entry ({i}, {j}) outside the band (upper {}, lower {})",
-            self.upper,
-            self.lower
-        );
+    /// Where `J[i][j]` is stored (panics outside the band).
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> usize {
+        band_index(i, j, self.n, self.ldim, self.smu, self.upper, self.lower)
     }
 
     /// `J[i][j] += v`.
     #[inline]
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
-        self.check(i, j);
-        self.data[j * self.ldim + self.smu + i - j] += v;
+        let k = self.at(i, j);
+        self.data[k] += v;
     }
 
     /// `J[r0 + r][c0 + c] += block[c][r]` (a dense block, column by column),
@@ -162,8 +159,8 @@ impl BandAdder<'_> {
     /// inside it when they are.
     #[inline]
     pub fn add_block<const R: usize, const C: usize>(&mut self, r0: usize, c0: usize, block: &[[f64; R]; C]) {
-        self.check(r0, c0 + C - 1);
-        self.check(r0 + R - 1, c0);
+        self.at(r0, c0 + C - 1);
+        self.at(r0 + R - 1, c0);
         for (c, col) in block.iter().enumerate() {
             let j = c0 + c;
             let at = j * self.ldim + self.smu + r0 - j;
@@ -172,6 +169,18 @@ impl BandAdder<'_> {
             }
         }
     }
+}
+
+/// The storage index of `J[i][j]` in SUNDIALS' band layout,
+/// `SM_ELEMENT_B(A,i,j) = cols[j][i - j + s_mu]`, `cols[j] = data + j*ldim`;
+/// panics outside the band.
+#[inline]
+fn band_index(i: usize, j: usize, n: usize, ldim: usize, smu: usize, upper: usize, lower: usize) -> usize {
+    assert!(
+        i < n && j < n && i + upper >= j && i <= j + lower,
+        "entry ({i}, {j}) outside the band (upper {upper}, lower {lower})"
+    );
+    j * ldim + smu + i - j
 }
 
 /// The Jacobian matrix a callback fills: `J[i][j] = d f_i / d y_j`.
@@ -201,14 +210,7 @@ impl<'a> JacMatrix<'a> {
                 assert!(i < *n && j < *n, "entry ({i}, {j}) outside {n}x{n}");
                 &mut data[j * *n + i]
             }
-            JacMatrix::Band { data, n, ldim, smu, upper, lower } => {
-                assert!(
-                    i < *n && j < *n && i + *upper >= j && i <= j + *lower,
-                    "entry ({i}, {j}) outside the band (upper {upper}, lower {lower})"
-                );
-                // SM_ELEMENT_B(A,i,j) = cols[j][i - j + s_mu], cols[j] = data + j*ldim
-                &mut data[j * *ldim + *smu + i - j]
-            }
+            JacMatrix::Band { data, n, ldim, smu, upper, lower } => &mut data[band_index(i, j, *n, *ldim, *smu, *upper, *lower)],
             JacMatrix::Sparse { values, pattern } => match pattern.index(i, j) {
                 Some(k) => &mut values[k],
                 None => panic!("entry ({i}, {j}) is not in the sparse pattern"),
