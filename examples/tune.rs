@@ -25,13 +25,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for v in &args[2..] {
         let mut parts = v.split(';');
         let m = MethodSpec::parse(parts.next().unwrap())?;
-        let sets: Vec<_> = parts.map(|s| parse_set(s).expect("KEY=VALUE")).collect();
+        let (mut sets, mut phi_factor, mut u_factor) = (Vec::new(), None, None);
+        for s in parts {
+            match s.split_once('=') {
+                Some(("phi_factor", x)) => phi_factor = Some(x.parse::<f64>()?),
+                Some(("u_factor", x)) => u_factor = Some(x.parse::<f64>()?),
+                _ => sets.push(parse_set(s).expect("KEY=VALUE")),
+            }
+        }
         for k in if all { 4 } else { 0 }..17 {
             let rtol = 10f64.powf(-4.0 - 0.25 * k as f64);
             let mut s = sets.clone();
             s.push(("grid.cells".into(), toml::Value::Integer(cells)));
             s.push(("solver.rtol".into(), toml::Value::Float(rtol)));
             s.push(("solver.atol".into(), toml::Value::Float(1e-2 * rtol)));
+            if let Some(f) = phi_factor {
+                s.push(("solver.atol_phi".into(), toml::Value::Float(f * rtol)));
+            }
+            if let Some(f) = u_factor {
+                s.push(("solver.atol_u".into(), toml::Value::Float(f * rtol)));
+            }
             let c = m.apply(&Case::load(name, &s)?)?;
             let p = Problem::new(&c)?;
             simulate_quiet(&p)?; // warm-up

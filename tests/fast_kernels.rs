@@ -1,12 +1,20 @@
 //! The optimised vector and band-LU kernels of sundials-wrap's C shim
-//! (installed unless GRANSTOKES_PLAIN_SUNDIALS is set) give the same
-//! solution and the same step sequence as Debian's SUNDIALS kernels, for
-//! CVODE and IDA with the band solver on the coupled model (whose Jacobian
-//! is not diagonally dominant, so the LU pivots).
+//! (installed unless GRANSTOKES_PLAIN_SUNDIALS is set) solve the same
+//! problem as Debian's SUNDIALS kernels, for CVODE and IDA with the band
+//! solver on the coupled model (whose Jacobian is not diagonally dominant,
+//! so the LU pivots).
+//!
+//! They are not the same arithmetic: the LU solve multiplies by the pivots'
+//! reciprocals and may fuse multiply-adds. So the two runs agree to rounding only at first; the
+//! integrators then take slightly different steps, and the runs must agree
+//! to the integration error (rtol 1e-8: within ten times rtol at every
+//! output time, measured 1.2e-8 at most) with the same work to 10 %
+//! (measured 5 %). A wrong factorisation or solve would
+//! stall Newton's iteration or move the solution by far more.
 
 mod common;
 
-fn run(case: &granstokes::case::Case, plain: bool) -> (Vec<f64>, sundials_wrap::Stats) {
+fn run(case: &granstokes::case::Case, plain: bool) -> granstokes::solve::Outcome {
     // One test in this binary: no other thread reads the variable meanwhile.
     if plain {
         std::env::set_var("GRANSTOKES_PLAIN_SUNDIALS", "1");
@@ -16,18 +24,22 @@ fn run(case: &granstokes::case::Case, plain: bool) -> (Vec<f64>, sundials_wrap::
     assert_eq!(sundials_wrap::fast_kernels_enabled(), !plain);
     let (_, o) = common::run(case);
     std::env::remove_var("GRANSTOKES_PLAIN_SUNDIALS");
-    (o.last().y.clone(), o.stats)
+    o
 }
 
 #[test]
-fn fast_kernels_reproduce_sundials() {
+fn fast_kernels_solve_what_sundials_solves() {
     for integrator in ["bdf", "ida"] {
-        let c = common::case("fig3-rd2", &["grid.cells=50", "solver.rtol=1e-6", "solver.atol=1e-8", &format!("solver.integrator={integrator}")]);
-        let (yp, sp) = run(&c, true);
-        let (yf, sf) = run(&c, false);
-        let d = yp.iter().zip(&yf).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        // The same arithmetic in the same order: equal to rounding (measured 0).
-        assert!(d <= 1e-12, "{integrator}: states differ by {d}");
-        assert_eq!((sp.steps, sp.rhs_evals, sp.jac_evals, sp.err_test_fails), (sf.steps, sf.rhs_evals, sf.jac_evals, sf.err_test_fails), "{integrator}");
+        let c = common::case("fig3-rd2", &["grid.cells=50", "solver.rtol=1e-8", "solver.atol=1e-10", &format!("solver.integrator={integrator}")]);
+        let (op, of) = (run(&c, true), run(&c, false));
+        assert!(op.ok() && of.ok(), "{integrator}: both runs finish");
+        assert_eq!(op.snapshots.len(), of.snapshots.len());
+        for (a, b) in op.snapshots.iter().zip(&of.snapshots) {
+            let d = a.y.iter().zip(&b.y).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            assert!(d <= 1e-7, "{integrator}: at t_hat {} the states differ by {d:e}", a.t_hat);
+        }
+        let (sp, sf) = (&op.stats, &of.stats);
+        let near = |a: i64, b: i64| (a - b).abs() as f64 <= 0.1 * a as f64;
+        assert!(near(sp.steps, sf.steps) && near(sp.rhs_evals, sf.rhs_evals), "{integrator}: {sp:?} against {sf:?}");
     }
 }

@@ -24,8 +24,9 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
  * level, are installed into the ops tables of the vectors and band solvers
  * that sundials-wrap creates (clones inherit the ops), unless
  * GRANSTOKES_PLAIN_SUNDIALS is set. They compute the same quantities as
- * SUNDIALS' serial N_Vector and SUNLINSOL_BAND (tests/fast_kernels.rs
- * compares them against the originals).
+ * SUNDIALS' serial N_Vector and SUNLINSOL_BAND, to rounding: the band LU
+ * keeps its pivots' reciprocals and may fuse multiply-adds (tests/fast_kernels.rs checks that
+ * both solve the same problem to the integration error with the same work).
  * ---------------------------------------------------------------------- */
 #include <math.h>
 #include <stdlib.h>
@@ -35,11 +36,14 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
 /* Element-wise kernels get an AVX2 clone, chosen at load time where the CPU
  * has it (GCC's target_clones, an ifunc): the same operations per element
  * (AVX2 alone does not enable FMA, so nothing is contracted), four at a
- * time. Reductions stay scalar, in SUNDIALS' order. */
+ * time. The band LU, a chain of dependent multiply-adds, gets an x86-64-v3
+ * clone (AVX2 and FMA), whose fused multiply-adds shorten the chain. */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define VEC __attribute__((target_clones("avx2", "default")))
+#define FMA __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else
 #define VEC
+#define FMA
 #endif
 
 #define LEN(v) (NV_LENGTH_S(v))
@@ -100,6 +104,10 @@ VEC static void fast_addconst(N_Vector x, realtype b, N_Vector z) {
   for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
 }
 
+/* Reductions stay scalar, in SUNDIALS' order: the work-precision runs of
+ * CVODE Adams with unpreconditioned GMRES are sensitive enough that four
+ * partial sums here moved its error at rtol 1e-6 from 3 to 75 rtol
+ * (tests/integrators_agree.rs). */
 static realtype fast_wsqrsumlocal(N_Vector x, N_Vector w) {
   sunindextype n = LEN(x);
   const realtype *xd = DAT(x), *wd = DAT(w);
@@ -191,7 +199,9 @@ void gs_fast_vector_ops(N_Vector v) {
 
 /* Band LU with partial pivoting in SUNDIALS' band storage: column j holds
  * rows j - smu .. j + ml at cols[j][i - j + smu]; rows above j - mu are the
- * fill-in space. The factors overwrite A, the row interchanges go to p.
+ * fill-in space. The factors overwrite A, the row interchanges go to p;
+ * unlike SUNDIALS' band LU, the diagonal keeps the pivots' reciprocals (the
+ * solve multiplies instead of dividing; nothing else reads the factors).
  * Returns 0, or k + 1 when the pivot of column k is zero. */
 /* A(i, j) for rows j - smu <= i <= j + ml. */
 #define AB(i, j) (a[(j)][(i) - (j) + smu])
@@ -219,6 +229,7 @@ static inline __attribute__((always_inline)) sunindextype band_column(realtype *
     }
   }
   realtype inv = 1.0 / AB(k, k);
+  AB(k, k) = inv; /* the solve multiplies by the pivot's reciprocal */
   realtype *lk = &AB(m > 0 ? k + 1 : k, k); /* the multipliers, contiguous */
   for (sunindextype r = 0; r < m; r++) lk[r] *= inv;
   for (sunindextype j = k + 1; j <= jlast; j++) {
@@ -259,7 +270,7 @@ static inline __attribute__((always_inline)) sunindextype band_factor_w(realtype
 
 /* band_factor_w with the bandwidths of the coupled model (mu = ml = 3) and of
  * one field (1) as constants, so that its short loops unroll. */
-static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, sunindextype ml, sunindextype smu,
+FMA static sunindextype band_factor(realtype **a, sunindextype n, sunindextype mu, sunindextype ml, sunindextype smu,
                                 sunindextype *p) {
   if (mu == 3 && ml == 3 && smu == 6) return band_factor_w(a, n, 3, 3, 6, p);
   if (mu == 1 && ml == 1 && smu == 2) return band_factor_w(a, n, 1, 1, 2, p);
@@ -294,20 +305,20 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     for (sunindextype i = k + 1; i < n; i++) b[i] -= AB(i, k) * bk;
   }
   for (sunindextype k = n - 1; k >= smu; k--) {
-    b[k] /= AB(k, k);
+    b[k] *= AB(k, k);
     realtype bk = b[k];
     const realtype *uk = &AB(k - smu, k);
     for (sunindextype r = 0; r < smu; r++) b[k - smu + r] -= uk[r] * bk;
   }
   for (sunindextype k = (smu < n ? smu : n) - 1; k >= 0; k--) {
-    b[k] /= AB(k, k);
+    b[k] *= AB(k, k);
     realtype bk = b[k];
     for (sunindextype i = 0; i < k; i++) b[i] -= AB(i, k) * bk;
   }
 #undef AB
 }
 
-static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunindextype ml, const sunindextype *p,
+FMA static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunindextype ml, const sunindextype *p,
                        realtype *b) {
   if (ml == 3 && smu == 6)
     band_solve_w(a, n, 6, 3, p, b); /* the coupled model */
