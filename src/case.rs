@@ -306,6 +306,10 @@ pub struct Solver {
     /// 0.1 and 0.33).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nonlin_conv_coef: Option<f64>,
+    /// GMRES: the linear solve's tolerance as a fraction of the nonlinear
+    /// one (CVodeSetEpsLin / IDASetEpsLin; SUNDIALS' default 0.05).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eps_lin: Option<f64>,
 }
 fn d_lsetup_frequency() -> i64 {
     5
@@ -615,6 +619,11 @@ impl Case {
         if let Some(c) = s.nonlin_conv_coef {
             if !(c > 0.0) {
                 return Err(InputError::new("solver.nonlin_conv_coef", format!("must be > 0, got {c}")));
+            }
+        }
+        if let Some(e) = s.eps_lin {
+            if !(e > 0.0) {
+                return Err(InputError::new("solver.eps_lin", format!("must be > 0, got {e}")));
             }
         }
         if let Some(h) = s.init_step {

@@ -352,22 +352,54 @@ impl Discretisation {
 
     /// The right-hand side `ydot = f(y)`.
     pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.rhs_avx2(y, ydot) };
+        }
+        self.rhs_any(y, ydot)
+    }
+
+    /// [`Discretisation::rhs`] compiled for AVX2: the same operations, four
+    /// faces at a time where the compiler vectorises the face loop.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rhs_avx2(&self, y: &[f64], ydot: &mut [f64]) {
+        self.rhs_any(y, ydot)
+    }
+
+    #[inline(always)]
+    fn rhs_any(&self, y: &[f64], ydot: &mut [f64]) {
         ydot.fill(0.0);
         if self.len() == 2 * self.n {
             // Both fields, interleaved: the wall faces through face(), the
-            // interior ones in a loop without the per-model index lookups
-            // (the same formulas: stress() and seg_flux()).
+            // interior ones without the per-model index lookups (the same
+            // formulas: stress() and seg_flux()), a chunk of faces at a
+            // time: first every face's stress and flux (a loop with no
+            // branch and no call, which vectorises), then their sums into
+            // the cells.
+            const CHUNK: usize = 64;
             self.add_face(0, &self.face::<false>(y, 0), ydot);
             self.add_face(self.n, &self.face::<false>(y, self.n), ydot);
-            for f in 1..self.n {
-                let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
-                let g = self.gs * (ur - ul);
-                let sigma = self.stress::<false>(g, 0.5 * (pl + pr), f).0;
-                let flux = self.seg_flux::<false>(g.abs(), pl, pr, f).0;
-                ydot[2 * f - 2] += self.cu * sigma;
-                ydot[2 * f - 1] -= self.cphi * flux;
-                ydot[2 * f] -= self.cu * sigma;
-                ydot[2 * f + 1] += self.cphi * flux;
+            let (mut sigma, mut flux) = ([0.0; CHUNK], [0.0; CHUNK]);
+            let mut f0 = 1;
+            while f0 < self.n {
+                let m = CHUNK.min(self.n - f0);
+                for j in 0..m {
+                    let f = f0 + j;
+                    let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
+                    let g = self.gs * (ur - ul);
+                    sigma[j] = self.stress::<false>(g, 0.5 * (pl + pr), f).0;
+                    flux[j] = self.seg_flux::<false>(g.abs(), pl, pr, f).0;
+                }
+                for j in 0..m {
+                    let f = f0 + j;
+                    ydot[2 * f - 2] += self.cu * sigma[j];
+                    ydot[2 * f - 1] -= self.cphi * flux[j];
+                    ydot[2 * f] -= self.cu * sigma[j];
+                    ydot[2 * f + 1] += self.cphi * flux[j];
+                }
+                f0 += m;
             }
             return;
         }
@@ -401,22 +433,47 @@ impl Discretisation {
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind.
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.jacobian_avx2(y, jac) };
+        }
+        self.jacobian_any(y, jac)
+    }
+
+    /// [`Discretisation::jacobian`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn jacobian_avx2(&self, y: &[f64], jac: &mut JacMatrix) {
+        self.jacobian_any(y, jac)
+    }
+
+    #[inline(always)]
+    fn jacobian_any(&self, y: &[f64], jac: &mut JacMatrix) {
         match jac.band_adder() {
             Some(mut band) => self.entries(y, &mut band),
             None => self.entries(y, &mut Each(|row, col, v| jac.add(row, col, v))),
         }
     }
 
-    /// The two-field model's Jacobian contributions of interior face `f`:
-    /// rows and columns `2f-2 .. 2f+1` (`u_L, phi_L, u_R, phi_R`), column by
-    /// column (`block[c][r]`).
+    /// The two-field model's face derivatives at interior face `f`:
+    /// `[g, dsigma/dg, dsigma/dphi, dF/dgammadot, dF/dphi_L, dF/dphi_R]`.
     #[inline(always)]
-    fn interior_block(&self, y: &[f64], f: usize) -> [[f64; 4]; 4] {
-        let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
+    fn interior_derivatives(&self, y: &[f64], f: usize) -> [f64; 6] {
         let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
-        let g = gs * (ur - ul);
+        let g = self.gs * (ur - ul);
         let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
         let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
+        [g, dsg, dsp, dfg, dfl, dfr]
+    }
+
+    /// The Jacobian contributions of an interior face from its
+    /// [`Discretisation::interior_derivatives`]: rows and columns
+    /// `2f-2 .. 2f+1` (`u_L, phi_L, u_R, phi_R`), column by column
+    /// (`block[c][r]`).
+    #[inline(always)]
+    fn interior_block(&self, [g, dsg, dsp, dfg, dfl, dfr]: [f64; 6]) -> [[f64; 4]; 4] {
+        let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
         let sg = sign(g);
         // d(sigma, F)/d(u_L, phi_L, u_R, phi_R).
         let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
@@ -436,13 +493,31 @@ impl Discretisation {
     /// Every face's contributions into `sink`: in the two-field models the
     /// interior faces as 4x4 blocks, the wall faces (and the one-field
     /// models' faces) entry by entry.
+    #[inline(always)]
     fn entries(&self, y: &[f64], sink: &mut impl Sink) {
         if self.len() == 2 * self.n {
             for f in [0, self.n] {
                 self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
             }
-            for f in 1..self.n {
-                sink.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(y, f));
+            // A chunk of faces at a time, as in rhs(): the face derivatives
+            // (a loop that vectorises, one array per derivative), then the
+            // blocks and their sums into the matrix.
+            const CHUNK: usize = 64;
+            let mut d = [[0.0; CHUNK]; 6];
+            let mut f0 = 1;
+            while f0 < self.n {
+                let m = CHUNK.min(self.n - f0);
+                for j in 0..m {
+                    let v = self.interior_derivatives(y, f0 + j);
+                    for k in 0..6 {
+                        d[k][j] = v[k];
+                    }
+                }
+                for j in 0..m {
+                    let f = f0 + j;
+                    sink.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(std::array::from_fn(|k| d[k][j])));
+                }
+                f0 += m;
             }
             return;
         }

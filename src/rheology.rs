@@ -24,6 +24,36 @@
 
 use crate::case::{Joint, Law, Rheology as RheologyCase};
 
+/// `ln x` for a positive normal `x`, to 1 ulp, with no branch and no call
+/// (libm's `log` is a call), so that the right-hand side's loop over faces
+/// vectorises. `x = 2^e m` with `m` in `[sqrt(1/2), sqrt(2))`, `f = m - 1`,
+/// `s = f / (2 + f)`; then `ln m = 2 atanh(s) = f - s (f - s^2 P(s^2))`
+/// with `P(z) = sum_k 2 z^k / (2k + 3)` to `k = 8`: `|s| <= 0.172`, so the
+/// first term left out is below 3e-17 relative. `ln 2` is split in a part
+/// exact in `e ln 2` and a remainder. Zero, negative, subnormal and
+/// non-finite `x` give meaningless values (the model never passes them).
+#[inline(always)]
+pub fn ln(x: f64) -> f64 {
+    const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd; // bits of sqrt(1/2)
+    const ONE: u64 = 0x3ff0_0000_0000_0000;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1; // 32 significant bits
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10; // ln 2 - LN2_HI
+    const P: [f64; 9] = [2.0 / 3.0, 2.0 / 5.0, 2.0 / 7.0, 2.0 / 9.0, 2.0 / 11.0, 2.0 / 13.0, 2.0 / 15.0, 2.0 / 17.0, 2.0 / 19.0];
+    // Shift the bits so that the exponent field counts from sqrt(1/2).
+    let t = x.to_bits().wrapping_add(ONE - SQRT_HALF);
+    // The exponent e as a float without an integer conversion: 2^52 + field - (2^52 + 1023).
+    let e = f64::from_bits(0x4330_0000_0000_0000 | (t >> 52)) - (4_503_599_627_370_496.0 + 1023.0);
+    let m = f64::from_bits((t & 0x000f_ffff_ffff_ffff) + SQRT_HALF);
+    let f = m - 1.0;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let mut p = P[8];
+    for c in P[..8].iter().rev() {
+        p = p * z + c;
+    }
+    e * LN2_HI + ((f - s * (f - z * p)) + e * LN2_LO)
+}
+
 /// A resolved law. Built by [`Rheology::new`], which also derives `mu_min`
 /// and `ln A_reg` from the public fields: change a law through its case,
 /// not by assigning these fields afterwards.
@@ -92,17 +122,43 @@ impl Rheology {
     fn mu_law(&self, i: f64) -> f64 {
         if i <= 0.0 {
             0.0
-        } else if self.low_branch(i) {
-            (self.alpha / (self.ln_a_reg - i.ln())).sqrt()
         } else {
-            self.mu_upper(i)
+            self.mu_law_positive(i)
+        }
+    }
+
+    /// The law for `I > 0` (normal), both branches evaluated and one
+    /// selected: no branch, so that a loop over faces vectorises.
+    #[inline(always)]
+    fn mu_law_positive(&self, i: f64) -> f64 {
+        let low = (self.alpha / (self.ln_a_reg - ln(i))).sqrt();
+        let upper = self.mu_upper(i);
+        if self.low_branch(i) {
+            low
+        } else {
+            upper
+        }
+    }
+
+    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal), branch-free like
+    /// [`Rheology::mu_law_positive`] and with the same operations as it and
+    /// [`Rheology::dmu_law`].
+    #[inline(always)]
+    fn law_and_slope(&self, i: f64) -> (f64, f64) {
+        let l = self.ln_a_reg - ln(i);
+        let low = (self.alpha / l).sqrt();
+        let (upper, dupper) = (self.mu_upper(i), self.dmu_upper(i));
+        if self.low_branch(i) {
+            (low, low / (2.0 * l * i))
+        } else {
+            (upper, dupper)
         }
     }
 
     /// `d mu_law / dI` without the joint.
     fn dmu_law(&self, i: f64) -> f64 {
         if self.low_branch(i) {
-            let l = self.ln_a_reg - i.ln();
+            let l = self.ln_a_reg - ln(i);
             (self.alpha / l).sqrt() / (2.0 * l * i)
         } else {
             self.dmu_upper(i)
@@ -110,10 +166,11 @@ impl Rheology {
     }
 
     /// mu(I) for `I >= 0`, with the joint below `I_min`.
+    #[inline(always)]
     pub fn mu(&self, i: f64) -> f64 {
         if self.joint == Joint::Smooth {
             let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
-            return i / s * self.mu_law(s);
+            return i / s * self.mu_law_positive(s); // s >= I_min > 0
         }
         if i < self.i_min {
             self.mu_min * i / self.i_min
@@ -123,12 +180,14 @@ impl Rheology {
     }
 
     /// `d mu / d I` (one-sided at the branch joints).
+    #[inline(always)]
     pub fn dmu(&self, i: f64) -> f64 {
         if self.joint == Joint::Smooth {
             // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
             let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
             let r = i / s;
-            return (1.0 - r * r) / s * self.mu_law(s) + r * r * self.dmu_law(s);
+            let (m, dm) = self.law_and_slope(s); // s >= I_min > 0
+            return (1.0 - r * r) / s * m + r * r * dm;
         }
         if i < self.i_min {
             self.mu_min / self.i_min
@@ -206,6 +265,25 @@ impl Rheology {
 mod tests {
     use super::*;
     use crate::case::Case;
+
+    /// Our branch-free ln against libm's (itself within an ulp): within 2
+    /// ulp from 1e-300 to 1e300, and at the powers of two.
+    #[test]
+    fn ln_matches_libm() {
+        let mut worst = 0.0f64;
+        for k in 0..200_001 {
+            let x = 10f64.powf(-300.0 + 600.0 * k as f64 / 200_000.0) * (1.0 + 1e-7 * (k % 97) as f64);
+            let (a, b) = (ln(x), x.ln());
+            let ulp = f64::from_bits(b.abs().to_bits() + 1) - b.abs();
+            worst = worst.max((a - b).abs() / ulp);
+        }
+        assert!(worst <= 2.0, "worst {worst} ulp");
+        for e in -1000..1000 {
+            let (a, b) = (ln(2f64.powi(e)), 2f64.powi(e).ln());
+            assert!((a - b).abs() <= f64::EPSILON * b.abs(), "2^{e}: {a} against {b}");
+        }
+        assert_eq!(ln(1.0), 0.0);
+    }
 
     #[test]
     fn a_reg_is_continuous_value() {

@@ -171,6 +171,9 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     if let Some(c) = s.nonlin_conv_coef {
         cv.set_nonlin_conv_coef(c)?;
     }
+    if let Some(e) = s.eps_lin {
+        cv.set_eps_lin(e)?;
+    }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {
@@ -237,6 +240,9 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Id
     ida.set_linear_solver(ls)?;
     if let Some(c) = s.nonlin_conv_coef {
         ida.set_nonlin_conv_coef(c)?;
+    }
+    if let Some(e) = s.eps_lin {
+        ida.set_eps_lin(e)?;
     }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let (d, mask) = (disc.clone(), id);

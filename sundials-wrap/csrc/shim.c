@@ -293,7 +293,35 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
                                                                 sunindextype ml, const sunindextype *p, realtype *b) {
 #define AB(i, j) (a[(j)][(i) - (j) + smu])
   sunindextype bulk = n - ml > 0 ? n - ml : 0;
-  for (sunindextype k = 0; k < bulk; k++) {
+  sunindextype k0 = 0;
+  if (ml == 3 && bulk > 0) {
+    /* The coupled model: rows k .. k + 3 held in registers, so that the
+     * chain of updates does not pass through memory; the interchange
+     * (p[k] - k in 0 .. 3) by selects. The same operations as below. */
+    realtype w0 = b[0], w1 = b[1], w2 = b[2], w3 = b[3];
+    for (sunindextype k = 0; k < bulk; k++) {
+      sunindextype d = p[k] - k;
+      realtype t = d == 1 ? w1 : d == 2 ? w2 : d == 3 ? w3 : w0;
+      w1 = d == 1 ? w0 : w1;
+      w2 = d == 2 ? w0 : w2;
+      w3 = d == 3 ? w0 : w3;
+      w0 = t;
+      const realtype *lk = &AB(k + 1, k);
+      w1 -= lk[0] * w0;
+      w2 -= lk[1] * w0;
+      w3 -= lk[2] * w0;
+      b[k] = w0;
+      w0 = w1;
+      w1 = w2;
+      w2 = w3;
+      w3 = k + 4 < n ? b[k + 4] : 0.0;
+    }
+    b[bulk] = w0;
+    b[bulk + 1] = w1;
+    b[bulk + 2] = w2;
+    k0 = bulk;
+  }
+  for (sunindextype k = k0; k < bulk; k++) {
     swap_rows(b, k, p[k]);
     realtype bk = b[k];
     const realtype *lk = &AB(k + 1, k);
@@ -304,7 +332,23 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     realtype bk = b[k];
     for (sunindextype i = k + 1; i < n; i++) b[i] -= AB(i, k) * bk;
   }
-  for (sunindextype k = n - 1; k >= smu; k--) {
+  sunindextype k1 = n - 1;
+  if (smu == 6 && n > smu) {
+    /* The coupled model: rows k - 6 .. k held in registers (as above). */
+    realtype w[7];
+    for (int r = 0; r < 7; r++) w[r] = b[n - 7 + r];
+    for (sunindextype k = n - 1; k >= smu; k--) {
+      w[6] *= AB(k, k);
+      b[k] = w[6];
+      const realtype *uk = &AB(k - smu, k);
+      for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
+      for (int r = 6; r > 0; r--) w[r] = w[r - 1];
+      w[0] = k >= 7 ? b[k - 7] : 0.0;
+    }
+    for (int r = 0; r < 6; r++) b[r] = w[r + 1];
+    k1 = smu - 1;
+  }
+  for (sunindextype k = k1; k >= smu; k--) {
     b[k] *= AB(k, k);
     realtype bk = b[k];
     const realtype *uk = &AB(k - smu, k);

@@ -253,6 +253,9 @@ impl Cvode {
         /// Maximum steps between Jacobian evaluations (default 51; needs a
         /// linear solver attached).
         set_jac_eval_frequency(n: i64) => CVodeSetJacEvalFrequency as c_long;
+        /// Krylov solvers: the linear tolerance as a fraction of the
+        /// nonlinear one (default 0.05; needs a linear solver attached).
+        set_eps_lin(e: f64) => CVodeSetEpsLin;
     }
 
     /// Restarts from `(t0, y0)` with the same options; resets the counters.

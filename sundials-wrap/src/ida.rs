@@ -207,6 +207,11 @@ impl Ida {
         /// Safety factor of the nonlinear convergence test (default 0.33).
         set_nonlin_conv_coef(c: f64) => IDASetNonlinConvCoef;
     }
+    setters! { Package::IdaLs;
+        /// Krylov solvers: the linear tolerance as a fraction of the
+        /// nonlinear one (default 0.05; needs a linear solver attached).
+        set_eps_lin(e: f64) => IDASetEpsLin;
+    }
 
     fn precheck(&self) -> Result<()> {
         if self.ls.is_none() {
