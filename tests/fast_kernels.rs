@@ -5,7 +5,8 @@
 //! so the LU pivots).
 //!
 //! They are not the same arithmetic: the LU solve multiplies by the pivots'
-//! reciprocals and may fuse multiply-adds. So the two runs agree to rounding only at first; the
+//! reciprocals and may fuse multiply-adds, and the weighted norms sum in
+//! four partial sums. So the two runs agree to rounding only at first; the
 //! integrators then take slightly different steps, and the runs must agree
 //! to the integration error (rtol 1e-8: within ten times rtol at every
 //! output time, measured 1.2e-8 at most) with about the same work: step

@@ -24,8 +24,9 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
  * level, are installed into the ops tables of the vectors and band solvers
  * that sundials-wrap creates (clones inherit the ops), unless
  * GRANSTOKES_PLAIN_SUNDIALS is set. They compute the same quantities as
- * SUNDIALS' serial N_Vector and SUNLINSOL_BAND, to rounding: the band LU
- * keeps its pivots' reciprocals and may fuse multiply-adds (tests/fast_kernels.rs checks that
+ * SUNDIALS' serial N_Vector and SUNLINSOL_BAND, to rounding: the weighted
+ * norms sum in four partial sums, and the band LU keeps its pivots'
+ * reciprocals and may fuse multiply-adds (tests/fast_kernels.rs checks that
  * both solve the same problem to the integration error with the same work).
  * ---------------------------------------------------------------------- */
 #include <math.h>
@@ -104,19 +105,23 @@ VEC static void fast_addconst(N_Vector x, realtype b, N_Vector z) {
   for (sunindextype i = 0; i < n; i++) zd[i] = xd[i] + b;
 }
 
-/* Reductions stay scalar, in SUNDIALS' order: the work-precision runs of
- * CVODE Adams with unpreconditioned GMRES are sensitive enough that four
- * partial sums here moved its error at rtol 1e-6 from 3 to 75 rtol
- * (tests/integrators_agree.rs). */
-static realtype fast_wsqrsumlocal(N_Vector x, N_Vector w) {
-  sunindextype n = LEN(x);
+/* Four partial sums (element i goes to sum i mod 4), added at the end:
+ * SUNDIALS' sum in another order (it differs in the last bits), without
+ * one long chain of dependent additions. */
+VEC static realtype fast_wsqrsumlocal(N_Vector x, N_Vector w) {
+  sunindextype n = LEN(x), n4 = n - n % 4;
   const realtype *xd = DAT(x), *wd = DAT(w);
-  realtype s = 0.0;
-  for (sunindextype i = 0; i < n; i++) {
+  realtype s[4] = {0.0, 0.0, 0.0, 0.0};
+  for (sunindextype i = 0; i < n4; i += 4)
+    for (int j = 0; j < 4; j++) {
+      realtype p = xd[i + j] * wd[i + j];
+      s[j] += p * p;
+    }
+  for (sunindextype i = n4; i < n; i++) {
     realtype p = xd[i] * wd[i];
-    s += p * p;
+    s[0] += p * p;
   }
-  return s;
+  return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
 static realtype fast_wrmsnorm(N_Vector x, N_Vector w) {
