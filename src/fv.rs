@@ -433,26 +433,9 @@ impl Discretisation {
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind.
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { self.jacobian_avx2(y, jac) };
-        }
-        self.jacobian_any(y, jac)
-    }
-
-    /// [`Discretisation::jacobian`] compiled for AVX2 (as `rhs_avx2`).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn jacobian_avx2(&self, y: &[f64], jac: &mut JacMatrix) {
-        self.jacobian_any(y, jac)
-    }
-
-    #[inline(always)]
-    fn jacobian_any(&self, y: &[f64], jac: &mut JacMatrix) {
         match jac.band_adder() {
-            Some(mut band) => self.entries(y, &mut band),
-            None => self.entries(y, &mut Each(|row, col, v| jac.add(row, col, v))),
+            Some(mut band) => self.entries_fast(y, &mut band),
+            None => self.entries_fast(y, &mut Each(|row, col, v| jac.add(row, col, v))),
         }
     }
 
@@ -487,7 +470,24 @@ impl Discretisation {
     /// contributions to be summed (an entry may come more than once, from
     /// the two faces of a cell); no SUNDIALS matrix needed.
     pub fn jacobian_entries(&self, y: &[f64], add: &mut impl FnMut(usize, usize, f64)) {
-        self.entries(y, &mut Each(add));
+        self.entries_fast(y, &mut Each(add));
+    }
+
+    /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
+    fn entries_fast(&self, y: &[f64], sink: &mut impl Sink) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.entries_avx2(y, sink) };
+        }
+        self.entries(y, sink)
+    }
+
+    /// [`Discretisation::entries`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl Sink) {
+        self.entries(y, sink)
     }
 
     /// Every face's contributions into `sink`: in the two-field models the
