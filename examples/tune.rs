@@ -4,6 +4,10 @@
 //!
 //!     cargo run --release --example tune -- CASE CELLS "METHOD[;KEY=VALUE...]" ...
 //!
+//! Besides case keys, a variant may set `phi_factor=X` or `u_factor=X`:
+//! the absolute tolerance of phi (of u_hat) as X rtol instead of 1e-2 rtol
+//! (for phi; the capped rule for u_hat).
+//!
 //! Each variant walks the quarter-decade rtol ladder (atol = 1e-2 rtol) from
 //! 1e-4 down to the first rtol whose error is at most 1e-6 (1e-8 at the
 //! most), printing steps, RHS evaluations, Jacobians, the wall time (best
