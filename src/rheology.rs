@@ -123,26 +123,14 @@ impl Rheology {
         if i <= 0.0 {
             0.0
         } else {
-            self.mu_law_positive(i)
+            self.law_and_slope(i).0
         }
     }
 
-    /// The law for `I > 0` (normal), both branches evaluated and one
-    /// selected: no branch, so that a loop over faces vectorises.
-    #[inline(always)]
-    fn mu_law_positive(&self, i: f64) -> f64 {
-        let low = (self.alpha / (self.ln_a_reg - ln(i))).sqrt();
-        let upper = self.mu_upper(i);
-        if self.low_branch(i) {
-            low
-        } else {
-            upper
-        }
-    }
-
-    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal), branch-free like
-    /// [`Rheology::mu_law_positive`] and with the same operations as it and
-    /// [`Rheology::dmu_law`].
+    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal): both branches
+    /// evaluated and one selected, with no branch, so that a loop over faces
+    /// vectorises (where only one of the two is used, the compiler drops
+    /// the other's operations).
     #[inline(always)]
     fn law_and_slope(&self, i: f64) -> (f64, f64) {
         let l = self.ln_a_reg - ln(i);
@@ -155,22 +143,12 @@ impl Rheology {
         }
     }
 
-    /// `d mu_law / dI` without the joint.
-    fn dmu_law(&self, i: f64) -> f64 {
-        if self.low_branch(i) {
-            let l = self.ln_a_reg - ln(i);
-            (self.alpha / l).sqrt() / (2.0 * l * i)
-        } else {
-            self.dmu_upper(i)
-        }
-    }
-
     /// mu(I) for `I >= 0`, with the joint below `I_min`.
     #[inline(always)]
     pub fn mu(&self, i: f64) -> f64 {
         if self.joint == Joint::Smooth {
             let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
-            return i / s * self.mu_law_positive(s); // s >= I_min > 0
+            return i / s * self.law_and_slope(s).0; // s >= I_min > 0
         }
         if i < self.i_min {
             self.mu_min * i / self.i_min
@@ -192,7 +170,7 @@ impl Rheology {
         if i < self.i_min {
             self.mu_min / self.i_min
         } else {
-            self.dmu_law(i)
+            self.law_and_slope(i).1 // i >= I_min > 0
         }
     }
 
