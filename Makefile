@@ -22,6 +22,7 @@ run: deps
 test: deps
 	$(CARGO) test --release --workspace
 	scripts/memcheck.sh
+	scripts/vectorised.sh
 
 memcheck: deps
 	scripts/memcheck.sh

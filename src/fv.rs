@@ -377,7 +377,10 @@ impl Discretisation {
             // formulas: stress() and seg_flux()), a chunk of faces at a
             // time: first every face's stress and flux (a loop with no
             // branch and no call, which vectorises), then their sums into
-            // the cells.
+            // the cells. Whether the loop is vectorised is the compiler's
+            // cost-model decision, and fragile: replacing seg_flux's division
+            // by dz with a product turned it off here (the solve 15 % slower);
+            // scripts/vectorised.sh, run by `make test`, checks it is.
             const CHUNK: usize = 64;
             self.add_face(0, &self.face::<false>(y, 0), ydot);
             self.add_face(self.n, &self.face::<false>(y, self.n), ydot);

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Checks that the compiler vectorised the model's face loops (README,
+# "Performance", item 6): the AVX2 builds of the right-hand side and of the
+# Jacobian's face derivatives must contain packed 256-bit divisions
+# (vdivpd on ymm registers). LLVM's cost model decides whether a loop is
+# vectorised, and innocent-looking rewrites have turned it off (replacing
+# seg_flux's division by dz with a product: the solve became 15 % slower);
+# this makes such a change fail `make test` instead of passing unnoticed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "$(uname -m)" != x86_64 ]; then echo "vectorised: not x86_64, skipped"; exit 0; fi
+if ! command -v objdump >/dev/null; then echo "vectorised: objdump not installed, skipped"; exit 0; fi
+bin=target/release/granstokes
+cargo build -q --release --bin granstokes
+fail=0
+for f in rhs_avx2 entries_avx2; do
+    n=$(objdump -d --no-show-raw-insn "$bin" | awk -v f="$f" '/^[0-9a-f]+ <.*>:$/ {inside = index($0, f) > 0} inside && /vdivpd.*%ymm/ {n++} END {print n + 0}')
+    echo "vectorised: $f has $n packed 256-bit divisions"
+    if [ "$n" -eq 0 ]; then fail=1; fi
+done
+if [ "$fail" -ne 0 ]; then echo "vectorised: FAILED (a face loop is no longer vectorised)"; exit 1; fi
+echo "vectorised: passed"
