@@ -78,8 +78,11 @@ fn main() {
             None => format!("{err:.2e}"),
             Some(e) => format!("failed: {} at t_hat {:.3e}", e.flag_name().unwrap_or("?"), o.t_hat_reached),
         };
-        let lsname = if pre.is_empty() || ls != "gmres" { ls.clone() } else { format!("{ls} ({pre} prec.)") };
-        let lsname = if ls == "gmres" && pre.is_empty() { "gmres (no prec.)".to_string() } else { lsname };
+        let lsname = match (ls.as_str(), pre.as_str()) {
+            ("gmres", "" | "none") => "gmres (no prec.)".to_string(),
+            ("gmres", _) => format!("{ls} ({pre} prec.)"),
+            _ => ls.clone(),
+        };
         println!(
             "| {integ} | {nl} | {lsname} | {jac} | {} | {} (+{}) | {} | {:.2} | {outcome} |",
             s.steps, s.rhs_evals, s.rhs_evals_jac + s.rhs_evals_precond, s.jac_evals, o.integrate_seconds
