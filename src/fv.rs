@@ -385,8 +385,7 @@ impl Discretisation {
             self.add_face(0, &self.face::<false>(y, 0), ydot);
             self.add_face(self.n, &self.face::<false>(y, self.n), ydot);
             let (mut sigma, mut flux) = ([0.0; CHUNK], [0.0; CHUNK]);
-            let mut f0 = 1;
-            while f0 < self.n {
+            for f0 in (1..self.n).step_by(CHUNK) {
                 let m = CHUNK.min(self.n - f0);
                 for j in 0..m {
                     let f = f0 + j;
@@ -402,7 +401,6 @@ impl Discretisation {
                     ydot[2 * f] -= self.cu * sigma[j];
                     ydot[2 * f + 1] += self.cphi * flux[j];
                 }
-                f0 += m;
             }
             return;
         }
@@ -507,8 +505,7 @@ impl Discretisation {
             // blocks and their sums into the matrix.
             const CHUNK: usize = 64;
             let mut d = [[0.0; CHUNK]; 6];
-            let mut f0 = 1;
-            while f0 < self.n {
+            for f0 in (1..self.n).step_by(CHUNK) {
                 let m = CHUNK.min(self.n - f0);
                 for j in 0..m {
                     let v = self.interior_derivatives(y, f0 + j);
@@ -520,7 +517,6 @@ impl Discretisation {
                     let f = f0 + j;
                     sink.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(std::array::from_fn(|k| d[k][j])));
                 }
-                f0 += m;
             }
             return;
         }

@@ -27,7 +27,8 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
  * SUNDIALS' serial N_Vector and SUNLINSOL_BAND, to rounding: the weighted
  * norms sum in four partial sums, and the band LU keeps its pivots'
  * reciprocals and may fuse multiply-adds (tests/fast_kernels.rs checks that
- * both solve the same problem to the integration error with the same work).
+ * both solve the same problem to the integration error with about the same
+ * work).
  * ---------------------------------------------------------------------- */
 #include <math.h>
 #include <stdlib.h>
