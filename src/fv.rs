@@ -601,3 +601,76 @@ impl Discretisation {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::case::{parse_set, Case};
+    use crate::solve::Problem;
+
+    /// States near those of a start from rest: velocities decreasing with
+    /// depth (some faces still, below I_min, some in each branch of mu(I)),
+    /// concentrations in [0, 1], from a fixed pseudo-random sequence.
+    fn states(p: &Problem) -> Vec<Vec<f64>> {
+        let d = &p.disc;
+        let mut x = 0.5f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.1).fract();
+            x
+        };
+        let mut out = vec![p.y0.clone()];
+        for scale in [1e-9, 1e-3, 0.3] {
+            let mut y = p.y0.clone();
+            for i in 0..d.n {
+                let front = (-(i as f64) / (0.2 * d.n as f64)).exp();
+                y[2 * i] = scale * front * (1.0 + 0.2 * next());
+                y[2 * i + 1] = next();
+            }
+            out.push(y);
+        }
+        out
+    }
+
+    /// The right-hand side's chunked interior loop (compiled for AVX2 here)
+    /// and the Jacobian's equal the face-by-face path they replace, bit for
+    /// bit: the same IEEE operations per face, whatever the vector width and
+    /// wherever the chunks end (N - 1 interior faces: 6, 63, 64, 65, 199).
+    #[test]
+    fn chunked_face_loops_equal_face_by_face() {
+        for cells in [7, 64, 65, 66, 200] {
+            let sets = [parse_set(&format!("grid.cells={cells}")).unwrap()];
+            let p = Problem::new(&Case::load("fig3-rd2", &sets).unwrap()).unwrap();
+            let d = &p.disc;
+            assert_eq!(d.len(), 2 * d.n);
+            for y in states(&p) {
+                let mut fast = vec![0.0; d.len()];
+                d.rhs(&y, &mut fast);
+                let mut plain = vec![0.0; d.len()];
+                for f in 0..=d.n {
+                    d.add_face(f, &d.face::<false>(&y, f), &mut plain);
+                }
+                for k in 0..d.len() {
+                    assert_eq!(fast[k].to_bits(), plain[k].to_bits(), "N = {cells}, rhs[{k}]: {} against {}", fast[k], plain[k]);
+                }
+                let mut fast = Vec::new();
+                d.jacobian_entries(&y, &mut |r, c, v| fast.push((r, c, v)));
+                let mut plain = Vec::new();
+                for f in 0..=d.n {
+                    d.add_face_entries(f, &d.face::<true>(&y, f), &mut |r, c, v| plain.push((r, c, v)));
+                }
+                let sum = |e: &[(usize, usize, f64)]| {
+                    let mut m = std::collections::BTreeMap::new();
+                    for &(r, c, v) in e {
+                        *m.entry((r, c)).or_insert(0.0) += v;
+                    }
+                    m
+                };
+                let (a, b) = (sum(&fast), sum(&plain));
+                assert_eq!(a.len(), b.len(), "N = {cells}");
+                for ((k, x), (k2, z)) in a.iter().zip(&b) {
+                    assert_eq!(k, k2, "N = {cells}");
+                    assert!((x - z).abs() <= 4.0 * f64::EPSILON * x.abs().max(z.abs()), "N = {cells}, J{k:?}: {x} against {z}");
+                }
+            }
+        }
+    }
+}

@@ -132,7 +132,9 @@ fn atol_vector(disc: &Discretisation, case: &Case) -> Tolerance {
 /// A non-finite derivative or residual means the trial state left the
 /// model's domain: ask SUNDIALS for a smaller step.
 fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
-    if v.iter().all(|x| x.is_finite()) {
+    // A count without an early exit, which the compiler vectorises (the
+    // check runs after every right-hand side).
+    if v.iter().filter(|x| !x.is_finite()).count() == 0 {
         Ok(())
     } else {
         Err(CallbackError::Recoverable)
