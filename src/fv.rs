@@ -74,6 +74,11 @@ fn sign(g: f64) -> f64 {
     }
 }
 
+/// Interior faces per pass of the two-field face loops (`rhs`, `entries`):
+/// stack arrays of this length hold a pass's face values, so the callbacks
+/// allocate nothing.
+const FACE_CHUNK: usize = 64;
+
 /// Where Jacobian contributions go: entry by entry, or (a band matrix) a
 /// dense 4x4 block at once.
 trait Sink {
@@ -381,16 +386,14 @@ impl Discretisation {
             // cost-model decision, and fragile: replacing seg_flux's division
             // by dz with a product turned it off here (the solve 15 % slower);
             // scripts/vectorised.sh, run by `make test`, checks it is.
-            const CHUNK: usize = 64;
             self.add_face(0, &self.face::<false>(y, 0), ydot);
             self.add_face(self.n, &self.face::<false>(y, self.n), ydot);
-            let (mut sigma, mut flux) = ([0.0; CHUNK], [0.0; CHUNK]);
-            for f0 in (1..self.n).step_by(CHUNK) {
-                let m = CHUNK.min(self.n - f0);
+            let (mut sigma, mut flux) = ([0.0; FACE_CHUNK], [0.0; FACE_CHUNK]);
+            for f0 in (1..self.n).step_by(FACE_CHUNK) {
+                let m = FACE_CHUNK.min(self.n - f0);
                 for j in 0..m {
                     let f = f0 + j;
-                    let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
-                    let g = self.gs * (ur - ul);
+                    let (g, pl, pr) = self.interior_state(y, f);
                     sigma[j] = self.stress::<false>(g, 0.5 * (pl + pr), f).0;
                     flux[j] = self.seg_flux::<false>(g.abs(), pl, pr, f).0;
                 }
@@ -440,12 +443,18 @@ impl Discretisation {
         }
     }
 
+    /// The two-field model's interior face `f`: the velocity gradient `g`
+    /// and the concentrations on its two sides.
+    #[inline(always)]
+    fn interior_state(&self, y: &[f64], f: usize) -> (f64, f64, f64) {
+        (self.gs * (y[2 * f] - y[2 * f - 2]), y[2 * f - 1], y[2 * f + 1])
+    }
+
     /// The two-field model's face derivatives at interior face `f`:
     /// `[g, dsigma/dg, dsigma/dphi, dF/dgammadot, dF/dphi_L, dF/dphi_R]`.
     #[inline(always)]
     fn interior_derivatives(&self, y: &[f64], f: usize) -> [f64; 6] {
-        let (ul, pl, ur, pr) = (y[2 * f - 2], y[2 * f - 1], y[2 * f], y[2 * f + 1]);
-        let g = self.gs * (ur - ul);
+        let (g, pl, pr) = self.interior_state(y, f);
         let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
         let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
         [g, dsg, dsp, dfg, dfl, dfr]
@@ -503,10 +512,9 @@ impl Discretisation {
             // A chunk of faces at a time, as in rhs(): the face derivatives
             // (a loop that vectorises, one array per derivative), then the
             // blocks and their sums into the matrix.
-            const CHUNK: usize = 64;
-            let mut d = [[0.0; CHUNK]; 6];
-            for f0 in (1..self.n).step_by(CHUNK) {
-                let m = CHUNK.min(self.n - f0);
+            let mut d = [[0.0; FACE_CHUNK]; 6];
+            for f0 in (1..self.n).step_by(FACE_CHUNK) {
+                let m = FACE_CHUNK.min(self.n - f0);
                 for j in 0..m {
                     let v = self.interior_derivatives(y, f0 + j);
                     for k in 0..6 {

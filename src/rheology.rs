@@ -33,7 +33,7 @@ use crate::case::{Joint, Law, Rheology as RheologyCase};
 /// exact in `e ln 2` and a remainder. Zero, negative, subnormal and
 /// non-finite `x` give meaningless values (the model never passes them).
 #[inline(always)]
-pub fn ln(x: f64) -> f64 {
+pub(crate) fn ln(x: f64) -> f64 {
     const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd; // bits of sqrt(1/2)
     const ONE: u64 = 0x3ff0_0000_0000_0000;
     const LN2_HI: f64 = 6.931_471_803_691_238e-1; // 32 significant bits
