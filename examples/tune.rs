@@ -13,7 +13,12 @@
 //! most), printing steps, RHS evaluations, Jacobians, the wall time (best
 //! of 2 after a warm-up) and the errors; with TUNE_DETAIL set, also the
 //! errors at each output time and the cell where each is largest; with
-//! TUNE_ALL set, every rung from 1e-5 to 1e-8 whatever the errors.
+//! TUNE_ALL set, every rung from 1e-5 to 1e-8 whatever the errors (and the
+//! details at each), then the steps and the time at which a least-squares
+//! line through (ln steps, ln error), and one through (ln time, ln error),
+//! reaches error 1e-6: a measure of cost at the target that does not hang
+//! on where one rung's error happens to fall (the achieved error scatters
+//! by a factor of 1.5-4 about that line from rung to rung).
 
 use granstokes::case::{parse_set, Case};
 use granstokes::solve::{simulate_quiet, Problem};
@@ -37,6 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 _ => sets.push(parse_set(s).expect("KEY=VALUE")),
             }
         }
+        let mut rungs: Vec<(f64, f64, f64)> = Vec::new(); // (steps, seconds, error)
         for k in if all { 4 } else { 0 }..17 {
             let rtol = 10f64.powf(-4.0 - 0.25 * k as f64);
             let mut s = sets.clone();
@@ -61,7 +67,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 if o.ok() { "ok  " } else { "FAIL" },
                 st.steps, st.rhs_evals + st.rhs_evals_jac, st.jac_evals, st.lin_setups, best, eu, ep
             );
-            if o.ok() && eu <= 1e-6 && ep <= 1e-6 && !all {
+            if o.ok() {
+                rungs.push((st.steps as f64, best, eu.max(ep)));
+            }
+            let landed = o.ok() && eu <= 1e-6 && ep <= 1e-6;
+            if landed || all {
                 if detail {
                     for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
                         let (du, dp) = granstokes::sweep::state_difference(&problem, &a.y, &b.y);
@@ -71,8 +81,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         println!("    t_hat {:.0e}: steps {:>6}  err u {du:.2e} (cell {wu}) phi {dp:.2e} (cell {wp}, phi {:.3})", a.t_hat, a.steps, d.phi(&b.y, wp));
                     }
                 }
-                break;
+                if !all {
+                    break;
+                }
             }
+        }
+        if all && rungs.len() > 2 {
+            let at_target = |x: &dyn Fn(&(f64, f64, f64)) -> f64| {
+                let pts: Vec<(f64, f64)> = rungs.iter().map(|r| (x(r).ln(), r.2.ln())).collect();
+                let n = pts.len() as f64;
+                let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+                let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+                (mx + (1e-6f64.ln() - my) / slope).exp()
+            };
+            println!(
+                "{v:<50} fitted at error 1e-6: {:.0} steps, {:.4} s",
+                at_target(&|r| r.0),
+                at_target(&|r| r.1)
+            );
         }
     }
     Ok(())

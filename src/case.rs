@@ -301,6 +301,14 @@ pub struct Solver {
     /// mu(I) change the Jacobian within a step.
     #[serde(default = "d_jac_eval_frequency")]
     pub jac_eval_frequency: i64,
+    /// CVODE: a linear-solver setup when gamma (the step times the
+    /// method's leading coefficient) has changed by more than this fraction
+    /// since the last one (CVodeSetDeltaGammaMaxLSetup). Default 1.0, not
+    /// SUNDIALS' 0.3: with a fresh Jacobian at every setup, fewer setups
+    /// for step-size changes reached error 1e-6 in fewer steps and less
+    /// time (README, "Performance", item 7).
+    #[serde(default = "d_delta_gamma_max")]
+    pub delta_gamma_max: f64,
     /// Safety factor of the nonlinear convergence test
     /// (CVodeSetNonlinConvCoef / IDASetNonlinConvCoef; SUNDIALS' defaults
     /// 0.1 and 0.33).
@@ -316,6 +324,9 @@ fn d_lsetup_frequency() -> i64 {
 }
 fn d_jac_eval_frequency() -> i64 {
     1
+}
+fn d_delta_gamma_max() -> f64 {
+    1.0
 }
 fn d_integrator() -> Integrator {
     Integrator::Bdf
@@ -625,6 +636,12 @@ impl Case {
             if !(e > 0.0) {
                 return Err(InputError::new("solver.eps_lin", format!("must be > 0, got {e}")));
             }
+        }
+        if !(s.delta_gamma_max > 0.0 && s.delta_gamma_max.is_finite()) {
+            return Err(InputError::new(
+                "solver.delta_gamma_max",
+                format!("must be a finite fraction > 0, got {}", s.delta_gamma_max),
+            ));
         }
         if let Some(h) = s.init_step {
             if !(h > 0.0) {

@@ -170,6 +170,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     cv.set_linear_solver(ls)?;
     cv.set_lsetup_frequency(s.lsetup_frequency)?;
     cv.set_jac_eval_frequency(s.jac_eval_frequency)?;
+    cv.set_delta_gamma_max_lsetup(s.delta_gamma_max)?;
     if let Some(c) = s.nonlin_conv_coef {
         cv.set_nonlin_conv_coef(c)?;
     }

@@ -205,9 +205,12 @@ void gs_fast_vector_ops(N_Vector v) {
 
 /* Band LU with partial pivoting in SUNDIALS' band storage: column j holds
  * rows j - smu .. j + ml at cols[j][i - j + smu]; rows above j - mu are the
- * fill-in space. The factors overwrite A, the row interchanges go to p;
- * unlike SUNDIALS' band LU, the diagonal keeps the pivots' reciprocals (the
- * solve multiplies instead of dividing; nothing else reads the factors).
+ * fill-in space. The factors overwrite A, the row interchanges go to p.
+ * Unlike SUNDIALS' band LU (nothing else reads the factors), U is stored as
+ * D U' with U' unit upper triangular: the diagonal keeps the pivots'
+ * reciprocals 1/d_k and the rest of row k is U's divided by d_k. The solve
+ * then scales by 1/d_k once, off its chain of dependent updates, and its
+ * backward sweep is multiply-adds only.
  * Returns 0, or k + 1 when the pivot of column k is zero. */
 /* A(i, j) for rows j - smu <= i <= j + ml. */
 #define AB(i, j) (a[(j)][(i) - (j) + smu])
@@ -235,7 +238,7 @@ static inline __attribute__((always_inline)) sunindextype band_column(realtype *
     }
   }
   realtype inv = 1.0 / AB(k, k);
-  AB(k, k) = inv; /* the solve multiplies by the pivot's reciprocal */
+  AB(k, k) = inv; /* the pivot's reciprocal */
   realtype *lk = &AB(m > 0 ? k + 1 : k, k); /* the multipliers, contiguous */
   for (sunindextype r = 0; r < m; r++) lk[r] *= inv;
   for (sunindextype j = k + 1; j <= jlast; j++) {
@@ -243,6 +246,7 @@ static inline __attribute__((always_inline)) sunindextype band_column(realtype *
     if (t != 0.0) {
       realtype *cj = &AB(k + 1, j);
       for (sunindextype r = 0; r < m; r++) cj[r] -= lk[r] * t;
+      AB(k, j) = t * inv; /* row k is final: store U' = U / d_k */
     }
   }
   return 0;
@@ -292,7 +296,8 @@ static inline void swap_rows(realtype *b, sunindextype k, sunindextype l) {
   }
 }
 
-/* Solves with the factors of band_factor, in place in b. Inlined into
+/* Solves with the factors of band_factor, in place in b: L y = P b, the
+ * scaling y_k / d_k as each y_k is final, then U' x = D^-1 y. Inlined into
  * callers that pass small constant bandwidths, so that the short inner loops
  * unroll; the rows near the end (k + ml >= n) are the general case. */
 static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sunindextype n, sunindextype smu,
@@ -316,7 +321,7 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
       w1 -= lk[0] * w0;
       w2 -= lk[1] * w0;
       w3 -= lk[2] * w0;
-      b[k] = w0;
+      b[k] = w0 * AB(k, k); /* y_k / d_k, for the unit-diagonal U' */
       w0 = w1;
       w1 = w2;
       w2 = w3;
@@ -332,11 +337,13 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     realtype bk = b[k];
     const realtype *lk = &AB(k + 1, k);
     for (sunindextype r = 0; r < ml; r++) b[k + 1 + r] -= lk[r] * bk;
+    b[k] = bk * AB(k, k);
   }
   for (sunindextype k = bulk; k < n; k++) {
     swap_rows(b, k, p[k]);
     realtype bk = b[k];
     for (sunindextype i = k + 1; i < n; i++) b[i] -= AB(i, k) * bk;
+    b[k] = bk * AB(k, k);
   }
   sunindextype k1 = n - 1;
   if (smu == 6 && n > smu) {
@@ -344,7 +351,6 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     realtype w[7];
     for (int r = 0; r < 7; r++) w[r] = b[n - 7 + r];
     for (sunindextype k = n - 1; k >= smu; k--) {
-      w[6] *= AB(k, k);
       b[k] = w[6];
       const realtype *uk = &AB(k - smu, k);
       for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
@@ -355,13 +361,11 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     k1 = smu - 1;
   }
   for (sunindextype k = k1; k >= smu; k--) {
-    b[k] *= AB(k, k);
     realtype bk = b[k];
     const realtype *uk = &AB(k - smu, k);
     for (sunindextype r = 0; r < smu; r++) b[k - smu + r] -= uk[r] * bk;
   }
   for (sunindextype k = (smu < n ? smu : n) - 1; k >= 0; k--) {
-    b[k] *= AB(k, k);
     realtype bk = b[k];
     for (sunindextype i = 0; i < k; i++) b[i] -= AB(i, k) * bk;
   }

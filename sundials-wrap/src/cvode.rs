@@ -248,6 +248,9 @@ impl Cvode {
         /// A time CVODE must not step past. One-shot in SUNDIALS 6.4: it is
         /// cleared once reached, so set it again for the next interval.
         set_stop_time(t: f64) => CVodeSetStopTime;
+        /// Relative change of gamma (h times the method's leading
+        /// coefficient) that forces a linear-solver setup (default 0.3).
+        set_delta_gamma_max_lsetup(d: f64) => CVodeSetDeltaGammaMaxLSetup;
     }
     setters! { Package::CvodeLs;
         /// Maximum steps between Jacobian evaluations (default 51; needs a

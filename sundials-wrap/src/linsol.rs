@@ -68,3 +68,50 @@ pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> R
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shim's band LU (installed into every SUNLinSol_Band) solves
+    /// `A x = b` to rounding, row interchanges included: `A` has small
+    /// diagonals at every third row, so that partial pivoting swaps rows
+    /// there, and the solution is checked against the `x` that made `b`
+    /// (condition numbers 3e1 … 7e2 here, so 1e-12 is a loose bound on
+    /// rounding, and a wrong factor or pivot gives O(1) errors).
+    #[test]
+    fn band_lu_solves_with_row_interchanges() {
+        let ctx = Context::new().unwrap();
+        for &(n, upper, lower) in &[(400usize, 3usize, 3usize), (57, 1, 1), (60, 1, 2), (9, 3, 3), (5, 4, 4)] {
+            let entry = |i: usize, j: usize| -> f64 {
+                if i == j {
+                    if i % 3 == 1 { 0.05 } else { 4.0 + (i % 5) as f64 }
+                } else {
+                    ((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.45
+                }
+            };
+            let inside = |i: usize, j: usize| j <= i + upper && i <= j + lower;
+            let x_true: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).sin() + 0.5).collect();
+            let b: Vec<f64> = (0..n)
+                .map(|i| (0..n).filter(|&j| inside(i, j)).map(|j| entry(i, j) * x_true[j]).sum())
+                .collect();
+            let y = NVector::from_slice(&ctx, &b).unwrap();
+            let (m, ls) = make(&ctx, &y, n, &LinearSolver::Band { upper, lower }).unwrap();
+            let m = m.unwrap();
+            for j in 0..n {
+                for i in 0..n {
+                    if inside(i, j) {
+                        // SAFETY: (i, j) lies in the band of the live matrix m.
+                        unsafe { *ffi::gs_band_element(m.raw, i as _, j as _) = entry(i, j) };
+                    }
+                }
+            }
+            let x = NVector::from_slice(&ctx, &vec![0.0; n]).unwrap();
+            // SAFETY: ls, m, x and y are live and of matching sizes.
+            let (setup, solve) = unsafe { (ffi::SUNLinSolSetup(ls.0, m.raw), ffi::SUNLinSolSolve(ls.0, m.raw, x.raw, y.raw, 0.0)) };
+            assert_eq!((setup, solve), (0, 0), "n {n}, bands {upper}/{lower}");
+            let err = x.as_slice().iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(err < 1e-12, "n {n}, bands {upper}/{lower}: max error {err:e}");
+        }
+    }
+}
