@@ -5,14 +5,16 @@
 //! so the LU pivots).
 //!
 //! They are not the same arithmetic: the LU solve multiplies by the pivots'
-//! reciprocals and may fuse multiply-adds, and the weighted norms sum in
-//! four partial sums. So the two runs agree to rounding only at first; the
-//! integrators then take slightly different steps, and the runs must agree
-//! to the integration error (rtol 1e-8: within ten times rtol at every
-//! output time, measured 1.2e-8 at most) with about the same work: step
-//! counts at one tolerance scatter under rounding-level changes (measured
-//! 5 % and 11 % apart for IDA), so within 25 %. A wrong factorisation or solve would
-//! stall Newton's iteration or move the solution by far more.
+//! reciprocals, with U stored divided by them (unit diagonal), and may fuse
+//! multiply-adds, and the weighted norms sum in four partial sums. So the
+//! two runs agree to rounding only at first; the integrators then take
+//! slightly different steps, and the runs must agree to the integration
+//! error (rtol 1e-8: within ten times rtol at every output time; measured
+//! 6.6e-9 for BDF and 4.6e-8 for IDA) with about the same work: step counts
+//! at one tolerance scatter under rounding-level changes (measured 1 % apart
+//! for BDF, 15 % for IDA; 5 % and 11 % for IDA with earlier kernels), so
+//! within 25 %. A wrong factorisation or solve would stall Newton's
+//! iteration or move the solution by far more.
 
 mod common;
 
@@ -36,11 +38,14 @@ fn fast_kernels_solve_what_sundials_solves() {
         let (op, of) = (run(&c, true), run(&c, false));
         assert!(op.ok() && of.ok(), "{integrator}: both runs finish");
         assert_eq!(op.snapshots.len(), of.snapshots.len());
+        let mut worst = 0.0f64;
         for (a, b) in op.snapshots.iter().zip(&of.snapshots) {
             let d = a.y.iter().zip(&b.y).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
             assert!(d <= 1e-7, "{integrator}: at t_hat {} the states differ by {d:e}", a.t_hat);
+            worst = worst.max(d);
         }
         let (sp, sf) = (&op.stats, &of.stats);
+        eprintln!("{integrator}: states differ by {worst:.2e} at most; steps {} (Debian's) against {}", sp.steps, sf.steps);
         let near = |a: i64, b: i64| (a - b).abs() as f64 <= 0.25 * a as f64;
         assert!(near(sp.steps, sf.steps) && near(sp.rhs_evals, sf.rhs_evals), "{integrator}: {sp:?} against {sf:?}");
     }

@@ -26,9 +26,9 @@ double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j) {
  * GRANSTOKES_PLAIN_SUNDIALS is set. They compute the same quantities as
  * SUNDIALS' serial N_Vector and SUNLINSOL_BAND, to rounding: the weighted
  * norms sum in four partial sums, and the band LU keeps its pivots'
- * reciprocals and may fuse multiply-adds (tests/fast_kernels.rs checks that
- * both solve the same problem to the integration error with about the same
- * work).
+ * reciprocals, stores U with a unit diagonal and may fuse multiply-adds
+ * (tests/fast_kernels.rs checks that both solve the same problem to the
+ * integration error with about the same work).
  * ---------------------------------------------------------------------- */
 #include <math.h>
 #include <stdlib.h>
