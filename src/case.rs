@@ -617,7 +617,13 @@ impl Case {
         if !(s.atol > 0.0) {
             return Err(InputError::new("solver.atol", format!("must be > 0, got {}", s.atol)));
         }
-        for (k, v) in [("solver.atol_u", s.atol_u), ("solver.atol_phi", s.atol_phi)] {
+        for (k, v) in [
+            ("solver.atol_u", s.atol_u),
+            ("solver.atol_phi", s.atol_phi),
+            ("solver.nonlin_conv_coef", s.nonlin_conv_coef),
+            ("solver.eps_lin", s.eps_lin),
+            ("solver.init_step", s.init_step),
+        ] {
             if let Some(v) = v {
                 if !(v > 0.0) {
                     return Err(InputError::new(k, format!("must be > 0, got {v}")));
@@ -627,26 +633,11 @@ impl Case {
         if s.max_steps < 1 {
             return Err(InputError::new("solver.max_steps", format!("must be >= 1, got {}", s.max_steps)));
         }
-        if let Some(c) = s.nonlin_conv_coef {
-            if !(c > 0.0) {
-                return Err(InputError::new("solver.nonlin_conv_coef", format!("must be > 0, got {c}")));
-            }
-        }
-        if let Some(e) = s.eps_lin {
-            if !(e > 0.0) {
-                return Err(InputError::new("solver.eps_lin", format!("must be > 0, got {e}")));
-            }
-        }
         if !(s.delta_gamma_max > 0.0 && s.delta_gamma_max.is_finite()) {
             return Err(InputError::new(
                 "solver.delta_gamma_max",
                 format!("must be a finite fraction > 0, got {}", s.delta_gamma_max),
             ));
-        }
-        if let Some(h) = s.init_step {
-            if !(h > 0.0) {
-                return Err(InputError::new("solver.init_step", format!("must be > 0, got {h}")));
-            }
         }
         for (k, v) in [("solver.lsetup_frequency", s.lsetup_frequency), ("solver.jac_eval_frequency", s.jac_eval_frequency)] {
             if v < 1 {

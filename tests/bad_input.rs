@@ -40,6 +40,7 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
         (&["--set", "solver.jac_eval_frequency=-2"], "solver.jac_eval_frequency", "must be >= 1"),
         (&["--set", "solver.nonlin_conv_coef=0"], "solver.nonlin_conv_coef", "must be > 0"),
         (&["--set", "solver.eps_lin=-1"], "solver.eps_lin", "must be > 0"),
+        (&["--set", "solver.init_step=0"], "solver.init_step", "must be > 0"),
         (&["--set", "solver.delta_gamma_max=0"], "solver.delta_gamma_max", "must be a finite fraction > 0"),
     ];
     for (k, (extra, key, reason)) in cases.iter().enumerate() {

@@ -162,8 +162,7 @@ impl BandAdder<'_> {
         self.at(r0, c0 + C - 1);
         self.at(r0 + R - 1, c0);
         for (c, col) in block.iter().enumerate() {
-            let j = c0 + c;
-            let at = j * self.ldim + self.smu + r0 - j;
+            let at = band_offset(r0, c0 + c, self.ldim, self.smu);
             for (slot, v) in self.data[at..at + R].iter_mut().zip(col) {
                 *slot += v;
             }
@@ -172,15 +171,21 @@ impl BandAdder<'_> {
 }
 
 /// The storage index of `J[i][j]` in SUNDIALS' band layout,
-/// `SM_ELEMENT_B(A,i,j) = cols[j][i - j + s_mu]`, `cols[j] = data + j*ldim`;
-/// panics outside the band.
+/// `SM_ELEMENT_B(A,i,j) = cols[j][i - j + s_mu]`, `cols[j] = data + j*ldim`,
+/// unchecked: for entries known to be inside the band.
+#[inline]
+fn band_offset(i: usize, j: usize, ldim: usize, smu: usize) -> usize {
+    j * ldim + smu + i - j
+}
+
+/// [`band_offset`], panicking outside the band.
 #[inline]
 fn band_index(i: usize, j: usize, n: usize, ldim: usize, smu: usize, upper: usize, lower: usize) -> usize {
     assert!(
         i < n && j < n && i + upper >= j && i <= j + lower,
         "entry ({i}, {j}) outside the band (upper {upper}, lower {lower})"
     );
-    j * ldim + smu + i - j
+    band_offset(i, j, ldim, smu)
 }
 
 /// The Jacobian matrix a callback fills: `J[i][j] = d f_i / d y_j`.
