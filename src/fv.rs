@@ -30,6 +30,9 @@
 use sundials_wrap::{BandAdder, JacMatrix};
 
 use crate::case::{ModelKind, WallCondition};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::F4;
+use crate::lanes::Real;
 use crate::params::Params;
 
 /// One face's stress and segregation flux, with their derivatives with
@@ -58,19 +61,6 @@ impl Face {
             self.df[self.nf] = (k, v);
             self.nf += 1;
         }
-    }
-}
-
-/// The sign of a velocity gradient, 0 at 0 (unlike `f64::signum`): the
-/// stress and the shear rate `|g|` of a still face.
-#[inline(always)]
-fn sign(g: f64) -> f64 {
-    if g > 0.0 {
-        1.0
-    } else if g < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 
@@ -242,57 +232,72 @@ impl Discretisation {
         y
     }
 
-    /// Stress `sigma = s(g) p (1 - chi phi) mu(I)` and its derivatives in g
-    /// and phi (zeros unless `D`: the right-hand side needs no derivatives).
+    /// Stress `sigma = s(g) p (1 - chi phi) mu(I)` at a face of pressure
+    /// `p` and `sqrt(rho/p)` `isq`, and its derivatives in g and phi
+    /// (zeros unless `D`: the right-hand side needs no derivatives). One
+    /// face or four ([`Real`]).
     #[inline(always)]
-    fn stress<const D: bool>(&self, g: f64, phi: f64, f: usize) -> (f64, f64, f64) {
+    fn stress<T: Real, const D: bool>(&self, g: T, phi: T, p: T, isq: T) -> (T, T, T) {
         let pr = &self.p;
-        let (p, isq) = (self.p_face[f], self.inv_sq[f]);
         let (d, dd) = pr.dbar(phi);
         let i = g.abs() * d * isq;
-        let m = pr.rheology.mu(i);
-        let s = sign(g);
-        let c = 1.0 - pr.chi_mu * phi;
+        let s = g.sign();
+        let c = T::splat(1.0) - T::splat(pr.chi_mu) * phi;
         if !D {
-            return (s * p * c * m, 0.0, 0.0);
+            let m = pr.rheology.mu_t(i);
+            return (s * p * c * m, T::splat(0.0), T::splat(0.0));
         }
-        let dm = pr.rheology.dmu(i);
-        (s * p * c * m, p * c * dm * d * isq, s * p * (-pr.chi_mu * m + c * dm * g.abs() * dd * isq))
+        let (m, dm) = pr.rheology.mu_dmu(i);
+        (s * p * c * m, p * c * dm * d * isq, s * p * (-T::splat(pr.chi_mu) * m + c * dm * g.abs() * dd * isq))
     }
 
-    /// Segregation flux at an interior face and its derivatives in
-    /// (gammadot, phi_L, phi_R) (zeros unless `D`).
+    /// Segregation flux at an interior face with segregation coefficient
+    /// `c1` and its derivatives in (gammadot, phi_L, phi_R) (zeros unless
+    /// `D`). One face or four ([`Real`]).
     #[inline(always)]
-    fn seg_flux<const D: bool>(&self, gd: f64, l: f64, r: f64, f: usize) -> (f64, f64, f64, f64) {
+    fn seg_flux<T: Real, const D: bool>(&self, gd: T, l: T, r: T, c1: T) -> (T, T, T, T) {
         let pr = &self.p;
-        let phif = 0.5 * (l + r);
+        let one = T::splat(1.0);
+        let phif = T::splat(0.5) * (l + r);
         let (d, dd) = pr.dbar(phif);
-        let c1 = self.c1[f];
-        let eps = pr.eps();
-        let br = 1.0 + eps * (1.0 - phif);
+        let eps = T::splat(pr.eps());
+        // dz / A and A / dz as constants: two divisions fewer per face.
+        let (dz_a, a_dz) = (T::splat(self.dz / pr.a), T::splat(pr.a / self.dz));
+        let br = one + eps * (one - phif);
         let dbr = -eps;
-        let pe = c1 * br * self.dz / pr.a;
-        let dpe = c1 * dbr * self.dz / pr.a;
-        let sq = (4.0 + pe * pe).sqrt();
-        let theta = 1.0 - 2.0 / sq;
-        let dtheta = 2.0 * pe / (sq * sq * sq) * dpe;
-        let wc = phif * (1.0 - phif);
-        let dwc = 1.0 - 2.0 * phif;
-        let wu = l * (1.0 - r);
-        let w = (1.0 - theta) * wc + theta * wu;
-        let dw_f = -dtheta * wc + (1.0 - theta) * dwc + dtheta * wu;
-        let dw_l = 0.5 * dw_f + theta * (1.0 - r);
-        let dw_r = 0.5 * dw_f - theta * l;
-        let grad = (r - l) / self.dz;
-        let b = c1 * br * w - pr.a * grad;
+        let pe = c1 * br * dz_a;
+        let dpe = c1 * dbr * dz_a;
+        let sq = (T::splat(4.0) + pe * pe).sqrt();
+        let theta = one - T::splat(2.0) / sq;
+        let dtheta = T::splat(2.0) * pe / (sq * sq * sq) * dpe;
+        let wc = phif * (one - phif);
+        let dwc = one - T::splat(2.0) * phif;
+        let wu = l * (one - r);
+        let w = (one - theta) * wc + theta * wu;
+        let dw_f = -dtheta * wc + (one - theta) * dwc + dtheta * wu;
+        let dw_l = T::splat(0.5) * dw_f + theta * (one - r);
+        let dw_r = T::splat(0.5) * dw_f - theta * l;
+        let b = c1 * br * w - a_dz * (r - l);
+        let zero = T::splat(0.0);
         if !D {
             let d2 = d * d;
-            return (gd * d2 * b, 0.0, 0.0, 0.0);
+            return (gd * d2 * b, zero, zero, zero);
         }
-        let db_l = c1 * (0.5 * dbr * w + br * dw_l) + pr.a / self.dz;
-        let db_r = c1 * (0.5 * dbr * w + br * dw_r) - pr.a / self.dz;
+        let db_l = c1 * (T::splat(0.5) * dbr * w + br * dw_l) + a_dz;
+        let db_r = c1 * (T::splat(0.5) * dbr * w + br * dw_r) - a_dz;
         let d2 = d * d;
         (gd * d2 * b, d2 * b, gd * (d * dd * b + d2 * db_l), gd * (d * dd * b + d2 * db_r))
+    }
+
+    /// The stress and flux of interior faces from the velocities and
+    /// concentrations on both sides and the faces' constants (pressure,
+    /// `sqrt(rho/p)`, segregation coefficient): one face or four.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn interior_values<T: Real>(&self, ul: T, ur: T, pl: T, pr: T, p: T, isq: T, c1: T) -> (T, T) {
+        let g = T::splat(self.gs) * (ur - ul);
+        let sigma = self.stress::<T, false>(g, T::splat(0.5) * (pl + pr), p, isq).0;
+        (sigma, self.seg_flux::<T, false>(g.abs(), pl, pr, c1).0)
     }
 
     /// The stress and segregation flux at face `f`, with their derivatives
@@ -331,7 +336,7 @@ impl Discretisation {
             if f == 0 && self.p.wall == WallCondition::Stress {
                 out.sigma = -self.p.mu_w * self.p.p_w;
             } else {
-                let (s, dsg, dsp) = self.stress::<D>(g, phif, f);
+                let (s, dsg, dsp) = self.stress::<f64, D>(g, phif, self.p_face[f], self.inv_sq[f]);
                 out.sigma = s;
                 out.push_s(iul, dsg * dl);
                 out.push_s(iur, dsg * dr);
@@ -344,9 +349,9 @@ impl Discretisation {
             }
         }
         if let (Some(_), Some(_), true) = (cl, cr, self.iphi(0).is_some()) {
-            let (fl, dfg, dfl, dfr) = self.seg_flux::<D>(g.abs(), phi_l, phi_r, f);
+            let (fl, dfg, dfl, dfr) = self.seg_flux::<f64, D>(g.abs(), phi_l, phi_r, self.c1[f]);
             out.flux = fl;
-            let sg = sign(g);
+            let sg = g.sign();
             out.push_f(iul, dfg * sg * dl);
             out.push_f(iur, dfg * sg * dr);
             out.push_f(ipl, dfl);
@@ -362,40 +367,50 @@ impl Discretisation {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { self.rhs_avx2(y, ydot) };
         }
-        self.rhs_any(y, ydot)
+        self.rhs_any::<false>(y, ydot)
     }
 
-    /// [`Discretisation::rhs`] compiled for AVX2: the same operations, four
-    /// faces at a time where the compiler vectorises the face loop.
+    /// [`Discretisation::rhs`] compiled for AVX2, four interior faces at a
+    /// time in its registers ([`F4`]): the same operations per face.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn rhs_avx2(&self, y: &[f64], ydot: &mut [f64]) {
-        self.rhs_any(y, ydot)
+        self.rhs_any::<true>(y, ydot)
     }
 
+    /// The right-hand side; with `V` (x86-64 with AVX2 only) the interior
+    /// faces four at a time.
     #[inline(always)]
-    fn rhs_any(&self, y: &[f64], ydot: &mut [f64]) {
+    fn rhs_any<const V: bool>(&self, y: &[f64], ydot: &mut [f64]) {
         ydot.fill(0.0);
         if self.len() == 2 * self.n {
             // Both fields, interleaved: the wall faces through face(), the
             // interior ones without the per-model index lookups (the same
             // formulas: stress() and seg_flux()), a chunk of faces at a
-            // time: first every face's stress and flux (a loop with no
-            // branch and no call, which vectorises), then their sums into
-            // the cells. Whether the loop is vectorised is the compiler's
-            // cost-model decision, and fragile: replacing seg_flux's division
-            // by dz with a product turned it off here (the solve 15 % slower);
-            // scripts/vectorised.sh, run by `make test`, checks it is.
+            // time: first every face's stress and flux, four faces at a
+            // time where the CPU has AVX2, then their sums into the cells.
             self.add_face(0, &self.face::<false>(y, 0), ydot);
             self.add_face(self.n, &self.face::<false>(y, self.n), ydot);
             let (mut sigma, mut flux) = ([0.0; FACE_CHUNK], [0.0; FACE_CHUNK]);
             for f0 in (1..self.n).step_by(FACE_CHUNK) {
                 let m = FACE_CHUNK.min(self.n - f0);
-                for j in 0..m {
+                let mut j = 0;
+                #[cfg(target_arch = "x86_64")]
+                while V && j + 4 <= m {
+                    // Faces f .. f + 3 (f + 3 <= n - 1): cells f - 1 .. f + 3.
                     let f = f0 + j;
-                    let (g, pl, pr) = self.interior_state(y, f);
-                    sigma[j] = self.stress::<false>(g, 0.5 * (pl + pr), f).0;
-                    flux[j] = self.seg_flux::<false>(g.abs(), pl, pr, f).0;
+                    let (ul, pl) = F4::deinterleave(&y[2 * f - 2..2 * f + 6]);
+                    let (ur, pr) = F4::deinterleave(&y[2 * f..2 * f + 8]);
+                    let (p, isq, c1) = (F4::load(&self.p_face[f..]), F4::load(&self.inv_sq[f..]), F4::load(&self.c1[f..]));
+                    let (s, fl) = self.interior_values(ul, ur, pl, pr, p, isq, c1);
+                    s.store(&mut sigma[j..]);
+                    fl.store(&mut flux[j..]);
+                    j += 4;
+                }
+                for j in j..m {
+                    let f = f0 + j;
+                    let (ul, ur, pl, pr) = (y[2 * f - 2], y[2 * f], y[2 * f - 1], y[2 * f + 1]);
+                    (sigma[j], flux[j]) = self.interior_values(ul, ur, pl, pr, self.p_face[f], self.inv_sq[f], self.c1[f]);
                 }
                 for j in 0..m {
                     let f = f0 + j;
@@ -455,8 +470,8 @@ impl Discretisation {
     #[inline(always)]
     fn interior_derivatives(&self, y: &[f64], f: usize) -> [f64; 6] {
         let (g, pl, pr) = self.interior_state(y, f);
-        let (_, dsg, dsp) = self.stress::<true>(g, 0.5 * (pl + pr), f);
-        let (_, dfg, dfl, dfr) = self.seg_flux::<true>(g.abs(), pl, pr, f);
+        let (_, dsg, dsp) = self.stress::<f64, true>(g, 0.5 * (pl + pr), self.p_face[f], self.inv_sq[f]);
+        let (_, dfg, dfl, dfr) = self.seg_flux::<f64, true>(g.abs(), pl, pr, self.c1[f]);
         [g, dsg, dsp, dfg, dfl, dfr]
     }
 
@@ -467,7 +482,7 @@ impl Discretisation {
     #[inline(always)]
     fn interior_block(&self, [g, dsg, dsp, dfg, dfl, dfr]: [f64; 6]) -> [[f64; 4]; 4] {
         let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
-        let sg = sign(g);
+        let sg = g.sign();
         // d(sigma, F)/d(u_L, phi_L, u_R, phi_R).
         let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
         let dfu = dfg * sg * gs;

@@ -14,6 +14,7 @@ pub mod chart;
 pub mod error;
 pub mod fv;
 pub mod initial;
+pub mod lanes;
 pub mod output;
 pub mod params;
 pub mod plot;

@@ -5,6 +5,7 @@
 //! coefficients of (2.8).
 
 use crate::case::{Case, PressureProfile, WallCondition};
+use crate::lanes::Real;
 use crate::rheology::Rheology;
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -71,8 +72,9 @@ impl Params {
     }
 
     /// Mean grain diameter `dbar(phi)` and its derivative.
-    pub fn dbar(&self, phi: f64) -> (f64, f64) {
-        ((1.0 - self.chi_d * phi) * self.d_l, -self.chi_d * self.d_l)
+    #[inline(always)]
+    pub fn dbar<T: Real>(&self, phi: T) -> (T, T) {
+        ((T::splat(1.0) - T::splat(self.chi_d) * phi) * T::splat(self.d_l), T::splat(-self.chi_d * self.d_l))
     }
 
     /// `eps = E (R_d - 1)` of the segregation velocity's bracket.

@@ -23,6 +23,7 @@
 //!   "Status"). The smooth joint removes the kink.
 
 use crate::case::{Joint, Law, Rheology as RheologyCase};
+use crate::lanes::Real;
 
 /// `ln x` for a positive normal `x`, to 1 ulp, with no branch and no call
 /// (libm's `log` is a call), so that the right-hand side's loop over faces
@@ -32,26 +33,21 @@ use crate::case::{Joint, Law, Rheology as RheologyCase};
 /// first term left out is below 3e-17 relative. `ln 2` is split in a part
 /// exact in `e ln 2` and a remainder. Zero, negative, subnormal and
 /// non-finite `x` give meaningless values (the model never passes them).
+/// Generic over [`Real`]: one face, or four at once with the same bits.
 #[inline(always)]
-pub(crate) fn ln(x: f64) -> f64 {
-    const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd; // bits of sqrt(1/2)
-    const ONE: u64 = 0x3ff0_0000_0000_0000;
+pub fn ln<T: Real>(x: T) -> T {
     const LN2_HI: f64 = 6.931_471_803_691_238e-1; // 32 significant bits
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10; // ln 2 - LN2_HI
     const P: [f64; 9] = [2.0 / 3.0, 2.0 / 5.0, 2.0 / 7.0, 2.0 / 9.0, 2.0 / 11.0, 2.0 / 13.0, 2.0 / 15.0, 2.0 / 17.0, 2.0 / 19.0];
-    // Shift the bits so that the exponent field counts from sqrt(1/2).
-    let t = x.to_bits().wrapping_add(ONE - SQRT_HALF);
-    // The exponent e as a float without an integer conversion: 2^52 + field - (2^52 + 1023).
-    let e = f64::from_bits(0x4330_0000_0000_0000 | (t >> 52)) - (4_503_599_627_370_496.0 + 1023.0);
-    let m = f64::from_bits((t & 0x000f_ffff_ffff_ffff) + SQRT_HALF);
-    let f = m - 1.0;
-    let s = f / (2.0 + f);
+    let (e, m) = x.exponent_mantissa();
+    let f = m - T::splat(1.0);
+    let s = f / (T::splat(2.0) + f);
     let z = s * s;
-    let mut p = P[8];
-    for c in P[..8].iter().rev() {
-        p = p * z + c;
+    let mut p = T::splat(P[8]);
+    for &c in P[..8].iter().rev() {
+        p = p * z + T::splat(c);
     }
-    e * LN2_HI + ((f - s * (f - z * p)) + e * LN2_LO)
+    e * T::splat(LN2_HI) + ((f - s * (f - z * p)) + e * T::splat(LN2_LO))
 }
 
 /// A resolved law. Built by [`Rheology::new`], which also derives `mu_min`
@@ -105,17 +101,29 @@ impl Rheology {
         self.i1 * (self.alpha / (m * m)).exp()
     }
 
-    fn mu_upper(&self, i: f64) -> f64 {
-        (self.mu1 * self.i0 + self.mu2 * i + self.mu_inf * i * i) / (i + self.i0)
+    #[inline(always)]
+    fn mu_upper<T: Real>(&self, i: T) -> T {
+        (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i) / (i + T::splat(self.i0))
     }
 
-    fn dmu_upper(&self, i: f64) -> f64 {
-        let d = i + self.i0;
-        ((self.mu2 + 2.0 * self.mu_inf * i) * d - (self.mu1 * self.i0 + self.mu2 * i + self.mu_inf * i * i)) / (d * d)
+    #[inline(always)]
+    fn dmu_upper<T: Real>(&self, i: T) -> T {
+        let d = i + T::splat(self.i0);
+        ((T::splat(self.mu2) + T::splat(2.0 * self.mu_inf) * i) * d - (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i))
+            / (d * d)
     }
 
-    fn low_branch(&self, i: f64) -> bool {
-        self.law == Law::Regularised && i <= self.i1
+    /// Where `I` is on the low branch (`I <= I1` of the regularised law).
+    #[inline(always)]
+    fn low_branch<T: Real>(&self, i: T) -> T::Mask {
+        i.le(T::splat(if self.law == Law::Regularised { self.i1 } else { f64::NEG_INFINITY }))
+    }
+
+    /// `ln(A_reg / I)` and the low branch `sqrt(alpha / ln(A_reg / I))`.
+    #[inline(always)]
+    fn low<T: Real>(&self, i: T) -> (T, T) {
+        let l = T::splat(self.ln_a_reg) - ln(i);
+        (l, (T::splat(self.alpha) / l).sqrt())
     }
 
     /// The law without the chord.
@@ -123,55 +131,103 @@ impl Rheology {
         if i <= 0.0 {
             0.0
         } else {
-            self.law_and_slope(i).0
+            self.law_value(i)
         }
     }
 
-    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal): both branches
-    /// evaluated and one selected, with no branch, so that a loop over faces
-    /// vectorises (where only one of the two is used, the compiler drops
-    /// the other's operations).
+    /// `mu_law(I)` for `I > 0` (normal), evaluating only the branches that
+    /// some lane is on (a scalar evaluates one).
     #[inline(always)]
-    fn law_and_slope(&self, i: f64) -> (f64, f64) {
-        let l = self.ln_a_reg - ln(i);
-        let low = (self.alpha / l).sqrt();
-        let (upper, dupper) = (self.mu_upper(i), self.dmu_upper(i));
-        if self.low_branch(i) {
-            (low, low / (2.0 * l * i))
-        } else {
-            (upper, dupper)
+    fn law_value<T: Real>(&self, i: T) -> T {
+        let on_low = self.low_branch(i);
+        if !T::any(on_low) {
+            return self.mu_upper(i);
         }
+        let low = self.low(i).1;
+        if T::all(on_low) {
+            return low;
+        }
+        T::select(on_low, low, self.mu_upper(i))
+    }
+
+    /// `(I / s) mu_law(s)` for `0 <= I <= s` and `s > 0` (normal) (the
+    /// smooth joint), evaluating only the branches that some lane is on.
+    #[inline(always)]
+    fn scaled_law<T: Real>(&self, i: T, s: T) -> T {
+        let on_low = self.low_branch(s);
+        if !T::any(on_low) {
+            return self.scaled_upper(i, s);
+        }
+        if T::all(on_low) {
+            return self.scaled_low(i, s);
+        }
+        T::select(on_low, self.scaled_low(i, s), self.scaled_upper(i, s))
+    }
+
+    /// `(I / s) mu_upper(s)` with one division.
+    #[inline(always)]
+    fn scaled_upper<T: Real>(&self, i: T, s: T) -> T {
+        i * (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * s + T::splat(self.mu_inf) * s * s) / (s * (s + T::splat(self.i0)))
+    }
+
+    /// `(I / s) sqrt(alpha / ln(A_reg / s))` with one division (and no
+    /// `I^2`, which would be subnormal in a bed at rest).
+    #[inline(always)]
+    fn scaled_low<T: Real>(&self, i: T, s: T) -> T {
+        let l = T::splat(self.ln_a_reg) - ln(s);
+        i * (T::splat(self.alpha) / (l * s * s)).sqrt()
+    }
+
+    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal): both branches
+    /// evaluated and one selected, with no branch, so that the Jacobian's
+    /// loop over faces vectorises (where only one of the two is used, the
+    /// compiler drops the other's operations).
+    #[inline(always)]
+    fn law_and_slope<T: Real>(&self, i: T) -> (T, T) {
+        let (l, low) = self.low(i);
+        let (upper, dupper) = (self.mu_upper(i), self.dmu_upper(i));
+        let on_low = self.low_branch(i);
+        (T::select(on_low, low, upper), T::select(on_low, low / (T::splat(2.0) * l * i), dupper))
     }
 
     /// mu(I) for `I >= 0`, with the joint below `I_min`.
     #[inline(always)]
     pub fn mu(&self, i: f64) -> f64 {
+        self.mu_t(i)
+    }
+
+    /// [`Rheology::mu`] for one face or four.
+    #[inline(always)]
+    pub fn mu_t<T: Real>(&self, i: T) -> T {
         if self.joint == Joint::Smooth {
-            let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
-            return i / s * self.law_and_slope(s).0; // s >= I_min > 0
+            let s = (i * i + T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
+            return self.scaled_law(i, s); // s >= I_min > 0
         }
-        if i < self.i_min {
-            self.mu_min * i / self.i_min
-        } else {
-            self.mu_law(i)
-        }
+        // The chord below I_min (the law's value unused there).
+        let above = T::splat(self.i_min).le(i);
+        T::select(above, self.law_value(i), T::splat(self.mu_min) * i / T::splat(self.i_min))
     }
 
     /// `d mu / d I` (one-sided at the branch joints).
     #[inline(always)]
     pub fn dmu(&self, i: f64) -> f64 {
+        self.mu_dmu(i).1
+    }
+
+    /// `(mu(I), d mu / dI)`, with no branch (the Jacobian's face loop);
+    /// the value is [`Rheology::mu`]'s to rounding.
+    #[inline(always)]
+    pub fn mu_dmu<T: Real>(&self, i: T) -> (T, T) {
         if self.joint == Joint::Smooth {
             // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
-            let s = (i * i + self.i_min * self.i_min).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
+            let s = (i * i + T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
             let r = i / s;
             let (m, dm) = self.law_and_slope(s); // s >= I_min > 0
-            return (1.0 - r * r) / s * m + r * r * dm;
+            return (r * m, (T::splat(1.0) - r * r) / s * m + r * r * dm);
         }
-        if i < self.i_min {
-            self.mu_min / self.i_min
-        } else {
-            self.law_and_slope(i).1 // i >= I_min > 0
-        }
+        let above = T::splat(self.i_min).le(i);
+        let (m, dm) = self.law_and_slope(i);
+        (T::select(above, m, T::splat(self.mu_min) * i / T::splat(self.i_min)), T::select(above, dm, T::splat(self.mu_min / self.i_min)))
     }
 
     /// The inverse `I(mu)` for `mu >= 0`, consistent with [`Rheology::mu`]
