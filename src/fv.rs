@@ -458,20 +458,16 @@ impl Discretisation {
         }
     }
 
-    /// The two-field model's interior face `f`: the velocity gradient `g`
-    /// and the concentrations on its two sides.
+    /// The two-field model's face derivatives at interior faces, from the
+    /// velocities and concentrations on both sides and the faces' constants
+    /// (as [`Discretisation::interior_values`]): `[g, dsigma/dg,
+    /// dsigma/dphi, dF/dgammadot, dF/dphi_L, dF/dphi_R]`, one face or four.
     #[inline(always)]
-    fn interior_state(&self, y: &[f64], f: usize) -> (f64, f64, f64) {
-        (self.gs * (y[2 * f] - y[2 * f - 2]), y[2 * f - 1], y[2 * f + 1])
-    }
-
-    /// The two-field model's face derivatives at interior face `f`:
-    /// `[g, dsigma/dg, dsigma/dphi, dF/dgammadot, dF/dphi_L, dF/dphi_R]`.
-    #[inline(always)]
-    fn interior_derivatives(&self, y: &[f64], f: usize) -> [f64; 6] {
-        let (g, pl, pr) = self.interior_state(y, f);
-        let (_, dsg, dsp) = self.stress::<f64, true>(g, 0.5 * (pl + pr), self.p_face[f], self.inv_sq[f]);
-        let (_, dfg, dfl, dfr) = self.seg_flux::<f64, true>(g.abs(), pl, pr, self.c1[f]);
+    #[allow(clippy::too_many_arguments)]
+    fn interior_derivatives<T: Real>(&self, ul: T, ur: T, pl: T, pr: T, p: T, isq: T, c1: T) -> [T; 6] {
+        let g = T::splat(self.gs) * (ur - ul);
+        let (_, dsg, dsp) = self.stress::<T, true>(g, T::splat(0.5) * (pl + pr), p, isq);
+        let (_, dfg, dfl, dfr) = self.seg_flux::<T, true>(g.abs(), pl, pr, c1);
         [g, dsg, dsp, dfg, dfl, dfr]
     }
 
@@ -505,21 +501,21 @@ impl Discretisation {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { self.entries_avx2(y, sink) };
         }
-        self.entries(y, sink)
+        self.entries::<false>(y, sink)
     }
 
     /// [`Discretisation::entries`] compiled for AVX2 (as `rhs_avx2`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl Sink) {
-        self.entries(y, sink)
+        self.entries::<true>(y, sink)
     }
 
     /// Every face's contributions into `sink`: in the two-field models the
     /// interior faces as 4x4 blocks, the wall faces (and the one-field
     /// models' faces) entry by entry.
     #[inline(always)]
-    fn entries(&self, y: &[f64], sink: &mut impl Sink) {
+    fn entries<const V: bool>(&self, y: &[f64], sink: &mut impl Sink) {
         if self.len() == 2 * self.n {
             for f in [0, self.n] {
                 self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
@@ -530,8 +526,24 @@ impl Discretisation {
             let mut d = [[0.0; FACE_CHUNK]; 6];
             for f0 in (1..self.n).step_by(FACE_CHUNK) {
                 let m = FACE_CHUNK.min(self.n - f0);
-                for j in 0..m {
-                    let v = self.interior_derivatives(y, f0 + j);
+                let mut j = 0;
+                #[cfg(target_arch = "x86_64")]
+                while V && j + 4 <= m {
+                    // Faces f .. f + 3, as in rhs_any().
+                    let f = f0 + j;
+                    let (ul, pl) = F4::deinterleave(&y[2 * f - 2..2 * f + 6]);
+                    let (ur, pr) = F4::deinterleave(&y[2 * f..2 * f + 8]);
+                    let (p, isq, c1) = (F4::load(&self.p_face[f..]), F4::load(&self.inv_sq[f..]), F4::load(&self.c1[f..]));
+                    let v = self.interior_derivatives(ul, ur, pl, pr, p, isq, c1);
+                    for k in 0..6 {
+                        v[k].store(&mut d[k][j..]);
+                    }
+                    j += 4;
+                }
+                for j in j..m {
+                    let f = f0 + j;
+                    let (ul, ur, pl, pr) = (y[2 * f - 2], y[2 * f], y[2 * f - 1], y[2 * f + 1]);
+                    let v = self.interior_derivatives(ul, ur, pl, pr, self.p_face[f], self.inv_sq[f], self.c1[f]);
                     for k in 0..6 {
                         d[k][j] = v[k];
                     }

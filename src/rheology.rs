@@ -106,13 +106,6 @@ impl Rheology {
         (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i) / (i + T::splat(self.i0))
     }
 
-    #[inline(always)]
-    fn dmu_upper<T: Real>(&self, i: T) -> T {
-        let d = i + T::splat(self.i0);
-        ((T::splat(self.mu2) + T::splat(2.0 * self.mu_inf) * i) * d - (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i))
-            / (d * d)
-    }
-
     /// Where `I` is on the low branch (`I <= I1` of the regularised law).
     #[inline(always)]
     fn low_branch<T: Real>(&self, i: T) -> T::Mask {
@@ -151,43 +144,71 @@ impl Rheology {
     }
 
     /// `(I / s) mu_law(s)` for `0 <= I <= s` and `s > 0` (normal) (the
-    /// smooth joint), evaluating only the branches that some lane is on.
+    /// smooth joint): `I` times [`Rheology::scaled_factor`].
     #[inline(always)]
     fn scaled_law<T: Real>(&self, i: T, s: T) -> T {
+        i * self.scaled_factor(s)
+    }
+
+    /// `mu_law(s) / s`, evaluating only the branches that some lane is
+    /// on, each with one division: `(mu1 I0 + mu2 s + mu_inf s^2) / (s (s + I0))`
+    /// and `sqrt(alpha / (ln(A_reg / s) s^2))` (no `I^2`, which would be
+    /// subnormal in a bed at rest).
+    #[inline(always)]
+    fn scaled_factor<T: Real>(&self, s: T) -> T {
         let on_low = self.low_branch(s);
         if !T::any(on_low) {
-            return self.scaled_upper(i, s);
+            return self.scaled_upper(s);
         }
         if T::all(on_low) {
-            return self.scaled_low(i, s);
+            return self.scaled_low(s);
         }
-        T::select(on_low, self.scaled_low(i, s), self.scaled_upper(i, s))
+        T::select(on_low, self.scaled_low(s), self.scaled_upper(s))
     }
 
-    /// `(I / s) mu_upper(s)` with one division.
     #[inline(always)]
-    fn scaled_upper<T: Real>(&self, i: T, s: T) -> T {
-        i * (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * s + T::splat(self.mu_inf) * s * s) / (s * (s + T::splat(self.i0)))
+    fn scaled_upper<T: Real>(&self, s: T) -> T {
+        (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * s + T::splat(self.mu_inf) * s * s) / (s * (s + T::splat(self.i0)))
     }
 
-    /// `(I / s) sqrt(alpha / ln(A_reg / s))` with one division (and no
-    /// `I^2`, which would be subnormal in a bed at rest).
     #[inline(always)]
-    fn scaled_low<T: Real>(&self, i: T, s: T) -> T {
+    fn scaled_low<T: Real>(&self, s: T) -> T {
         let l = T::splat(self.ln_a_reg) - ln(s);
-        i * (T::splat(self.alpha) / (l * s * s)).sqrt()
+        (T::splat(self.alpha) / (l * s * s)).sqrt()
     }
 
-    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal): both branches
-    /// evaluated and one selected, with no branch, so that the Jacobian's
-    /// loop over faces vectorises (where only one of the two is used, the
-    /// compiler drops the other's operations).
+    /// `(mu_law, d mu_law / dI)` for `I > 0` (normal), given `1/I`,
+    /// evaluating only the branches that some lane is on (as
+    /// [`Rheology::law_value`]), each with one division.
     #[inline(always)]
-    fn law_and_slope<T: Real>(&self, i: T) -> (T, T) {
-        let (l, low) = self.low(i);
-        let (upper, dupper) = (self.mu_upper(i), self.dmu_upper(i));
+    fn law_and_slope<T: Real>(&self, i: T, inv_i: T) -> (T, T) {
         let on_low = self.low_branch(i);
-        (T::select(on_low, low, upper), T::select(on_low, low / (T::splat(2.0) * l * i), dupper))
+        if !T::any(on_low) {
+            return self.upper_and_slope(i);
+        }
+        if T::all(on_low) {
+            return self.low_and_slope(i, inv_i);
+        }
+        let ((lo, dlo), (up, dup)) = (self.low_and_slope(i, inv_i), self.upper_and_slope(i));
+        (T::select(on_low, lo, up), T::select(on_low, dlo, dup))
+    }
+
+    /// The upper branch and its slope, `((mu2 + 2 mu_inf I)(I + I0) - num) / (I + I0)^2`.
+    #[inline(always)]
+    fn upper_and_slope<T: Real>(&self, i: T) -> (T, T) {
+        let d = i + T::splat(self.i0);
+        let q = T::splat(1.0) / d;
+        let num = T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i;
+        (num * q, ((T::splat(self.mu2) + T::splat(2.0 * self.mu_inf) * i) * d - num) * q * q)
+    }
+
+    /// The low branch `sqrt(alpha / l)`, `l = ln(A_reg / I)`, and its slope
+    /// `mu / (2 l I)`.
+    #[inline(always)]
+    fn low_and_slope<T: Real>(&self, i: T, inv_i: T) -> (T, T) {
+        let inv_l = T::splat(1.0) / (T::splat(self.ln_a_reg) - ln(i));
+        let low = (T::splat(self.alpha) * inv_l).sqrt();
+        (low, low * T::splat(0.5) * inv_l * inv_i)
     }
 
     /// mu(I) for `I >= 0`, with the joint below `I_min`.
@@ -221,12 +242,13 @@ impl Rheology {
         if self.joint == Joint::Smooth {
             // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
             let s = (i * i + T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
-            let r = i / s;
-            let (m, dm) = self.law_and_slope(s); // s >= I_min > 0
-            return (r * m, (T::splat(1.0) - r * r) / s * m + r * r * dm);
+            let inv_s = T::splat(1.0) / s;
+            let r = i * inv_s;
+            let (m, dm) = self.law_and_slope(s, inv_s); // s >= I_min > 0
+            return (r * m, (T::splat(1.0) - r * r) * inv_s * m + r * r * dm);
         }
         let above = T::splat(self.i_min).le(i);
-        let (m, dm) = self.law_and_slope(i);
+        let (m, dm) = self.law_and_slope(i, T::splat(1.0) / i);
         (T::select(above, m, T::splat(self.mu_min) * i / T::splat(self.i_min)), T::select(above, dm, T::splat(self.mu_min / self.i_min)))
     }
 

@@ -465,6 +465,29 @@ static void fast_band_ops(SUNMatrix A) {
   A->ops->clone = fast_band_clone;
 }
 
+/* CVODE's linear system A = I - gamma J, from a saved band Jacobian J with
+ * A's bandwidths (J's stored upper bandwidth may be smaller: it needs no
+ * fill-in room): the band of A, rows j - mu .. j + ml of each column j, in
+ * one pass. The same arithmetic as CVODE's own path (SUNMatZero(A), the
+ * Jacobian into A, SUNMatCopy(A, savedJ), SUNMatScaleAddI(-gamma, A)),
+ * which passes over A three times and over savedJ once. A's fill-in rows
+ * are left as they are: the band LU (band_factor_w) zeroes them. Returns 0,
+ * or -1 when the matrices do not match. */
+int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
+  if (A == NULL || J == NULL || SUNMatGetID(A) != SUNMATRIX_BAND || SUNMatGetID(J) != SUNMATRIX_BAND ||
+      SM_COLUMNS_B(A) != SM_COLUMNS_B(J) || SM_UBAND_B(A) != SM_UBAND_B(J) || SM_LBAND_B(A) != SM_LBAND_B(J))
+    return -1;
+  sunindextype n = SM_COLUMNS_B(A), mu = SM_UBAND_B(A), ml = SM_LBAND_B(A);
+  realtype c = -gamma;
+  for (sunindextype j = 0; j < n; j++) {
+    realtype *a = SM_COLUMN_B(A, j); /* both point at the diagonal */
+    const realtype *jc = SM_COLUMN_B(J, j);
+    for (sunindextype i = -mu; i <= ml; i++) a[i] = jc[i] * c;
+    a[0] += 1.0;
+  }
+  return 0;
+}
+
 /* Installs the band matrix operations above; returns 1 if it did. */
 int gs_fast_band_matrix(SUNMatrix A) {
   if (A == NULL || SUNMatGetID(A) != SUNMATRIX_BAND || plain_sundials()) return 0;

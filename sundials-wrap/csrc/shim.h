@@ -10,3 +10,4 @@ int gs_fast_kernels_enabled(void);
 void gs_fast_vector_ops(N_Vector v);
 int gs_fast_band_solver(SUNLinearSolver S);
 int gs_fast_band_matrix(SUNMatrix A);
+int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma);

@@ -36,11 +36,16 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     pub(crate) pattern: Option<crate::matrix::SparsePattern>,
     pub(crate) panic: CaughtPanic,
     pub(crate) message: Option<String>,
+    /// CVODE with a band matrix and the shim's kernels: the saved Jacobian
+    /// that the linear-system callback fills and forms `I - gamma J` from
+    /// (owned by the integrator, which outlives every callback; null
+    /// otherwise).
+    pub(crate) saved_jac: crate::ffi::SUNMatrix,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
     pub(crate) fn new(n: usize, f: Box<F>) -> Box<Self> {
-        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None })
+        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None, saved_jac: std::ptr::null_mut() })
     }
 }
 

@@ -39,6 +39,8 @@ pub struct Cvode {
     ls: Option<LinSol>,
     nls: Option<NonlinSol>,
     mat: Option<Matrix>,
+    /// The saved Jacobian of the band path through `cv_linsys`.
+    saved_jac: Option<Matrix>,
     y: NVector,
     data: Box<CvData>,
     n: usize,
@@ -79,6 +81,54 @@ unsafe extern "C" fn cv_jac(
     })
 }
 
+/// CVODE's linear system `A = I - gamma J` (CVLsLinSysFn) for a band
+/// matrix: when CVODE asks for a fresh Jacobian (`jok` false) the callback
+/// writes it into the saved matrix; then `A` is formed from the saved one in
+/// one pass (`gs_band_linsys`). CVODE's own path zeroes `A`, writes the
+/// Jacobian into it, copies it to its saved matrix and scales `A` in place:
+/// the same values with two passes over `A` fewer.
+unsafe extern "C" fn cv_linsys(
+    t: f64,
+    y: ffi::N_Vector,
+    fy: ffi::N_Vector,
+    a: ffi::SUNMatrix,
+    jok: c_int,
+    jcur: *mut c_int,
+    gamma: f64,
+    ud: *mut c_void,
+    _t1: ffi::N_Vector,
+    _t2: ffi::N_Vector,
+    _t3: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as cv_rhs; a is the matrix attached with the linear solver and
+    // saved_jac the band matrix that set_jacobian made with a's widths.
+    let d = &mut *(ud as *mut CvData);
+    let (n, saved) = (d.n, d.saved_jac);
+    if saved.is_null() {
+        return -1;
+    }
+    if jok == 0 {
+        let Some(jac) = d.jac.as_mut() else { return -1 };
+        if ffi::SUNMatZero(saved) != 0 {
+            return -1;
+        }
+        let r = guarded(&mut d.panic, t, || {
+            let mut view = JacMatrix::of(saved, None);
+            jac(t, slice(y, n), slice(fy, n), &mut view)
+        });
+        if r != 0 {
+            return r;
+        }
+        *jcur = 1;
+    } else {
+        *jcur = 0;
+    }
+    if ffi::gs_band_linsys(a, saved, gamma) != 0 {
+        return -1;
+    }
+    0
+}
+
 impl Cvode {
     /// Creates CVODE for `y' = rhs(t, y)`, `y(t0) = y0`, with Newton
     /// iteration and tolerances rtol 1e-6, atol 1e-10 until changed.
@@ -112,6 +162,7 @@ impl Cvode {
             ls: None,
             nls: None,
             mat: None,
+            saved_jac: None,
             y,
             data,
             n: y0.len(),
@@ -222,6 +273,16 @@ impl Cvode {
             None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
         }
         self.data.jac = Some(Box::new(jac));
+        if let (Some(LinearSolver::Band { upper, lower }), true) = (&self.linear, crate::fast_kernels_enabled()) {
+            // The band path through cv_linsys, with a saved Jacobian of our own.
+            let saved = Matrix::band_without_fill(&self.ctx, self.n, *upper, *lower)?;
+            self.data.saved_jac = saved.raw;
+            self.saved_jac = Some(saved);
+            // SAFETY: mem is live with a band linear solver; the saved
+            // matrix lives in self as long as mem.
+            check(Package::CvodeLs, unsafe { ffi::CVodeSetLinSysFn(self.mem.0, Some(cv_linsys)) }, "CVodeSetLinSysFn")?;
+            return Ok(());
+        }
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::CvodeLs, unsafe { ffi::CVodeSetJacFn(self.mem.0, Some(cv_jac)) }, "CVodeSetJacFn")?;
         Ok(())

@@ -58,7 +58,9 @@ pub const HEADER_VERSION: &str = env!("GS_SUNDIALS_HEADER_VERSION");
 
 /// Whether new vectors and band solvers get the shim's optimised kernels
 /// (csrc/shim.c): true unless `GRANSTOKES_PLAIN_SUNDIALS` is set (to
-/// anything but `0`), read each time a vector or solver is made.
+/// anything but `0`), read each time a vector or solver is made; CVODE with
+/// a band matrix then also forms `I - gamma J` through its own
+/// linear-system callback (`cvode.rs`, `cv_linsys`).
 pub fn fast_kernels_enabled() -> bool {
     // SAFETY: reads an environment variable.
     unsafe { ffi::gs_fast_kernels_enabled() != 0 }

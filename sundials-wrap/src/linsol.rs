@@ -114,4 +114,43 @@ mod tests {
             assert!(err < 1e-12, "n {n}, bands {upper}/{lower}: max error {err:e}");
         }
     }
+    /// The shim's `I - gamma J` from a saved Jacobian without fill-in room
+    /// (the band path of `cvode.rs`'s `cv_linsys`) equals, bit for bit on
+    /// the band, SUNDIALS' own band copy and `SUNMatScaleAddI` (CVODE's
+    /// path), and refuses matrices of other widths.
+    #[test]
+    fn band_linsys_equals_copy_and_scale_add_identity() {
+        let ctx = Context::new().unwrap();
+        for &(n, upper, lower) in &[(40usize, 3usize, 3usize), (9, 1, 2), (5, 4, 4)] {
+            let saved = Matrix::band_without_fill(&ctx, n, upper, lower).unwrap();
+            let (a, theirs) = (Matrix::band(&ctx, n, upper, lower).unwrap(), Matrix::band(&ctx, n, upper, lower).unwrap());
+            let inside = |i: usize, j: usize| j <= i + upper && i <= j + lower;
+            for j in 0..n {
+                for i in (0..n).filter(|&i| inside(i, j)) {
+                    let v = ((5 * i + 3 * j) % 13) as f64 / 7.0 - 0.9;
+                    // SAFETY: (i, j) lies in the band of both live matrices.
+                    unsafe {
+                        *ffi::gs_band_element(saved.raw, i as _, j as _) = v;
+                        *ffi::gs_band_element(theirs.raw, i as _, j as _) = v;
+                    }
+                }
+            }
+            let gamma = 0.37;
+            // SAFETY: live band matrices of the same n and widths.
+            unsafe {
+                assert_eq!(ffi::gs_band_linsys(a.raw, saved.raw, gamma), 0);
+                assert_eq!(ffi::SUNMatScaleAddI_Band(-gamma, theirs.raw), 0);
+            }
+            for j in 0..n {
+                for i in (0..n).filter(|&i| inside(i, j)) {
+                    // SAFETY: as above.
+                    let (x, y) = unsafe { (*ffi::gs_band_element(a.raw, i as _, j as _), *ffi::gs_band_element(theirs.raw, i as _, j as _)) };
+                    assert_eq!(x.to_bits(), y.to_bits(), "n {n}, ({i}, {j}): {x} against {y}");
+                }
+            }
+            let other = Matrix::band(&ctx, n, upper, lower.saturating_sub(1)).unwrap();
+            // SAFETY: live band matrices (of different widths: refused).
+            assert_eq!(unsafe { ffi::gs_band_linsys(other.raw, saved.raw, gamma) }, -1);
+        }
+    }
 }

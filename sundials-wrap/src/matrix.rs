@@ -34,6 +34,20 @@ impl Matrix {
         Ok(Matrix { raw })
     }
 
+    /// A band matrix with no fill-in room (stored upper bandwidth =
+    /// `upper`): a saved Jacobian, which is never factored.
+    pub(crate) fn band_without_fill(ctx: &Context, n: usize, upper: usize, lower: usize) -> Result<Self> {
+        // SAFETY: plain constructor (widths checked as in band()).
+        if upper >= n.max(1) || lower >= n.max(1) {
+            return Err(Error::Invalid(format!("band widths upper {upper}, lower {lower} must be < n = {n}")));
+        }
+        let raw = unsafe { ffi::SUNBandMatrixStorage(n as _, upper as _, lower as _, upper as _, ctx.raw) };
+        let raw = non_null(raw, "SUNBandMatrixStorage")?;
+        // SAFETY: a live band matrix (the shim's zero, as in band()).
+        unsafe { ffi::gs_fast_band_matrix(raw) };
+        Ok(Matrix { raw })
+    }
+
     pub(crate) fn sparse(ctx: &Context, p: &SparsePattern) -> Result<Self> {
         // SAFETY: plain constructor.
         let raw = unsafe {
