@@ -382,6 +382,289 @@ FMA static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunin
     band_solve_w(a, n, smu, ml, p, b);
 }
 
+/* The band LU in two chains, for the coupled model's widths (mu = ml = 3,
+ * storage smu = 6) and n >= SPLIT_MIN.
+ *
+ * The factorisation and both triangular sweeps are chains of dependent
+ * operations, one row after the other, so the core mostly waits. Split the
+ * unknowns into a top block T (0 .. s-1), a separator S of w = 3 unknowns
+ * (s .. s+2) and a bottom block B (s+3 .. n-1); within the band, T and B do
+ * not touch (A_TB = A_BT = 0). T is factored top-down in A's own storage,
+ * B bottom-up (the band LU of its reversal R = J A_BB J, J the reversal
+ * permutation, copied into a buffer); the forward and backward sweeps of
+ * every solve then run both blocks in one loop, so that their two chains
+ * overlap. (Factoring the two blocks in one loop gained nothing: the
+ * factorisation is not bound by its chain the way the sweeps are.) The separator's unknowns
+ * come from the Schur complement
+ *     A_SS - A_ST A_TT^-1 A_TS - A_SB A_BB^-1 A_BS,
+ * a 3x3 matrix (LU with partial pivoting), whose terms need only the last
+ * rows of T's solves and the first of B's, since A_ST and A_TS touch only
+ * T's last three rows and columns (B's first three likewise):
+ *   setup: W_T = D^-1 L^-1 P A_TS (nonzero in T's last mu + ml rows only)
+ *          and the last ml rows of A_TT^-1 A_TS; the same for R;
+ *   solve: the forward sweeps y_T, y_R; the last rows of U'^-1 y (a few
+ *          multiply-adds) give the Schur right-hand side and x_S; then
+ *          y_T - W_T x_S and y_R - W_R x_S, and the backward sweeps.
+ * Pivoting is partial within T, within B and within S. Any zero pivot fails
+ * the setup (SUNLS_LUFACT_FAIL: CVODE retries with a smaller step). */
+#define SPLIT_MIN 64
+#define SPLIT_W 3
+
+typedef struct {
+  struct _SUNLinearSolverContent_Band band; /* SUNDIALS' fields, first: N, pivots, last_flag */
+  int split;                                /* whether the last setup factored in two chains */
+  sunindextype s, nb, cap;
+  realtype *rdata, **rcols; /* R in band storage (widths 3/3, smu 6, ldim 10) */
+  sunindextype *rpiv;
+  realtype *rb;                       /* the reversed bottom part of b; scratch at setup */
+  realtype wt[SPLIT_W][6], wr[SPLIT_W][6]; /* W_T rows s-6 .. s-1, W_R rows nb-6 .. nb-1 */
+  realtype sc[SPLIT_W][SPLIT_W];      /* the Schur complement's LU, sc[row][col] */
+  int scp[SPLIT_W];
+} GsBand;
+
+/* Forward sweep from row k0 (rows below k0 of b must be zero, or swept). */
+static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, sunindextype n, const sunindextype *p,
+                                                                  realtype *b, sunindextype k0) {
+  const sunindextype smu = 6, ml = 3;
+  for (sunindextype k = k0; k < n; k++) {
+    swap_rows(b, k, p[k]);
+    realtype bk = b[k];
+    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
+    for (sunindextype i = k + 1; i <= last; i++) b[i] -= a[k][i - k + smu] * bk;
+    b[k] = bk * a[k][smu];
+  }
+}
+
+/* The last len rows of U'^-1 y, in t[0 .. len) (t holds y's last len rows). */
+static inline void sweep_bwd_tail(realtype **a, sunindextype n, realtype *t, sunindextype len) {
+  const sunindextype smu = 6;
+  sunindextype first = n - len;
+  for (sunindextype k = n - 1; k >= first; k--) {
+    realtype xk = t[k - first];
+    sunindextype top = k - smu > first ? k - smu : first;
+    for (sunindextype i = top; i < k; i++) t[i - first] -= a[k][i - k + smu] * xk;
+  }
+}
+
+/* One step k of the forward sweep with rows k .. k+3 in w (as band_solve_w). */
+static inline __attribute__((always_inline)) void fwd3_step(realtype **a, const sunindextype *p, realtype *b,
+                                                             sunindextype n, sunindextype k, realtype w[4]) {
+  sunindextype d = p[k] - k;
+  realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
+  w[1] = d == 1 ? w[0] : w[1];
+  w[2] = d == 2 ? w[0] : w[2];
+  w[3] = d == 3 ? w[0] : w[3];
+  w[0] = t;
+  const realtype *lk = &a[k][7]; /* AB(k + 1, k) */
+  w[1] -= lk[0] * w[0];
+  w[2] -= lk[1] * w[0];
+  w[3] -= lk[2] * w[0];
+  b[k] = w[0] * a[k][6];
+  w[0] = w[1];
+  w[1] = w[2];
+  w[2] = w[3];
+  w[3] = k + 4 < n ? b[k + 4] : 0.0;
+}
+
+/* One step k of the backward sweep with rows k-6 .. k in w (as band_solve_w). */
+static inline __attribute__((always_inline)) void bwd6_step(realtype **a, realtype *b, sunindextype k, realtype w[7]) {
+  b[k] = w[6];
+  const realtype *uk = a[k]; /* AB(k - 6, k) */
+  for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
+  for (int r = 6; r > 0; r--) w[r] = w[r - 1];
+  w[0] = k >= 7 ? b[k - 7] : 0.0;
+}
+
+/* The forward sweeps of T (size n1) and R (size n2) in one loop. */
+static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const sunindextype *p1, realtype *b1,
+                                                           sunindextype n1, realtype **a2, const sunindextype *p2,
+                                                           realtype *b2, sunindextype n2) {
+  sunindextype bulk1 = n1 - 3, bulk2 = n2 - 3, both = bulk1 < bulk2 ? bulk1 : bulk2;
+  realtype w1[4] = {b1[0], b1[1], b1[2], b1[3]}, w2[4] = {b2[0], b2[1], b2[2], b2[3]};
+  sunindextype k = 0;
+  for (; k < both; k++) {
+    fwd3_step(a1, p1, b1, n1, k, w1);
+    fwd3_step(a2, p2, b2, n2, k, w2);
+  }
+  for (sunindextype j = k; j < bulk1; j++) fwd3_step(a1, p1, b1, n1, j, w1);
+  for (sunindextype j = k; j < bulk2; j++) fwd3_step(a2, p2, b2, n2, j, w2);
+  for (int r = 0; r < 3; r++) {
+    b1[bulk1 + r] = w1[r];
+    b2[bulk2 + r] = w2[r];
+  }
+  sweep_fwd_from(a1, n1, p1, b1, bulk1);
+  sweep_fwd_from(a2, n2, p2, b2, bulk2);
+}
+
+/* The rows 0 .. 5 of the backward sweep, after the window. */
+static inline void bwd_top(realtype **a, realtype *b) {
+  const sunindextype smu = 6;
+  for (sunindextype k = 5; k >= 0; k--) {
+    realtype bk = b[k];
+    for (sunindextype i = 0; i < k; i++) b[i] -= a[k][i - k + smu] * bk;
+  }
+}
+
+/* The backward sweeps of T and R in one loop. */
+static inline __attribute__((always_inline)) void bwd_two(realtype **a1, realtype *b1, sunindextype n1,
+                                                           realtype **a2, realtype *b2, sunindextype n2) {
+  realtype w1[7], w2[7];
+  for (int r = 0; r < 7; r++) {
+    w1[r] = b1[n1 - 7 + r];
+    w2[r] = b2[n2 - 7 + r];
+  }
+  sunindextype k1 = n1 - 1, k2 = n2 - 1;
+  for (; k1 >= 6 && k2 >= 6; k1--, k2--) {
+    bwd6_step(a1, b1, k1, w1);
+    bwd6_step(a2, b2, k2, w2);
+  }
+  for (; k1 >= 6; k1--) bwd6_step(a1, b1, k1, w1);
+  for (; k2 >= 6; k2--) bwd6_step(a2, b2, k2, w2);
+  for (int r = 0; r < 6; r++) {
+    b1[r] = w1[r + 1];
+    b2[r] = w2[r + 1];
+  }
+  bwd_top(a1, b1);
+  bwd_top(a2, b2);
+}
+
+/* A(i, j) of the band storage a (smu 6), 0 outside the band (|i - j| > 3). */
+static inline realtype band_at(realtype **a, sunindextype i, sunindextype j) {
+  return (i - j > 3 || j - i > 3) ? 0.0 : a[j][i - j + 6];
+}
+
+static int split_reserve(GsBand *c, sunindextype n) {
+  if (c->cap >= n) return 0;
+  free(c->rdata);
+  free(c->rcols);
+  free(c->rpiv);
+  free(c->rb);
+  c->rdata = malloc(sizeof(realtype) * 10 * n);
+  c->rcols = malloc(sizeof(realtype *) * n);
+  c->rpiv = malloc(sizeof(sunindextype) * n);
+  c->rb = malloc(sizeof(realtype) * n);
+  c->cap = (c->rdata && c->rcols && c->rpiv && c->rb) ? n : 0;
+  if (!c->cap) return -1;
+  for (sunindextype j = 0; j < n; j++) c->rcols[j] = c->rdata + 10 * j;
+  return 0;
+}
+
+/* Setup in two chains; 0, or k + 1 for a zero pivot, or -1 (no memory). */
+FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sunindextype *p) {
+  if (split_reserve(c, n)) return -1;
+  const sunindextype w = SPLIT_W, s = (n - w) / 2, nb = n - s - w, o = s + w;
+  c->s = s;
+  c->nb = nb;
+  realtype **r = c->rcols;
+  /* R(i, j) = A(n-1-i, n-1-j): R's column j is A's column n-1-j upside
+   * down (storage offset i - j + 6 from 12 - that). Near R's edges this
+   * copies storage outside R's rows, which its LU never reads. */
+  for (sunindextype j = 0; j < nb; j++) {
+    const realtype *aj = a[n - 1 - j];
+    realtype *rj = r[j];
+    for (int q = 3; q <= 9; q++) rj[q] = aj[12 - q];
+  }
+  sunindextype e = band_factor_w(a, s, 3, 3, 6, p);
+  if (e) return e;
+  e = band_factor_w(r, nb, 3, 3, 6, c->rpiv);
+  if (e) return e;
+  /* The Schur complement, column by column. */
+  realtype xt[SPLIT_W][3], xr[SPLIT_W][3];
+  realtype *z = c->rb;
+  for (sunindextype col = 0; col < w; col++) {
+    sunindextype j = s + col;
+    /* T: A_TS's column (rows j-3 .. s-1), swept from row s-6. */
+    for (sunindextype i = s - 6; i < s; i++) z[i] = i >= j - 3 ? a[j][i - j + 6] : 0.0;
+    sweep_fwd_from(a, s, p, z, s - 6);
+    for (int i = 0; i < 6; i++) c->wt[col][i] = z[s - 6 + i];
+    for (int i = 0; i < 3; i++) xt[col][i] = z[s - 3 + i];
+    sweep_bwd_tail(a, s, xt[col], 3);
+    /* R: A_BS's column (B rows o .. j+3, R rows n-1-i), swept from row nb-6. */
+    for (sunindextype i = nb - 6; i < nb; i++) {
+      sunindextype ia = n - 1 - i;
+      z[i] = (ia >= o && ia <= j + 3) ? a[j][ia - j + 6] : 0.0;
+    }
+    sweep_fwd_from(r, nb, c->rpiv, z, nb - 6);
+    for (int i = 0; i < 6; i++) c->wr[col][i] = z[nb - 6 + i];
+    for (int i = 0; i < 3; i++) xr[col][i] = z[nb - 3 + i];
+    sweep_bwd_tail(r, nb, xr[col], 3);
+  }
+  /* Sc(row, col) = A_SS - A_ST X_T - A_SB X_B, with X_T's rows s-3 .. s-1 and
+   * X_B's B rows o .. o+2 (R rows nb-1 .. nb-3). */
+  for (sunindextype row = 0; row < w; row++) {
+    sunindextype i = s + row;
+    for (sunindextype col = 0; col < w; col++) {
+      realtype v = band_at(a, i, s + col);
+      for (int t = 0; t < 3; t++) v -= band_at(a, i, s - 3 + t) * xt[col][t];
+      for (int b = 0; b < 3; b++) v -= band_at(a, i, o + b) * xr[col][2 - b];
+      c->sc[row][col] = v;
+    }
+  }
+  /* Its LU with partial pivoting (rows exchanged in place). */
+  for (int k = 0; k < SPLIT_W; k++) {
+    int l = k;
+    for (int i = k + 1; i < SPLIT_W; i++)
+      if (fabs(c->sc[i][k]) > fabs(c->sc[l][k])) l = i;
+    c->scp[k] = l;
+    if (c->sc[l][k] == 0.0) return n; /* a zero pivot of the separator */
+    /* Only the trailing columns are exchanged (as in band_column), so that
+     * the solve can apply each interchange just before its elimination. */
+    for (int j2 = k; j2 < SPLIT_W; j2++) {
+      realtype t = c->sc[k][j2];
+      c->sc[k][j2] = c->sc[l][j2];
+      c->sc[l][j2] = t;
+    }
+    for (int i = k + 1; i < SPLIT_W; i++) {
+      realtype m = c->sc[i][k] / c->sc[k][k];
+      c->sc[i][k] = m;
+      for (int j2 = k + 1; j2 < SPLIT_W; j2++) c->sc[i][j2] -= m * c->sc[k][j2];
+    }
+  }
+  return 0;
+}
+
+FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunindextype *p, realtype *b) {
+  const sunindextype s = c->s, nb = c->nb, o = s + SPLIT_W;
+  realtype *rb = c->rb;
+  for (sunindextype k = 0; k < nb; k++) rb[k] = b[n - 1 - k];
+  fwd_two(a, p, b, s, c->rcols, c->rpiv, rb, nb);
+  /* The last rows of U'^-1 y in both blocks, and the separator's unknowns. */
+  realtype tt[3] = {b[s - 3], b[s - 2], b[s - 1]}, tr[3] = {rb[nb - 3], rb[nb - 2], rb[nb - 1]};
+  sweep_bwd_tail(a, s, tt, 3);
+  sweep_bwd_tail(c->rcols, nb, tr, 3);
+  realtype x[SPLIT_W];
+  for (sunindextype row = 0; row < SPLIT_W; row++) {
+    sunindextype i = s + row;
+    realtype v = b[i];
+    for (int t = 0; t < 3; t++) v -= band_at(a, i, s - 3 + t) * tt[t];
+    for (int q = 0; q < 3; q++) v -= band_at(a, i, o + q) * tr[2 - q];
+    x[row] = v;
+  }
+  for (int k = 0; k < SPLIT_W; k++) {
+    int l = c->scp[k];
+    realtype t = x[k];
+    x[k] = x[l];
+    x[l] = t;
+    for (int i = k + 1; i < SPLIT_W; i++) x[i] -= c->sc[i][k] * x[k];
+  }
+  for (int k = SPLIT_W - 1; k >= 0; k--) {
+    for (int j = k + 1; j < SPLIT_W; j++) x[k] -= c->sc[k][j] * x[j];
+    x[k] /= c->sc[k][k];
+  }
+  for (int i = 0; i < 6; i++) {
+    realtype dt = 0.0, dr = 0.0;
+    for (int col = 0; col < SPLIT_W; col++) {
+      dt += c->wt[col][i] * x[col];
+      dr += c->wr[col][i] * x[col];
+    }
+    b[s - 6 + i] -= dt;
+    rb[nb - 6 + i] -= dr;
+  }
+  bwd_two(a, b, s, c->rcols, rb, nb);
+  for (int k = 0; k < SPLIT_W; k++) b[s + k] = x[k];
+  for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k];
+}
+
 static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
   SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
   if (A == NULL || SUNMatGetID(A) != SUNMATRIX_BAND) {
@@ -394,7 +677,18 @@ static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
     c->last_flag = SUNLS_ILL_INPUT;
     return SUNLS_ILL_INPUT;
   }
-  c->last_flag = band_factor(SM_COLS_B(A), n, mu, ml, smu, c->pivots);
+  GsBand *g = (GsBand *)S->content;
+  g->split = mu == 3 && ml == 3 && smu == 6 && n >= SPLIT_MIN;
+  if (g->split) {
+    sunindextype e = split_setup(g, SM_COLS_B(A), n, c->pivots);
+    if (e < 0) {
+      c->last_flag = SUNLS_MEM_FAIL;
+      return SUNLS_MEM_FAIL;
+    }
+    c->last_flag = e;
+  } else {
+    c->last_flag = band_factor(SM_COLS_B(A), n, mu, ml, smu, c->pivots);
+  }
   return c->last_flag > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
 }
 
@@ -402,16 +696,45 @@ static int fast_band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector 
   (void)tol;
   SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
   N_VScale(1.0, b, x);
-  band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
+  GsBand *g = (GsBand *)S->content;
+  if (g->split)
+    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(x));
+  else
+    band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
   c->last_flag = SUNLS_SUCCESS;
   return SUNLS_SUCCESS;
 }
 
-/* Installs the band LU above into a SUNLinSol_Band; returns 1 if it did. */
+static int fast_band_free(SUNLinearSolver S) {
+  if (S == NULL) return SUNLS_SUCCESS;
+  GsBand *g = (GsBand *)S->content;
+  if (g != NULL) {
+    free(g->band.pivots);
+    free(g->rdata);
+    free(g->rcols);
+    free(g->rpiv);
+    free(g->rb);
+    free(g);
+    S->content = NULL;
+  }
+  SUNLinSolFreeEmpty(S);
+  return SUNLS_SUCCESS;
+}
+
+/* Installs the band LU above into a SUNLinSol_Band; returns 1 if it did.
+ * Its content becomes a GsBand, whose first fields are SUNDIALS' own (so
+ * SUNDIALS' band functions still read them), with the two-chain
+ * workspace after them, freed by fast_band_free. */
 int gs_fast_band_solver(SUNLinearSolver S) {
   if (S == NULL || plain_sundials()) return 0;
+  GsBand *g = calloc(1, sizeof(GsBand));
+  if (g == NULL) return 0;
+  g->band = *(SUNLinearSolverContent_Band)S->content;
+  free(S->content);
+  S->content = g;
   S->ops->setup = fast_band_setup;
   S->ops->solve = fast_band_solve;
+  S->ops->free = fast_band_free;
   return 1;
 }
 

@@ -1,5 +1,5 @@
 //! Exercises every SUNDIALS object the wrapper owns (context, vectors,
-//! dense/band/sparse matrices, dense/band/KLU/SPGMR solvers with the band
+//! dense/band/sparse matrices, dense/band (one and two chains)/KLU/SPGMR solvers with the band
 //! preconditioner, the fixed-point nonlinear solver, CVODE and IDA, and the
 //! error paths), for `make memcheck` to run under valgrind.
 
@@ -25,6 +25,14 @@ fn main() {
         cv.solve(0.05).unwrap();
         println!("cvode ok, steps {}", cv.stats().steps);
     }
+    // The band LU in two chains (the coupled model's widths 3/3, n >= 64;
+    // csrc/shim.c) and its workspace.
+    let wide = Heat { n: 80 };
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
+    cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+    cv.set_jacobian(wide.jac()).unwrap();
+    cv.solve(0.05).unwrap();
+    println!("cvode band 3/3 ok, steps {}", cv.stats().steps);
     let mut fp = Cvode::new(Method::Adams, 0.0, &p.initial(), p.rhs()).unwrap();
     fp.set_nonlinear(Nonlinear::FixedPoint { acceleration: 2 }).unwrap();
     fp.set_max_steps(5).unwrap();

@@ -82,7 +82,7 @@ mod tests {
     #[test]
     fn band_lu_solves_with_row_interchanges() {
         let ctx = Context::new().unwrap();
-        for &(n, upper, lower) in &[(400usize, 3usize, 3usize), (57, 1, 1), (60, 1, 2), (9, 3, 3), (5, 4, 4)] {
+        for &(n, upper, lower) in &[(400usize, 3usize, 3usize), (64, 3, 3), (65, 3, 3), (101, 3, 3), (57, 1, 1), (60, 1, 2), (9, 3, 3), (5, 4, 4)] {
             let entry = |i: usize, j: usize| -> f64 {
                 if i == j {
                     if i % 3 == 1 { 0.05 } else { 4.0 + (i % 5) as f64 }
@@ -111,6 +111,7 @@ mod tests {
             let (setup, solve) = unsafe { (ffi::SUNLinSolSetup(ls.0, m.raw), ffi::SUNLinSolSolve(ls.0, m.raw, x.raw, y.raw, 0.0)) };
             assert_eq!((setup, solve), (0, 0), "n {n}, bands {upper}/{lower}");
             let err = x.as_slice().iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            eprintln!("n {n}, bands {upper}/{lower}: max error {err:e}");
             assert!(err < 1e-12, "n {n}, bands {upper}/{lower}: max error {err:e}");
         }
     }
