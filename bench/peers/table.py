@@ -4,8 +4,13 @@ For each solver and variant: the loosest tolerance of the ladder at which the
 error against the common reference (max over the output times of the
 max-norm error in u_hat and in phi) reaches the target, its median wall time
 and RHS evaluations, and the ratio to granstokes' fastest variant at its own
-such tolerance. Variants that never reach the target, or fail, are listed with
-how and where.
+such tolerance. Since where a quarter-decade ladder lands is partly luck (the
+achieved error scatters by a factor of 1.5-4 from rung to rung), it also gives
+the time interpolated to the target itself: log-linear in (error, time)
+between that tolerance and the one before it on the ladder, whose error is
+above the target (one run of each; the timed run is the median), and the
+ratio of those. Variants that never reach the target, or fail, are listed
+with how and where.
 
     python table.py OUT_DIR
 """
@@ -34,6 +39,21 @@ def cpu():
     return platform.processor() or "unknown CPU"
 
 
+def interpolated(mine, timed, target):
+    """Wall time at error = target, log-linear between the rung before `timed` and `timed`."""
+    i = mine.index(timed)
+    if i == 0 or not mine[i - 1]["ok"]:
+        return None
+    prev = mine[i - 1]
+    e0 = max(prev["error_u_hat"], prev["error_phi"])
+    e1 = max(timed["error_u_hat"], timed["error_phi"])
+    if not (e0 > target >= e1 > 0):
+        return None
+    t0, t1 = prev["wall_seconds"], timed["wall_seconds"]
+    f = math.log(target / e0) / math.log(e1 / e0)
+    return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
+
+
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "bench/out"
     problem = json.load(open(os.path.join(out, "problem.json")))
@@ -47,6 +67,8 @@ def main():
     # The baseline: granstokes' fastest variant at the target (what a granstokes user would pick).
     mine = [r for r in rows if r["peer"] == "granstokes" and r.get("timed")]
     base = min(mine, key=lambda r: r["wall_seconds"]) if mine else None
+    base_rows = [r for r in rows if base and r["peer"] == base["peer"] and r["variant"] == base["variant"]]
+    base_interp = interpolated(base_rows, base, target) if base else None
     print("granstokes peer comparison: %s, N = %d (%d unknowns), target error %.0e in u_hat and phi" % (
         problem["case"], problem["cells"], problem["unknowns"], target))
     print("reference: %s at rtol %.0e, checked against %s: differ by %.1e (u_hat), %.1e (phi)" % (
@@ -54,7 +76,8 @@ def main():
         problem["reference"]["difference_u_hat"], problem["reference"]["difference_phi"]))
     print("machine: %s, %d cores; %s" % (cpu(), os.cpu_count(), platform.platform()))
     print()
-    head = "%-11s %-24s %9s %10s %10s %11s %9s %9s %9s" % ("solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS")
+    head = "%-11s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (
+        "solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS", "interp (s)", "x interp")
     print(head)
     print("-" * len(head))
     notes = []
@@ -64,8 +87,11 @@ def main():
         if timed is not None:
             rt = timed["wall_seconds"] / base["wall_seconds"] if base else float("nan")
             rr = timed["rhs_evals"] / base["rhs_evals"] if base else float("nan")
-            print("%-11s %-24s %9.1e %10.2e %10.2e %11.4f %9d %9.1f %9.2f" % (
-                peer, variant, timed["rtol"], timed["error_u_hat"], timed["error_phi"], timed["wall_seconds"], timed["rhs_evals"], rt, rr))
+            it = interpolated(mine, timed, target)
+            its = "%11.4f" % it if it is not None else "%11s" % "-"
+            itr = "%9.1f" % (it / base_interp) if it is not None and base_interp else "%9s" % "-"
+            print("%-11s %-24s %9.1e %10.2e %10.2e %11.4f %9d %9.1f %9.2f %s %s" % (
+                peer, variant, timed["rtol"], timed["error_u_hat"], timed["error_phi"], timed["wall_seconds"], timed["rhs_evals"], rt, rr, its, itr))
         else:
             last = mine[-1]
             if last["ok"]:
@@ -73,12 +99,13 @@ def main():
             else:
                 where = last.get("t_reached")
                 why = "failed at rtol %.1e%s: %s" % (last["rtol"], "" if where is None or (isinstance(where, float) and math.isnan(where)) else " (t_hat %.3g)" % where, last["flag"])
-            print("%-11s %-24s %9s %10s %10s %11s %9s %9s %9s" % (peer, variant, "-", "-", "-", "-", "-", "-", "-"))
+            print("%-11s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (peer, variant, "-", "-", "-", "-", "-", "-", "-", "-", "-"))
             notes.append("%s %s: %s" % (peer, variant, why))
     print()
     print("x time, x RHS: ratio to granstokes %s, its fastest variant at the target (median wall time of the whole solve;" % (base["variant"] if base else "-"))
     print("RHS evaluations including those for Jacobians). Each variant runs at the loosest tolerance of the quarter-decade ladder")
-    print("at which its error (max over the output times, u_hat and phi) is at most the target.")
+    print("at which its error (max over the output times, u_hat and phi) is at most the target. interp, x interp: the wall")
+    print("time interpolated to the target error (log-linear between that rung and the one before it) and its ratio.")
     for n in notes:
         print("not in the table: " + n)
 
