@@ -363,8 +363,8 @@ impl Discretisation {
     /// The right-hand side `ydot = f(y)`.
     pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.rhs_avx2(y, ydot) };
         }
         self.rhs_any::<false>(y, ydot)
@@ -373,7 +373,7 @@ impl Discretisation {
     /// [`Discretisation::rhs`] compiled for AVX2, four interior faces at a
     /// time in its registers ([`F4`]): the same operations per face.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn rhs_avx2(&self, y: &[f64], ydot: &mut [f64]) {
         self.rhs_any::<true>(y, ydot)
     }
@@ -497,8 +497,8 @@ impl Discretisation {
     /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
     fn entries_fast(&self, y: &[f64], sink: &mut impl Sink) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.entries_avx2(y, sink) };
         }
         self.entries::<false>(y, sink)
@@ -506,7 +506,7 @@ impl Discretisation {
 
     /// [`Discretisation::entries`] compiled for AVX2 (as `rhs_avx2`).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl Sink) {
         self.entries::<true>(y, sink)
     }

@@ -21,6 +21,8 @@ pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Se
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
+    /// `self * b + c` with one rounding (a fused multiply-add).
+    fn mul_add(self, b: Self, c: Self) -> Self;
     /// `self <= o`, lane by lane.
     fn le(self, o: Self) -> Self::Mask;
     /// `a` where `m`, else `b`.
@@ -53,6 +55,10 @@ impl Real for f64 {
     #[inline(always)]
     fn abs(self) -> Self {
         f64::abs(self)
+    }
+    #[inline(always)]
+    fn mul_add(self, b: Self, c: Self) -> Self {
+        f64::mul_add(self, b, c)
     }
     #[inline(always)]
     fn le(self, o: Self) -> bool {
@@ -100,9 +106,11 @@ pub use avx2::F4;
 mod avx2 {
     //! Four lanes in an AVX2 register. Every method is `inline(always)` and
     //! is to be used only inside functions compiled with
-    //! `#[target_feature(enable = "avx2")]` on a CPU that has it (checked by
-    //! the caller with `is_x86_feature_detected!`): the intrinsics are then
-    //! inlined into them as single instructions.
+    //! `#[target_feature(enable = "avx2,fma")]` on a CPU that has both
+    //! (checked by the caller with `is_x86_feature_detected!`): the
+    //! intrinsics are then inlined into them as single instructions. (No
+    //! closures around them: a closure is compiled without the features, and
+    //! its intrinsics become calls.)
     use super::{Real, EXP_BIAS, ONE, SQRT_HALF};
     use std::arch::x86_64::*;
     use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -185,6 +193,11 @@ mod avx2 {
             F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
         }
         #[inline(always)]
+        fn mul_add(self, b: Self, c: Self) -> Self {
+            // SAFETY: register operation (FMA: the caller's contract).
+            F4(unsafe { _mm256_fmadd_pd(self.0, b.0, c.0) })
+        }
+        #[inline(always)]
         fn le(self, o: Self) -> __m256d {
             // SAFETY: register operation (ordered: false for NaN, as `<=`).
             unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0) }
@@ -235,21 +248,22 @@ mod avx2 {
         /// Every operation gives, lane by lane, the bits of the scalar one.
         #[test]
         fn lanes_equal_scalars() {
-            if !std::arch::is_x86_feature_detected!("avx2") {
+            if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
                 return;
             }
-            // SAFETY: the CPU has AVX2 (checked above).
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
             unsafe { check() }
         }
 
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         unsafe fn check() {
             let xs = [3.7e-9, -0.25, 0.0, 1.0, 2.5e3, -7.0, 0.005, 1e-300];
             let ys = [1.1, 0.25, -0.0, 1.0, 3.0, 2.0, 0.004999, 4.0];
             for k in 0..2 {
                 let (x, y) = (F4::load(&xs[4 * k..]), F4::load(&ys[4 * k..]));
                 let mut out = [0.0; 4];
-                let ops: [(&str, F4, fn(f64, f64) -> f64); 9] = [
+                let ops: [(&str, F4, fn(f64, f64) -> f64); 10] = [
+                    ("mul_add", x.mul_add(y, x), |a, b| a.mul_add(b, a)),
                     ("+", x + y, |a, b| a + b),
                     ("-", x - y, |a, b| a - b),
                     ("*", x * y, |a, b| a * b),

@@ -45,7 +45,7 @@ pub fn ln<T: Real>(x: T) -> T {
     let z = s * s;
     let mut p = T::splat(P[8]);
     for &c in P[..8].iter().rev() {
-        p = p * z + T::splat(c);
+        p = p.mul_add(z, T::splat(c));
     }
     e * T::splat(LN2_HI) + ((f - s * (f - z * p)) + e * T::splat(LN2_LO))
 }
@@ -168,7 +168,7 @@ impl Rheology {
 
     #[inline(always)]
     fn scaled_upper<T: Real>(&self, s: T) -> T {
-        (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * s + T::splat(self.mu_inf) * s * s) / (s * (s + T::splat(self.i0)))
+        T::splat(self.mu_inf).mul_add(s, T::splat(self.mu2)).mul_add(s, T::splat(self.mu1 * self.i0)) / (s * (s + T::splat(self.i0)))
     }
 
     #[inline(always)]
