@@ -382,18 +382,25 @@ impl Discretisation {
     /// faces four at a time.
     #[inline(always)]
     fn rhs_any<const V: bool>(&self, y: &[f64], ydot: &mut [f64]) {
-        ydot.fill(0.0);
         if self.len() == 2 * self.n {
             // Both fields, interleaved: the wall faces through face(), the
             // interior ones without the per-model index lookups (the same
             // formulas: stress() and seg_flux()), a chunk of faces at a
             // time: first every face's stress and flux, four faces at a
-            // time where the CPU has AVX2, then their sums into the cells.
-            self.add_face(0, &self.face::<false>(y, 0), ydot);
-            self.add_face(self.n, &self.face::<false>(y, self.n), ydot);
-            let (mut sigma, mut flux) = ([0.0; FACE_CHUNK], [0.0; FACE_CHUNK]);
-            for f0 in (1..self.n).step_by(FACE_CHUNK) {
-                let m = FACE_CHUNK.min(self.n - f0);
+            // time where the CPU has AVX2 and FMA, then each cell's two
+            // rates from the faces above and below it, written once. The
+            // sums are those of adding face by face into zeros (add_face,
+            // faces 0 and n first, then 1, 2, ...), in that order, so the
+            // bits are too: `0 - a + b` for u and `0 + a - b` for phi
+            // (`0 +` turns a -0 into +0, as the sum into zeros does).
+            let n = self.n;
+            let (top, bottom) = (self.face::<false>(y, 0), self.face::<false>(y, n));
+            // Slot 0: the face above the chunk (the last of the one before).
+            let (mut sigma, mut flux) = ([0.0; FACE_CHUNK + 1], [0.0; FACE_CHUNK + 1]);
+            (sigma[0], flux[0]) = (top.sigma, top.flux);
+            let (cu, cphi) = (self.cu, self.cphi);
+            for f0 in (1..n).step_by(FACE_CHUNK) {
+                let m = FACE_CHUNK.min(n - f0);
                 let mut j = 0;
                 #[cfg(target_arch = "x86_64")]
                 while V && j + 4 <= m {
@@ -403,25 +410,29 @@ impl Discretisation {
                     let (ur, pr) = F4::deinterleave(&y[2 * f..2 * f + 8]);
                     let (p, isq, c1) = (F4::load(&self.p_face[f..]), F4::load(&self.inv_sq[f..]), F4::load(&self.c1[f..]));
                     let (s, fl) = self.interior_values(ul, ur, pl, pr, p, isq, c1);
-                    s.store(&mut sigma[j..]);
-                    fl.store(&mut flux[j..]);
+                    s.store(&mut sigma[j + 1..]);
+                    fl.store(&mut flux[j + 1..]);
                     j += 4;
                 }
                 for j in j..m {
                     let f = f0 + j;
                     let (ul, ur, pl, pr) = (y[2 * f - 2], y[2 * f], y[2 * f - 1], y[2 * f + 1]);
-                    (sigma[j], flux[j]) = self.interior_values(ul, ur, pl, pr, self.p_face[f], self.inv_sq[f], self.c1[f]);
+                    (sigma[j + 1], flux[j + 1]) = self.interior_values(ul, ur, pl, pr, self.p_face[f], self.inv_sq[f], self.c1[f]);
                 }
+                // Cells f0 - 1 .. f0 + m - 2, each between faces j and j + 1.
                 for j in 0..m {
-                    let f = f0 + j;
-                    ydot[2 * f - 2] += self.cu * sigma[j];
-                    ydot[2 * f - 1] -= self.cphi * flux[j];
-                    ydot[2 * f] -= self.cu * sigma[j];
-                    ydot[2 * f + 1] += self.cphi * flux[j];
+                    let i = f0 - 1 + j;
+                    ydot[2 * i] = (0.0 - cu * sigma[j]) + cu * sigma[j + 1];
+                    ydot[2 * i + 1] = (0.0 + cphi * flux[j]) - cphi * flux[j + 1];
                 }
+                (sigma[0], flux[0]) = (sigma[m], flux[m]);
             }
+            // The last cell, between face n - 1 (or the plate) and the bottom.
+            ydot[2 * n - 2] = (0.0 - cu * sigma[0]) + cu * bottom.sigma;
+            ydot[2 * n - 1] = (0.0 + cphi * flux[0]) - cphi * bottom.flux;
             return;
         }
+        ydot.fill(0.0);
         for f in 0..=self.n {
             self.add_face(f, &self.face::<false>(y, f), ydot);
         }
