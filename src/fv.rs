@@ -267,13 +267,13 @@ impl Discretisation {
         let dbr = -eps;
         let pe = c1 * br * dz_a;
         let dpe = c1 * dbr * dz_a;
-        let sq = (T::splat(4.0) + pe * pe).sqrt();
+        let sq = pe.mul_add(pe, T::splat(4.0)).sqrt();
         let theta = one - T::splat(2.0) / sq;
         let dtheta = T::splat(2.0) * pe / (sq * sq * sq) * dpe;
         let wc = phif * (one - phif);
         let dwc = one - T::splat(2.0) * phif;
         let wu = l * (one - r);
-        let w = (one - theta) * wc + theta * wu;
+        let w = theta.mul_add(wu - wc, wc); // (1 - theta) wc + theta wu
         let dw_f = -dtheta * wc + (one - theta) * dwc + dtheta * wu;
         let dw_l = T::splat(0.5) * dw_f + theta * (one - r);
         let dw_r = T::splat(0.5) * dw_f - theta * l;

@@ -221,7 +221,7 @@ impl Rheology {
     #[inline(always)]
     pub fn mu_t<T: Real>(&self, i: T) -> T {
         if self.joint == Joint::Smooth {
-            let s = (i * i + T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
+            let s = i.mul_add(i, T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
             return self.scaled_law(i, s); // s >= I_min > 0
         }
         // The chord below I_min (the law's value unused there).
@@ -241,7 +241,7 @@ impl Rheology {
     pub fn mu_dmu<T: Real>(&self, i: T) -> (T, T) {
         if self.joint == Joint::Smooth {
             // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
-            let s = (i * i + T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
+            let s = i.mul_add(i, T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
             let inv_s = T::splat(1.0) / s;
             let r = i * inv_s;
             let (m, dm) = self.law_and_slope(s, inv_s); // s >= I_min > 0
