@@ -9,7 +9,8 @@
 //! peer must reproduce before it is timed — and `OUT_DIR/granstokes.json`:
 //! granstokes' own runs, walking the tolerance ladder from loose to tight
 //! until the error reaches TARGET, then timing that tolerance REPEATS times
-//! (median).
+//! (median), and EXTRA_RUNGS tighter rungs (one run each) for the fit of
+//! time against error that `bench/peers/table.py` prints.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -21,6 +22,9 @@ use serde_json::json;
 
 const ATOL_FACTOR: f64 = 1e-2;
 const REPEATS: usize = 5;
+/// Rungs walked past the one that reaches the target (every peer reads it
+/// from problem.json), so that a fit of time against error brackets it.
+const EXTRA_RUNGS: usize = 2;
 
 /// The tolerance ladder: quarter decades from 1e-3 to 1e-11 (fine enough
 /// that every solver lands within a factor 1.8 of the target error).
@@ -69,6 +73,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "target_error": target,
         "ladder": ladder(),
         "repeats": REPEATS,
+        "extra_rungs": EXTRA_RUNGS,
         "reference": &rec,
         "reference_states": refo.snapshots.iter().map(|s| &s.y).collect::<Vec<_>>(),
         "check": { "y": y, "f": f, "v": v, "jv": jv },
@@ -78,8 +83,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rows = Vec::new();
     for m in ["bdf-band", "bdf-klu", "ida-band", "bdf-band-dq"] {
         let method = MethodSpec::parse(m)?;
-        let mut chosen = None;
+        let (mut chosen, mut past) = (None, 0);
         for rtol in ladder() {
+            if chosen.is_some() {
+                if past == EXTRA_RUNGS {
+                    break;
+                }
+                past += 1;
+            }
             let mut c = method.apply(&case)?;
             c.solver.rtol = rtol;
             c.solver.atol = ATOL_FACTOR * rtol;
@@ -98,12 +109,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             });
             eprintln!("peers: granstokes {m:<12} rtol {rtol:.2e}: error u {eu:.2e} phi {ep:.2e}, {wall:.3} s, {} steps", o.stats.steps);
             rows.push(row);
-            if o.ok() && eu.max(ep) <= target {
-                chosen = Some((c, p));
-                break;
+            if chosen.is_none() && o.ok() && eu.max(ep) <= target {
+                chosen = Some((rows.len() - 1, c, p));
             }
         }
-        if let Some((c, p)) = chosen {
+        if let Some((at, c, p)) = chosen {
             let times: Vec<f64> = (0..REPEATS)
                 .map(|_| {
                     let t0 = Instant::now();
@@ -111,11 +121,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     t0.elapsed().as_secs_f64()
                 })
                 .collect();
-            let last = rows.last_mut().expect("a row per run");
-            last["timed"] = json!(true);
-            last["wall_seconds"] = json!(median(times.clone()));
-            last["wall_all"] = json!(times);
-            eprintln!("peers: granstokes {m}: rtol {:.2e} reaches the target; median of {REPEATS}: {:.4} s", c.solver.rtol, last["wall_seconds"]);
+            let row = &mut rows[at];
+            row["timed"] = json!(true);
+            row["wall_seconds"] = json!(median(times.clone()));
+            row["wall_all"] = json!(times);
+            eprintln!("peers: granstokes {m}: rtol {:.2e} reaches the target; median of {REPEATS}: {:.4} s", c.solver.rtol, row["wall_seconds"]);
         }
     }
     std::fs::write(out.join("granstokes.json"), serde_json::to_string_pretty(&rows)?)?;

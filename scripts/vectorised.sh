@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Checks that the compiler vectorised the model's face loops (README,
-# "Performance", item 6): the AVX2 builds of the right-hand side and of the
-# Jacobian's face derivatives must contain packed 256-bit divisions
-# (vdivpd on ymm registers). LLVM's cost model decides whether a loop is
-# vectorised, and innocent-looking rewrites have turned it off (replacing
-# seg_flux's division by dz with a product: the solve became 15 % slower);
-# this makes such a change fail `make test` instead of passing unnoticed.
+# Checks that the model's face loops run four faces at a time (README,
+# "Performance", items 6 and 8): the AVX2 builds of the right-hand side and
+# of the Jacobian's face derivatives must contain packed 256-bit divisions
+# (vdivpd on ymm registers). They are written with explicit AVX2 lanes
+# (src/lanes.rs) since LLVM's cost model turned its own vectorisation of
+# these loops off on innocent-looking rewrites; this still catches a build
+# in which the lanes are lost (the scalar path taken, or the F4 methods not
+# inlined), which would make a solve 1.5 times slower.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ "$(uname -m)" != x86_64 ]; then echo "vectorised: not x86_64, skipped"; exit 0; fi

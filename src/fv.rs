@@ -532,8 +532,9 @@ impl Discretisation {
                 self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
             }
             // A chunk of faces at a time, as in rhs(): the face derivatives
-            // (a loop that vectorises, one array per derivative), then the
-            // blocks and their sums into the matrix.
+            // (four faces at a time where the CPU has AVX2 and FMA, one
+            // array per derivative), then the blocks and their sums into
+            // the matrix.
             let mut d = [[0.0; FACE_CHUNK]; 6];
             for f0 in (1..self.n).step_by(FACE_CHUNK) {
                 let m = FACE_CHUNK.min(self.n - f0);

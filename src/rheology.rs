@@ -26,14 +26,15 @@ use crate::case::{Joint, Law, Rheology as RheologyCase};
 use crate::lanes::Real;
 
 /// `ln x` for a positive normal `x`, to 1 ulp, with no branch and no call
-/// (libm's `log` is a call), so that the right-hand side's loop over faces
-/// vectorises. `x = 2^e m` with `m` in `[sqrt(1/2), sqrt(2))`, `f = m - 1`,
+/// (libm's `log` is a call), so that it runs on four faces at once
+/// ([`Real`]). `x = 2^e m` with `m` in `[sqrt(1/2), sqrt(2))`, `f = m - 1`,
 /// `s = f / (2 + f)`; then `ln m = 2 atanh(s) = f - s (f - s^2 P(s^2))`
 /// with `P(z) = sum_k 2 z^k / (2k + 3)` to `k = 8`: `|s| <= 0.172`, so the
 /// first term left out is below 3e-17 relative. `ln 2` is split in a part
-/// exact in `e ln 2` and a remainder. Zero, negative, subnormal and
-/// non-finite `x` give meaningless values (the model never passes them).
-/// Generic over [`Real`]: one face, or four at once with the same bits.
+/// exact in `e ln 2` and a remainder; the polynomial is evaluated with
+/// fused multiply-adds. Zero, negative, subnormal and non-finite `x` give
+/// meaningless values (the model never passes them). Generic over
+/// [`Real`]: one face, or four at once with the same bits.
 #[inline(always)]
 pub fn ln<T: Real>(x: T) -> T {
     const LN2_HI: f64 = 6.931_471_803_691_238e-1; // 32 significant bits
@@ -235,8 +236,8 @@ impl Rheology {
         self.mu_dmu(i).1
     }
 
-    /// `(mu(I), d mu / dI)`, with no branch (the Jacobian's face loop);
-    /// the value is [`Rheology::mu`]'s to rounding.
+    /// `(mu(I), d mu / dI)` (the Jacobian's face loop); the value is
+    /// [`Rheology::mu`]'s to rounding.
     #[inline(always)]
     pub fn mu_dmu<T: Real>(&self, i: T) -> (T, T) {
         if self.joint == Joint::Smooth {

@@ -12,7 +12,9 @@ at the check state, then runs solve_ivp with BDF, Radau and LSODA, each with
 the analytic sparse Jacobian and with finite differences (BDF, Radau: the
 sparsity pattern; LSODA: the band), walking the tolerance ladder from loose
 to tight until the error against the reference reaches the target; the
-chosen tolerance is timed `repeats` times (median). Writes scipy.json.
+chosen tolerance is timed `repeats` times (at most 3; median), and
+problem.json's `extra_rungs` tighter rungs are run once each (for the fit of
+time against error in table.py). Writes scipy.json.
 
     python scipy_peer.py OUT_DIR [--methods BDF,Radau,LSODA] [--timeout SECONDS]
 """
@@ -297,8 +299,12 @@ def main():
     target, rows = pj["target_error"], []
     for method in args.methods.split(","):
         for analytic in (True, False):
-            chosen = None
+            chosen, past = None, 0
             for rtol in pj["ladder"]:
+                if chosen is not None:
+                    if past == pj.get("extra_rungs", 0):
+                        break
+                    past += 1
                 row = run(model, pj, method, analytic, rtol, args.timeout)
                 rows.append(row)
                 print("scipy peer: %-16s rtol %.2e: %s, error u %.2e phi %.2e, %.2f s, %d RHS" % (
@@ -306,9 +312,8 @@ def main():
                     row["wall_seconds"], row["rhs_evals"]), file=sys.stderr)
                 if not row["ok"]:
                     break  # tighter tolerances fail at least as surely and cost more
-                if max(row["error_u_hat"], row["error_phi"]) <= target:
+                if chosen is None and max(row["error_u_hat"], row["error_phi"]) <= target:
                     chosen = row
-                    break
             if chosen is not None:
                 walls = [chosen["wall_seconds"]]
                 for _ in range(max(0, min(pj["repeats"], 3) - 1)):

@@ -5,11 +5,11 @@ error against the common reference (max over the output times of the
 max-norm error in u_hat and in phi) reaches the target, its median wall time
 and RHS evaluations, and the ratio to granstokes' fastest variant at its own
 such tolerance. Since where a quarter-decade ladder lands is partly luck (the
-achieved error scatters by a factor of 1.5-4 from rung to rung), it also gives
-the time interpolated to the target itself: log-linear in (error, time)
-between that tolerance and the one before it on the ladder, whose error is
-above the target (one run of each; the timed run is the median), and the
-ratio of those. Variants that never reach the target, or fail, are listed
+achieved error scatters by a factor of 1.5-4 from rung to rung, and rounding
+moves it), it also gives the time at the target itself from a least-squares
+line through (ln error, ln time) of the rungs within a factor FIT_SPAN of the
+target on both sides (the walk goes `extra_rungs` past it), and the ratio of
+those. Variants that never reach the target, or fail, are listed
 with how and where.
 
     python table.py OUT_DIR
@@ -39,19 +39,25 @@ def cpu():
     return platform.processor() or "unknown CPU"
 
 
-def interpolated(mine, timed, target):
-    """Wall time at error = target, log-linear between the rung before `timed` and `timed`."""
-    i = mine.index(timed)
-    if i == 0 or not mine[i - 1]["ok"]:
+def fitted(mine, target):
+    """Wall time at error = target from a least-squares line through (ln error, ln time)
+    of the variant's successful rungs with errors within a factor FIT_SPAN of the target,
+    if they lie on both sides of it (at least three)."""
+    pts = []
+    for r in mine:
+        e = max(r["error_u_hat"], r["error_phi"])
+        if r["ok"] and e > 0 and target / FIT_SPAN <= e <= target * FIT_SPAN:
+            pts.append((math.log(e), math.log(r["wall_seconds"])))
+    if len(pts) < 3 or not any(x <= math.log(target) for x, _ in pts) or not any(x > math.log(target) for x, _ in pts):
         return None
-    prev = mine[i - 1]
-    e0 = max(prev["error_u_hat"], prev["error_phi"])
-    e1 = max(timed["error_u_hat"], timed["error_phi"])
-    if not (e0 > target >= e1 > 0):
-        return None
-    t0, t1 = prev["wall_seconds"], timed["wall_seconds"]
-    f = math.log(target / e0) / math.log(e1 / e0)
-    return math.exp(math.log(t0) + f * (math.log(t1) - math.log(t0)))
+    n = len(pts)
+    mx, my = sum(x for x, _ in pts) / n, sum(y for _, y in pts) / n
+    sxx = sum((x - mx) ** 2 for x, _ in pts)
+    slope = sum((x - mx) * (y - my) for x, y in pts) / sxx
+    return math.exp(my + slope * (math.log(target) - mx))
+
+
+FIT_SPAN = 10.0
 
 
 def main():
@@ -67,8 +73,10 @@ def main():
     # The baseline: granstokes' fastest variant at the target (what a granstokes user would pick).
     mine = [r for r in rows if r["peer"] == "granstokes" and r.get("timed")]
     base = min(mine, key=lambda r: r["wall_seconds"]) if mine else None
-    base_rows = [r for r in rows if base and r["peer"] == base["peer"] and r["variant"] == base["variant"]]
-    base_interp = interpolated(base_rows, base, target) if base else None
+    # The baseline of the fit: granstokes' fastest variant by its fitted time.
+    fits = [f for f in (fitted([r for r in rows if r["peer"] == "granstokes" and r["variant"] == v], target)
+                        for p, v in variants if p == "granstokes") if f is not None]
+    base_fit = min(fits) if fits else None
     print("granstokes peer comparison: %s, N = %d (%d unknowns), target error %.0e in u_hat and phi" % (
         problem["case"], problem["cells"], problem["unknowns"], target))
     print("reference: %s at rtol %.0e, checked against %s: differ by %.1e (u_hat), %.1e (phi)" % (
@@ -77,7 +85,7 @@ def main():
     print("machine: %s, %d cores; %s" % (cpu(), os.cpu_count(), platform.platform()))
     print()
     head = "%-11s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (
-        "solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS", "interp (s)", "x interp")
+        "solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS", "fit (s)", "x fit")
     print(head)
     print("-" * len(head))
     notes = []
@@ -87,9 +95,9 @@ def main():
         if timed is not None:
             rt = timed["wall_seconds"] / base["wall_seconds"] if base else float("nan")
             rr = timed["rhs_evals"] / base["rhs_evals"] if base else float("nan")
-            it = interpolated(mine, timed, target)
+            it = fitted(mine, target)
             its = "%11.4f" % it if it is not None else "%11s" % "-"
-            itr = "%9.1f" % (it / base_interp) if it is not None and base_interp else "%9s" % "-"
+            itr = "%9.1f" % (it / base_fit) if it is not None and base_fit else "%9s" % "-"
             print("%-11s %-24s %9.1e %10.2e %10.2e %11.4f %9d %9.1f %9.2f %s %s" % (
                 peer, variant, timed["rtol"], timed["error_u_hat"], timed["error_phi"], timed["wall_seconds"], timed["rhs_evals"], rt, rr, its, itr))
         else:
@@ -104,8 +112,11 @@ def main():
     print()
     print("x time, x RHS: ratio to granstokes %s, its fastest variant at the target (median wall time of the whole solve;" % (base["variant"] if base else "-"))
     print("RHS evaluations including those for Jacobians). Each variant runs at the loosest tolerance of the quarter-decade ladder")
-    print("at which its error (max over the output times, u_hat and phi) is at most the target. interp, x interp: the wall")
-    print("time interpolated to the target error (log-linear between that rung and the one before it) and its ratio.")
+    print("at which its error (max over the output times, u_hat and phi) is at most the target. fit, x fit: the wall time at")
+    print("the target error from a least-squares line through (ln error, ln time) of the rungs with errors within a factor")
+    print("%g of it (the timed rung's median, one run of each other; %d rungs past the target are run for it), and its ratio" % (
+        FIT_SPAN, problem.get("extra_rungs", 0)))
+    print("to granstokes' fastest variant by that fit.")
     for n in notes:
         print("not in the table: " + n)
 

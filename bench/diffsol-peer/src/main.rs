@@ -8,7 +8,8 @@
 //! (what a user without a Jacobian writes). The tolerance ladder is walked
 //! from loose to tight until the error against the reference of
 //! problem.json reaches the target; that tolerance is timed REPEATS times
-//! (median). Writes diffsol.json.
+//! (median), and problem.json's `extra_rungs` tighter rungs are run once
+//! each (for the fit of time against error in table.py). Writes diffsol.json.
 //!
 //!     diffsol-peer OUT_DIR
 
@@ -144,11 +145,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let target = pj["target_error"].as_f64().ok_or("target_error")?;
     let (af, cap) = (pj["atol_factor"].as_f64().unwrap_or(1e-2), pj["velocity_atol_cap"].as_f64().unwrap_or(f64::INFINITY));
     let repeats = pj["repeats"].as_u64().unwrap_or(5) as usize;
+    let extra = pj["extra_rungs"].as_u64().unwrap_or(0) as usize;
     eprintln!("diffsol peer (diffsol 0.19.0, BDF + faer sparse LU): {name}, N = {cells}");
     let mut rows: Vec<Value> = Vec::new();
     for (variant, fd) in [("bdf-sparse-analytic-jv", false), ("bdf-sparse-fd-jv", true)] {
-        let mut chosen = None;
+        let (mut chosen, mut past) = (None, 0);
         for &rtol in &ladder {
+            if chosen.is_some() {
+                if past == extra {
+                    break;
+                }
+                past += 1;
+            }
             let atol: Vec<f64> = (0..p.disc.len()).map(|k| if p.disc.is_velocity(k) { (af * rtol).min(cap) } else { af * rtol }).collect();
             let r = solve(&p, &times, rtol, &atol, fd);
             let (eu, ep) = if r.states.len() > 1 { errors(&p, &r.states, &reference) } else { (f64::NAN, f64::NAN) };
@@ -164,18 +172,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if !r.ok {
                 break;
             }
-            if eu.max(ep) <= target {
-                chosen = Some((rtol, atol));
-                break;
+            if chosen.is_none() && eu.max(ep) <= target {
+                chosen = Some((rows.len() - 1, rtol, atol));
             }
         }
-        if let Some((rtol, atol)) = chosen {
+        if let Some((at, rtol, atol)) = chosen {
             let mut walls: Vec<f64> = (0..repeats).map(|_| solve(&p, &times, rtol, &atol, fd).wall).collect();
             walls.sort_by(f64::total_cmp);
-            let last = rows.last_mut().expect("a row per run");
-            last["timed"] = json!(true);
-            last["wall_seconds"] = json!(walls[walls.len() / 2]);
-            last["wall_all"] = json!(walls);
+            let row = &mut rows[at];
+            row["timed"] = json!(true);
+            row["wall_seconds"] = json!(walls[walls.len() / 2]);
+            row["wall_all"] = json!(walls);
         }
     }
     std::fs::write(format!("{out}/diffsol.json"), serde_json::to_string_pretty(&rows)?)?;
