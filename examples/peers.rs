@@ -21,6 +21,10 @@ use granstokes::sweep::{errors_against, reference, MethodSpec};
 use serde_json::json;
 
 const ATOL_FACTOR: f64 = 1e-2;
+/// The concentration's absolute tolerance per rtol (PEER_PHI_ATOL_FACTOR overrides it):
+/// a tenth of the others', which every solver here reaches the target with sooner
+/// (README, "Against SciPy and diffsol").
+const PHI_ATOL_FACTOR: f64 = 1e-3;
 const REPEATS: usize = 5;
 /// Rungs walked past the one that reaches the target (every peer reads it
 /// from problem.json), so that a fit of time against error brackets it.
@@ -43,6 +47,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cells: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(200);
     let out = PathBuf::from(args.get(2).map(String::as_str).unwrap_or("bench/out"));
     let target: f64 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(1e-6);
+    // phi's absolute tolerance as a multiple of rtol (every peer reads it).
+    let phi_af: f64 = std::env::var("PEER_PHI_ATOL_FACTOR").ok().map(|s| s.parse()).transpose()?.unwrap_or(PHI_ATOL_FACTOR);
     std::fs::create_dir_all(&out)?;
     let case = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells as i64))])?;
 
@@ -69,6 +75,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "y0": &problem.y0,
         "times": &case.output.times,
         "atol_factor": ATOL_FACTOR,
+        "phi_atol_factor": phi_af,
         "velocity_atol_cap": velocity_atol_cap(d),
         "target_error": target,
         "ladder": ladder(),
@@ -94,6 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut c = method.apply(&case)?;
             c.solver.rtol = rtol;
             c.solver.atol = ATOL_FACTOR * rtol;
+            c.solver.atol_phi = Some(phi_af * rtol);
             c.solver.max_steps = 200_000;
             let p = Problem::new(&c)?;
             let t0 = Instant::now();

@@ -95,6 +95,9 @@ impl Sink for BandAdder<'_> {
     fn add(&mut self, row: usize, col: usize, v: f64) {
         BandAdder::add(self, row, col, v)
     }
+    /// Inlined into the face loop (compiled for AVX2 there: a column of
+    /// the block is one four-wide addition).
+    #[inline(always)]
     fn add_block(&mut self, r0: usize, c0: usize, block: &[[f64; 4]; 4]) {
         BandAdder::add_block(self, r0, c0, block)
     }

@@ -235,7 +235,7 @@ def run(model, pj, method, analytic, rtol, timeout):
     af = pj["atol_factor"]
     atol = np.empty(n2)
     atol[0::2] = min(af * rtol, pj["velocity_atol_cap"])
-    atol[1::2] = af * rtol
+    atol[1::2] = pj.get("phi_atol_factor", af) * rtol
     times = pj["times"]
     kw = {}
     if method in ("BDF", "Radau"):

@@ -171,7 +171,7 @@ impl BandAdder<'_> {
     /// `J[r0 + r][c0 + c] += block[c][r]` (a dense block, column by column),
     /// checked at its corners: the band is convex, so the whole block is
     /// inside it when they are.
-    #[inline]
+    #[inline(always)]
     pub fn add_block<const R: usize, const C: usize>(&mut self, r0: usize, c0: usize, block: &[[f64; R]; C]) {
         self.at(r0, c0 + C - 1);
         self.at(r0 + R - 1, c0);

@@ -144,6 +144,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let ladder = f64s(&pj["ladder"]);
     let target = pj["target_error"].as_f64().ok_or("target_error")?;
     let (af, cap) = (pj["atol_factor"].as_f64().unwrap_or(1e-2), pj["velocity_atol_cap"].as_f64().unwrap_or(f64::INFINITY));
+    let phi_af = pj["phi_atol_factor"].as_f64().unwrap_or(af);
     let repeats = pj["repeats"].as_u64().unwrap_or(5) as usize;
     let extra = pj["extra_rungs"].as_u64().unwrap_or(0) as usize;
     eprintln!("diffsol peer (diffsol 0.19.0, BDF + faer sparse LU): {name}, N = {cells}");
@@ -157,7 +158,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 past += 1;
             }
-            let atol: Vec<f64> = (0..p.disc.len()).map(|k| if p.disc.is_velocity(k) { (af * rtol).min(cap) } else { af * rtol }).collect();
+            let atol: Vec<f64> = (0..p.disc.len()).map(|k| if p.disc.is_velocity(k) { (af * rtol).min(cap) } else { phi_af * rtol }).collect();
             let r = solve(&p, &times, rtol, &atol, fd);
             let (eu, ep) = if r.states.len() > 1 { errors(&p, &r.states, &reference) } else { (f64::NAN, f64::NAN) };
             eprintln!(
