@@ -15,8 +15,8 @@ const RTOL: f64 = 1e-6;
 const C: f64 = 50.0;
 /// GMRES without a preconditioner: its Krylov solves mostly fail to
 /// converge (for BDF at N = 100, 6 207 linear convergence failures in 5 067
-/// steps), so the error is not held to the tolerance: measured from 1 to 75
-/// rtol for the same run under rounding-level changes of the kernels, and
+/// steps), so the error is not held to the tolerance: measured from 1 to 243
+/// rtol for the same run (Adams) under rounding-level changes of the kernels, and
 /// not mended by a tighter `solver.eps_lin`. Bounded at 300 rtol
 /// (README, "What fails, and why").
 const C_NO_PRECONDITIONER: f64 = 300.0;
