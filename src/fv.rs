@@ -64,6 +64,20 @@ impl Face {
     }
 }
 
+/// An interior face's inputs: the velocities and concentrations on its two
+/// sides (`ul, ur, pl, pr`) and its pressure, `sqrt(rho/p)` and segregation
+/// coefficient: one face or four ([`Real`]).
+#[derive(Clone, Copy)]
+struct FaceInputs<T> {
+    ul: T,
+    ur: T,
+    pl: T,
+    pr: T,
+    p: T,
+    isq: T,
+    c1: T,
+}
+
 /// Interior faces per pass of the two-field face loops (`rhs`, `entries`):
 /// stack arrays of this length hold a pass's face values, so the callbacks
 /// allocate nothing.
@@ -292,15 +306,31 @@ impl Discretisation {
         (gd * d2 * b, d2 * b, gd * (d * dd * b + d2 * db_l), gd * (d * dd * b + d2 * db_r))
     }
 
-    /// The stress and flux of interior faces from the velocities and
-    /// concentrations on both sides and the faces' constants (pressure,
-    /// `sqrt(rho/p)`, segregation coefficient): one face or four.
+    /// The inputs of interior face `f` (of the two-field models): the
+    /// velocities and concentrations on its two sides and its constants.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn interior_values<T: Real>(&self, ul: T, ur: T, pl: T, pr: T, p: T, isq: T, c1: T) -> (T, T) {
-        let g = T::splat(self.gs) * (ur - ul);
-        let sigma = self.stress::<T, false>(g, T::splat(0.5) * (pl + pr), p, isq).0;
-        (sigma, self.seg_flux::<T, false>(g.abs(), pl, pr, c1).0)
+    fn face_inputs(&self, y: &[f64], f: usize) -> FaceInputs<f64> {
+        let (ul, ur, pl, pr) = (y[2 * f - 2], y[2 * f], y[2 * f - 1], y[2 * f + 1]);
+        FaceInputs { ul, ur, pl, pr, p: self.p_face[f], isq: self.inv_sq[f], c1: self.c1[f] }
+    }
+
+    /// [`Discretisation::face_inputs`] of faces `f .. f + 3` (`f + 3 <= n - 1`:
+    /// cells `f - 1 .. f + 3`) in AVX2 lanes, deinterleaved from the state.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn face_inputs4(&self, y: &[f64], f: usize) -> FaceInputs<F4> {
+        let (ul, pl) = F4::deinterleave(&y[2 * f - 2..2 * f + 6]);
+        let (ur, pr) = F4::deinterleave(&y[2 * f..2 * f + 8]);
+        FaceInputs { ul, ur, pl, pr, p: F4::load(&self.p_face[f..]), isq: F4::load(&self.inv_sq[f..]), c1: F4::load(&self.c1[f..]) }
+    }
+
+    /// The stress and flux of interior faces from their inputs: one face or
+    /// four.
+    #[inline(always)]
+    fn interior_values<T: Real>(&self, x: FaceInputs<T>) -> (T, T) {
+        let g = T::splat(self.gs) * (x.ur - x.ul);
+        let sigma = self.stress::<T, false>(g, T::splat(0.5) * (x.pl + x.pr), x.p, x.isq).0;
+        (sigma, self.seg_flux::<T, false>(g.abs(), x.pl, x.pr, x.c1).0)
     }
 
     /// The stress and segregation flux at face `f`, with their derivatives
@@ -407,20 +437,13 @@ impl Discretisation {
                 let mut j = 0;
                 #[cfg(target_arch = "x86_64")]
                 while V && j + 4 <= m {
-                    // Faces f .. f + 3 (f + 3 <= n - 1): cells f - 1 .. f + 3.
-                    let f = f0 + j;
-                    let (ul, pl) = F4::deinterleave(&y[2 * f - 2..2 * f + 6]);
-                    let (ur, pr) = F4::deinterleave(&y[2 * f..2 * f + 8]);
-                    let (p, isq, c1) = (F4::load(&self.p_face[f..]), F4::load(&self.inv_sq[f..]), F4::load(&self.c1[f..]));
-                    let (s, fl) = self.interior_values(ul, ur, pl, pr, p, isq, c1);
+                    let (s, fl) = self.interior_values(self.face_inputs4(y, f0 + j));
                     s.store(&mut sigma[j + 1..]);
                     fl.store(&mut flux[j + 1..]);
                     j += 4;
                 }
                 for j in j..m {
-                    let f = f0 + j;
-                    let (ul, ur, pl, pr) = (y[2 * f - 2], y[2 * f], y[2 * f - 1], y[2 * f + 1]);
-                    (sigma[j + 1], flux[j + 1]) = self.interior_values(ul, ur, pl, pr, self.p_face[f], self.inv_sq[f], self.c1[f]);
+                    (sigma[j + 1], flux[j + 1]) = self.interior_values(self.face_inputs(y, f0 + j));
                 }
                 // Cells f0 - 1 .. f0 + m - 2, each between faces j and j + 1.
                 for j in 0..m {
@@ -472,16 +495,14 @@ impl Discretisation {
         }
     }
 
-    /// The two-field model's face derivatives at interior faces, from the
-    /// velocities and concentrations on both sides and the faces' constants
-    /// (as [`Discretisation::interior_values`]): `[g, dsigma/dg,
+    /// The two-field model's face derivatives at interior faces, from their
+    /// inputs (as [`Discretisation::interior_values`]): `[g, dsigma/dg,
     /// dsigma/dphi, dF/dgammadot, dF/dphi_L, dF/dphi_R]`, one face or four.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn interior_derivatives<T: Real>(&self, ul: T, ur: T, pl: T, pr: T, p: T, isq: T, c1: T) -> [T; 6] {
-        let g = T::splat(self.gs) * (ur - ul);
-        let (_, dsg, dsp) = self.stress::<T, true>(g, T::splat(0.5) * (pl + pr), p, isq);
-        let (_, dfg, dfl, dfr) = self.seg_flux::<T, true>(g.abs(), pl, pr, c1);
+    fn interior_derivatives<T: Real>(&self, x: FaceInputs<T>) -> [T; 6] {
+        let g = T::splat(self.gs) * (x.ur - x.ul);
+        let (_, dsg, dsp) = self.stress::<T, true>(g, T::splat(0.5) * (x.pl + x.pr), x.p, x.isq);
+        let (_, dfg, dfl, dfr) = self.seg_flux::<T, true>(g.abs(), x.pl, x.pr, x.c1);
         [g, dsg, dsp, dfg, dfl, dfr]
     }
 
@@ -544,21 +565,14 @@ impl Discretisation {
                 let mut j = 0;
                 #[cfg(target_arch = "x86_64")]
                 while V && j + 4 <= m {
-                    // Faces f .. f + 3, as in rhs_any().
-                    let f = f0 + j;
-                    let (ul, pl) = F4::deinterleave(&y[2 * f - 2..2 * f + 6]);
-                    let (ur, pr) = F4::deinterleave(&y[2 * f..2 * f + 8]);
-                    let (p, isq, c1) = (F4::load(&self.p_face[f..]), F4::load(&self.inv_sq[f..]), F4::load(&self.c1[f..]));
-                    let v = self.interior_derivatives(ul, ur, pl, pr, p, isq, c1);
+                    let v = self.interior_derivatives(self.face_inputs4(y, f0 + j));
                     for k in 0..6 {
                         v[k].store(&mut d[k][j..]);
                     }
                     j += 4;
                 }
                 for j in j..m {
-                    let f = f0 + j;
-                    let (ul, ur, pl, pr) = (y[2 * f - 2], y[2 * f], y[2 * f - 1], y[2 * f + 1]);
-                    let v = self.interior_derivatives(ul, ur, pl, pr, self.p_face[f], self.inv_sq[f], self.c1[f]);
+                    let v = self.interior_derivatives(self.face_inputs(y, f0 + j));
                     for k in 0..6 {
                         d[k][j] = v[k];
                     }

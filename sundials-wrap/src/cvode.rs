@@ -71,12 +71,20 @@ unsafe extern "C" fn cv_jac(
     _t3: ffi::N_Vector,
 ) -> c_int {
     // SAFETY: as cv_rhs; jm is the matrix attached with the linear solver.
-    let d = &mut *(ud as *mut CvData);
+    call_jacobian(&mut *(ud as *mut CvData), t, y, fy, jm)
+}
+
+/// Runs the Jacobian closure into `m` under the guard (0, 1 or -1).
+///
+/// # Safety
+/// `y` and `fy` are serial vectors of length `d.n`, `m` a live matrix of
+/// the linear solver's kind (or the saved band matrix), all for the call.
+unsafe fn call_jacobian(d: &mut CvData, t: f64, y: ffi::N_Vector, fy: ffi::N_Vector, m: ffi::SUNMatrix) -> c_int {
     let n = d.n;
     let Some(jac) = d.jac.as_mut() else { return -1 };
     let pattern = d.pattern.as_ref();
     guarded(&mut d.panic, t, || {
-        let mut view = JacMatrix::of(jm, pattern);
+        let mut view = JacMatrix::of(m, pattern);
         jac(t, slice(y, n), slice(fy, n), &mut view)
     })
 }
@@ -103,19 +111,15 @@ unsafe extern "C" fn cv_linsys(
     // SAFETY: as cv_rhs; a is the matrix attached with the linear solver and
     // saved_jac the band matrix that set_jacobian made with a's widths.
     let d = &mut *(ud as *mut CvData);
-    let (n, saved) = (d.n, d.saved_jac);
+    let saved = d.saved_jac;
     if saved.is_null() {
         return -1;
     }
     if jok == 0 {
-        let Some(jac) = d.jac.as_mut() else { return -1 };
         if ffi::SUNMatZero(saved) != 0 {
             return -1;
         }
-        let r = guarded(&mut d.panic, t, || {
-            let mut view = JacMatrix::of(saved, None);
-            jac(t, slice(y, n), slice(fy, n), &mut view)
-        });
+        let r = call_jacobian(d, t, y, fy, saved);
         if r != 0 {
             return r;
         }
