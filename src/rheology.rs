@@ -102,9 +102,22 @@ impl Rheology {
         self.i1 * (self.alpha / (m * m)).exp()
     }
 
+    /// The upper branch's numerator `mu1 I0 + mu2 I + mu_inf I^2` (the
+    /// right-hand side's `scaled_upper` has it with fused multiply-adds).
+    #[inline(always)]
+    fn upper_num<T: Real>(&self, i: T) -> T {
+        T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i
+    }
+
     #[inline(always)]
     fn mu_upper<T: Real>(&self, i: T) -> T {
-        (T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i) / (i + T::splat(self.i0))
+        self.upper_num(i) / (i + T::splat(self.i0))
+    }
+
+    /// `ln(A_reg / I)` of the low branch.
+    #[inline(always)]
+    fn log_ratio<T: Real>(&self, i: T) -> T {
+        T::splat(self.ln_a_reg) - ln(i)
     }
 
     /// Where `I` is on the low branch (`I <= I1` of the regularised law).
@@ -113,11 +126,10 @@ impl Rheology {
         i.le(T::splat(if self.law == Law::Regularised { self.i1 } else { f64::NEG_INFINITY }))
     }
 
-    /// `ln(A_reg / I)` and the low branch `sqrt(alpha / ln(A_reg / I))`.
+    /// The low branch `sqrt(alpha / ln(A_reg / I))`.
     #[inline(always)]
-    fn low<T: Real>(&self, i: T) -> (T, T) {
-        let l = T::splat(self.ln_a_reg) - ln(i);
-        (l, (T::splat(self.alpha) / l).sqrt())
+    fn low<T: Real>(&self, i: T) -> T {
+        (T::splat(self.alpha) / self.log_ratio(i)).sqrt()
     }
 
     /// The law without the chord.
@@ -137,7 +149,7 @@ impl Rheology {
         if !T::any(on_low) {
             return self.mu_upper(i);
         }
-        let low = self.low(i).1;
+        let low = self.low(i);
         if T::all(on_low) {
             return low;
         }
@@ -169,13 +181,13 @@ impl Rheology {
 
     #[inline(always)]
     fn scaled_upper<T: Real>(&self, s: T) -> T {
+        // upper_num(s) with fused multiply-adds (the right-hand side's hot path).
         T::splat(self.mu_inf).mul_add(s, T::splat(self.mu2)).mul_add(s, T::splat(self.mu1 * self.i0)) / (s * (s + T::splat(self.i0)))
     }
 
     #[inline(always)]
     fn scaled_low<T: Real>(&self, s: T) -> T {
-        let l = T::splat(self.ln_a_reg) - ln(s);
-        (T::splat(self.alpha) / (l * s * s)).sqrt()
+        (T::splat(self.alpha) / (self.log_ratio(s) * s * s)).sqrt()
     }
 
     /// `(mu_law, d mu_law / dI)` for `I > 0` (normal), given `1/I`,
@@ -199,7 +211,7 @@ impl Rheology {
     fn upper_and_slope<T: Real>(&self, i: T) -> (T, T) {
         let d = i + T::splat(self.i0);
         let q = T::splat(1.0) / d;
-        let num = T::splat(self.mu1 * self.i0) + T::splat(self.mu2) * i + T::splat(self.mu_inf) * i * i;
+        let num = self.upper_num(i);
         (num * q, ((T::splat(self.mu2) + T::splat(2.0 * self.mu_inf) * i) * d - num) * q * q)
     }
 
@@ -207,7 +219,7 @@ impl Rheology {
     /// `mu / (2 l I)`.
     #[inline(always)]
     fn low_and_slope<T: Real>(&self, i: T, inv_i: T) -> (T, T) {
-        let inv_l = T::splat(1.0) / (T::splat(self.ln_a_reg) - ln(i));
+        let inv_l = T::splat(1.0) / self.log_ratio(i);
         let low = (T::splat(self.alpha) * inv_l).sqrt();
         (low, low * T::splat(0.5) * inv_l * inv_i)
     }
