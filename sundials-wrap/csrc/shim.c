@@ -296,6 +296,64 @@ static inline void swap_rows(realtype *b, sunindextype k, sunindextype l) {
   }
 }
 
+/* The forward sweep's rows k0 .. n-1 (the rows above k0 of b already swept,
+ * or zero): L y = P b with each y_k scaled by 1/d_k as it is final. */
+static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, sunindextype n, sunindextype smu,
+                                                                  sunindextype ml, const sunindextype *p, realtype *b,
+                                                                  sunindextype k0) {
+  for (sunindextype k = k0; k < n; k++) {
+    swap_rows(b, k, p[k]);
+    realtype bk = b[k];
+    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
+    for (sunindextype i = k + 1; i <= last; i++) b[i] -= a[k][i - k + smu] * bk;
+    b[k] = bk * a[k][smu];
+  }
+}
+
+/* One step k of the forward sweep for ml = 3 (k + 3 < n), rows k .. k + 3
+ * held in w so that the chain of updates does not pass through memory; the
+ * interchange (p[k] - k in 0 .. 3) by selects. The operations of
+ * sweep_fwd_from. */
+static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunindextype smu, const sunindextype *p,
+                                                             realtype *b, sunindextype n, sunindextype k,
+                                                             realtype w[4]) {
+  sunindextype d = p[k] - k;
+  realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
+  w[1] = d == 1 ? w[0] : w[1];
+  w[2] = d == 2 ? w[0] : w[2];
+  w[3] = d == 3 ? w[0] : w[3];
+  w[0] = t;
+  const realtype *lk = &a[k][smu + 1]; /* A(k + 1, k) */
+  w[1] -= lk[0] * w[0];
+  w[2] -= lk[1] * w[0];
+  w[3] -= lk[2] * w[0];
+  b[k] = w[0] * a[k][smu]; /* y_k / d_k, for the unit-diagonal U' */
+  w[0] = w[1];
+  w[1] = w[2];
+  w[2] = w[3];
+  w[3] = k + 4 < n ? b[k + 4] : 0.0;
+}
+
+/* One step k >= 6 of the backward sweep for smu = 6, rows k-6 .. k held in
+ * w (as fwd3_step). */
+static inline __attribute__((always_inline)) void bwd6_step(realtype **a, realtype *b, sunindextype k, realtype w[7]) {
+  b[k] = w[6];
+  const realtype *uk = a[k]; /* A(k - 6, k) */
+  for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
+  for (int r = 6; r > 0; r--) w[r] = w[r - 1];
+  w[0] = k >= 7 ? b[k - 7] : 0.0;
+}
+
+/* The backward sweep's rows top-1 .. 0 (top = min(smu, n); rows above them
+ * done): U' x = y, where column k's entries above the diagonal start at row 0. */
+static inline __attribute__((always_inline)) void sweep_bwd_top(realtype **a, sunindextype smu, realtype *b,
+                                                                 sunindextype top) {
+  for (sunindextype k = top - 1; k >= 0; k--) {
+    realtype bk = b[k];
+    for (sunindextype i = 0; i < k; i++) b[i] -= a[k][i - k + smu] * bk;
+  }
+}
+
 /* Solves with the factors of band_factor, in place in b: L y = P b, the
  * scaling y_k / d_k as each y_k is final, then U' x = D^-1 y. Inlined into
  * callers that pass small constant bandwidths, so that the short inner loops
@@ -306,30 +364,10 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
   sunindextype bulk = n - ml > 0 ? n - ml : 0;
   sunindextype k0 = 0;
   if (ml == 3 && bulk > 0) {
-    /* The coupled model: rows k .. k + 3 held in registers, so that the
-     * chain of updates does not pass through memory; the interchange
-     * (p[k] - k in 0 .. 3) by selects. The same operations as below. */
-    realtype w0 = b[0], w1 = b[1], w2 = b[2], w3 = b[3];
-    for (sunindextype k = 0; k < bulk; k++) {
-      sunindextype d = p[k] - k;
-      realtype t = d == 1 ? w1 : d == 2 ? w2 : d == 3 ? w3 : w0;
-      w1 = d == 1 ? w0 : w1;
-      w2 = d == 2 ? w0 : w2;
-      w3 = d == 3 ? w0 : w3;
-      w0 = t;
-      const realtype *lk = &AB(k + 1, k);
-      w1 -= lk[0] * w0;
-      w2 -= lk[1] * w0;
-      w3 -= lk[2] * w0;
-      b[k] = w0 * AB(k, k); /* y_k / d_k, for the unit-diagonal U' */
-      w0 = w1;
-      w1 = w2;
-      w2 = w3;
-      w3 = k + 4 < n ? b[k + 4] : 0.0;
-    }
-    b[bulk] = w0;
-    b[bulk + 1] = w1;
-    b[bulk + 2] = w2;
+    /* The coupled model: the rows in flight in registers (fwd3_step). */
+    realtype w[4] = {b[0], b[1], b[2], b[3]};
+    for (sunindextype k = 0; k < bulk; k++) fwd3_step(a, smu, p, b, n, k, w);
+    for (int r = 0; r < 3; r++) b[bulk + r] = w[r];
     k0 = bulk;
   }
   for (sunindextype k = k0; k < bulk; k++) {
@@ -339,24 +377,13 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     for (sunindextype r = 0; r < ml; r++) b[k + 1 + r] -= lk[r] * bk;
     b[k] = bk * AB(k, k);
   }
-  for (sunindextype k = bulk; k < n; k++) {
-    swap_rows(b, k, p[k]);
-    realtype bk = b[k];
-    for (sunindextype i = k + 1; i < n; i++) b[i] -= AB(i, k) * bk;
-    b[k] = bk * AB(k, k);
-  }
+  sweep_fwd_from(a, n, smu, ml, p, b, bulk);
   sunindextype k1 = n - 1;
   if (smu == 6 && n > smu) {
-    /* The coupled model: rows k - 6 .. k held in registers (as above). */
+    /* The coupled model: rows k - 6 .. k in registers (bwd6_step). */
     realtype w[7];
     for (int r = 0; r < 7; r++) w[r] = b[n - 7 + r];
-    for (sunindextype k = n - 1; k >= smu; k--) {
-      b[k] = w[6];
-      const realtype *uk = &AB(k - smu, k);
-      for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
-      for (int r = 6; r > 0; r--) w[r] = w[r - 1];
-      w[0] = k >= 7 ? b[k - 7] : 0.0;
-    }
+    for (sunindextype k = n - 1; k >= smu; k--) bwd6_step(a, b, k, w);
     for (int r = 0; r < 6; r++) b[r] = w[r + 1];
     k1 = smu - 1;
   }
@@ -365,10 +392,7 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     const realtype *uk = &AB(k - smu, k);
     for (sunindextype r = 0; r < smu; r++) b[k - smu + r] -= uk[r] * bk;
   }
-  for (sunindextype k = (smu < n ? smu : n) - 1; k >= 0; k--) {
-    realtype bk = b[k];
-    for (sunindextype i = 0; i < k; i++) b[i] -= AB(i, k) * bk;
-  }
+  sweep_bwd_top(a, smu, b, smu < n ? smu : n);
 #undef AB
 }
 
@@ -422,19 +446,6 @@ typedef struct {
   int scp[SPLIT_W];
 } GsBand;
 
-/* Forward sweep from row k0 (rows below k0 of b must be zero, or swept). */
-static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, sunindextype n, const sunindextype *p,
-                                                                  realtype *b, sunindextype k0) {
-  const sunindextype smu = 6, ml = 3;
-  for (sunindextype k = k0; k < n; k++) {
-    swap_rows(b, k, p[k]);
-    realtype bk = b[k];
-    sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
-    for (sunindextype i = k + 1; i <= last; i++) b[i] -= a[k][i - k + smu] * bk;
-    b[k] = bk * a[k][smu];
-  }
-}
-
 /* The last len rows of U'^-1 y, in t[0 .. len) (t holds y's last len rows). */
 static inline void sweep_bwd_tail(realtype **a, sunindextype n, realtype *t, sunindextype len) {
   const sunindextype smu = 6;
@@ -446,35 +457,6 @@ static inline void sweep_bwd_tail(realtype **a, sunindextype n, realtype *t, sun
   }
 }
 
-/* One step k of the forward sweep with rows k .. k+3 in w (as band_solve_w). */
-static inline __attribute__((always_inline)) void fwd3_step(realtype **a, const sunindextype *p, realtype *b,
-                                                             sunindextype n, sunindextype k, realtype w[4]) {
-  sunindextype d = p[k] - k;
-  realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
-  w[1] = d == 1 ? w[0] : w[1];
-  w[2] = d == 2 ? w[0] : w[2];
-  w[3] = d == 3 ? w[0] : w[3];
-  w[0] = t;
-  const realtype *lk = &a[k][7]; /* AB(k + 1, k) */
-  w[1] -= lk[0] * w[0];
-  w[2] -= lk[1] * w[0];
-  w[3] -= lk[2] * w[0];
-  b[k] = w[0] * a[k][6];
-  w[0] = w[1];
-  w[1] = w[2];
-  w[2] = w[3];
-  w[3] = k + 4 < n ? b[k + 4] : 0.0;
-}
-
-/* One step k of the backward sweep with rows k-6 .. k in w (as band_solve_w). */
-static inline __attribute__((always_inline)) void bwd6_step(realtype **a, realtype *b, sunindextype k, realtype w[7]) {
-  b[k] = w[6];
-  const realtype *uk = a[k]; /* AB(k - 6, k) */
-  for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
-  for (int r = 6; r > 0; r--) w[r] = w[r - 1];
-  w[0] = k >= 7 ? b[k - 7] : 0.0;
-}
-
 /* The forward sweeps of T (size n1) and R (size n2) in one loop. */
 static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const sunindextype *p1, realtype *b1,
                                                            sunindextype n1, realtype **a2, const sunindextype *p2,
@@ -483,26 +465,17 @@ static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const s
   realtype w1[4] = {b1[0], b1[1], b1[2], b1[3]}, w2[4] = {b2[0], b2[1], b2[2], b2[3]};
   sunindextype k = 0;
   for (; k < both; k++) {
-    fwd3_step(a1, p1, b1, n1, k, w1);
-    fwd3_step(a2, p2, b2, n2, k, w2);
+    fwd3_step(a1, 6, p1, b1, n1, k, w1);
+    fwd3_step(a2, 6, p2, b2, n2, k, w2);
   }
-  for (sunindextype j = k; j < bulk1; j++) fwd3_step(a1, p1, b1, n1, j, w1);
-  for (sunindextype j = k; j < bulk2; j++) fwd3_step(a2, p2, b2, n2, j, w2);
+  for (sunindextype j = k; j < bulk1; j++) fwd3_step(a1, 6, p1, b1, n1, j, w1);
+  for (sunindextype j = k; j < bulk2; j++) fwd3_step(a2, 6, p2, b2, n2, j, w2);
   for (int r = 0; r < 3; r++) {
     b1[bulk1 + r] = w1[r];
     b2[bulk2 + r] = w2[r];
   }
-  sweep_fwd_from(a1, n1, p1, b1, bulk1);
-  sweep_fwd_from(a2, n2, p2, b2, bulk2);
-}
-
-/* The rows 0 .. 5 of the backward sweep, after the window. */
-static inline void bwd_top(realtype **a, realtype *b) {
-  const sunindextype smu = 6;
-  for (sunindextype k = 5; k >= 0; k--) {
-    realtype bk = b[k];
-    for (sunindextype i = 0; i < k; i++) b[i] -= a[k][i - k + smu] * bk;
-  }
+  sweep_fwd_from(a1, n1, 6, 3, p1, b1, bulk1);
+  sweep_fwd_from(a2, n2, 6, 3, p2, b2, bulk2);
 }
 
 /* The backward sweeps of T and R in one loop. */
@@ -524,8 +497,8 @@ static inline __attribute__((always_inline)) void bwd_two(realtype **a1, realtyp
     b1[r] = w1[r + 1];
     b2[r] = w2[r + 1];
   }
-  bwd_top(a1, b1);
-  bwd_top(a2, b2);
+  sweep_bwd_top(a1, 6, b1, 6);
+  sweep_bwd_top(a2, 6, b2, 6);
 }
 
 /* A(i, j) of the band storage a (smu 6), 0 outside the band (|i - j| > 3). */
@@ -575,7 +548,7 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
     sunindextype j = s + col;
     /* T: A_TS's column (rows j-3 .. s-1), swept from row s-6. */
     for (sunindextype i = s - 6; i < s; i++) z[i] = i >= j - 3 ? a[j][i - j + 6] : 0.0;
-    sweep_fwd_from(a, s, p, z, s - 6);
+    sweep_fwd_from(a, s, 6, 3, p, z, s - 6);
     for (int i = 0; i < 6; i++) c->wt[col][i] = z[s - 6 + i];
     for (int i = 0; i < 3; i++) xt[col][i] = z[s - 3 + i];
     sweep_bwd_tail(a, s, xt[col], 3);
@@ -584,7 +557,7 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
       sunindextype ia = n - 1 - i;
       z[i] = (ia >= o && ia <= j + 3) ? a[j][ia - j + 6] : 0.0;
     }
-    sweep_fwd_from(r, nb, c->rpiv, z, nb - 6);
+    sweep_fwd_from(r, nb, 6, 3, c->rpiv, z, nb - 6);
     for (int i = 0; i < 6; i++) c->wr[col][i] = z[nb - 6 + i];
     for (int i = 0; i < 3; i++) xr[col][i] = z[nb - 3 + i];
     sweep_bwd_tail(r, nb, xr[col], 3);

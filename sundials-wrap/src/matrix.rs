@@ -19,31 +19,29 @@ impl Matrix {
     }
 
     pub(crate) fn band(ctx: &Context, n: usize, upper: usize, lower: usize) -> Result<Self> {
-        if upper >= n.max(1) || lower >= n.max(1) {
-            return Err(Error::Invalid(format!(
-                "band widths upper {upper}, lower {lower} must be < n = {n}"
-            )));
-        }
         // SAFETY: plain constructor; SUNDIALS 6 stores upper+lower extra
         // super-diagonals for the LU fill-in.
-        let raw = non_null(unsafe { ffi::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw) }, "SUNBandMatrix")?;
-        // SAFETY: a live band matrix; installs the shim's optimised zero,
-        // copy, scale-add-identity and clone (csrc/shim.c) unless
-        // GRANSTOKES_PLAIN_SUNDIALS is set.
-        unsafe { ffi::gs_fast_band_matrix(raw) };
-        Ok(Matrix { raw })
+        Self::band_from(n, upper, lower, "SUNBandMatrix", || unsafe { ffi::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw) })
     }
 
     /// A band matrix with no fill-in room (stored upper bandwidth =
     /// `upper`): a saved Jacobian, which is never factored.
     pub(crate) fn band_without_fill(ctx: &Context, n: usize, upper: usize, lower: usize) -> Result<Self> {
-        // SAFETY: plain constructor (widths checked as in band()).
+        // SAFETY: plain constructor.
+        Self::band_from(n, upper, lower, "SUNBandMatrixStorage", || unsafe {
+            ffi::SUNBandMatrixStorage(n as _, upper as _, lower as _, upper as _, ctx.raw)
+        })
+    }
+
+    /// Checks the widths, makes the matrix with `make` and installs the
+    /// shim's optimised zero, copy, scale-add-identity and clone
+    /// (csrc/shim.c) unless GRANSTOKES_PLAIN_SUNDIALS is set.
+    fn band_from(n: usize, upper: usize, lower: usize, name: &'static str, make: impl FnOnce() -> ffi::SUNMatrix) -> Result<Self> {
         if upper >= n.max(1) || lower >= n.max(1) {
             return Err(Error::Invalid(format!("band widths upper {upper}, lower {lower} must be < n = {n}")));
         }
-        let raw = unsafe { ffi::SUNBandMatrixStorage(n as _, upper as _, lower as _, upper as _, ctx.raw) };
-        let raw = non_null(raw, "SUNBandMatrixStorage")?;
-        // SAFETY: a live band matrix (the shim's zero, as in band()).
+        let raw = non_null(make(), name)?;
+        // SAFETY: a live band matrix.
         unsafe { ffi::gs_fast_band_matrix(raw) };
         Ok(Matrix { raw })
     }
