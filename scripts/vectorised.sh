@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Checks that the model's face loops run four faces at a time (README,
 # "Performance", items 6 and 8): the AVX2 builds of the right-hand side and
-# of the Jacobian's face derivatives must contain packed 256-bit divisions
+# of the Jacobian's face derivatives (entry stream and band matrix) must
+# contain packed 256-bit divisions
 # (vdivpd on ymm registers). They are written with explicit AVX2 lanes
 # (src/lanes.rs) since LLVM's cost model turned its own vectorisation of
 # these loops off on innocent-looking rewrites; this still catches a build
@@ -14,8 +15,8 @@ if ! command -v objdump >/dev/null; then echo "vectorised: objdump not installed
 bin=target/release/granstokes
 cargo build -q --release --bin granstokes
 fail=0
-for f in rhs_avx2 entries_avx2; do
-    n=$(objdump -d --no-show-raw-insn "$bin" | awk -v f="$f" '/^[0-9a-f]+ <.*>:$/ {inside = index($0, f) > 0} inside && /vdivpd.*%ymm/ {n++} END {print n + 0}')
+for f in Discretisation::rhs_avx2 Discretisation::entries_avx2 Discretisation::band_entries_avx2; do
+    n=$(objdump -d -C --no-show-raw-insn "$bin" | awk -v f="$f" '/^[0-9a-f]+ <.*>:$/ {inside = index($0, f) > 0} inside && /vdivpd.*%ymm/ {n++} END {print n + 0}')
     echo "vectorised: $f has $n packed 256-bit divisions"
     if [ "$n" -eq 0 ]; then fail=1; fi
 done

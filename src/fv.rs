@@ -487,39 +487,41 @@ impl Discretisation {
         }
     }
 
-    /// The analytic Jacobian `df/dy`, written into any matrix kind.
+    /// The analytic Jacobian `df/dy`, written into any matrix kind (which
+    /// arrives zeroed).
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
         match jac.band_adder() {
+            Some(mut band) if self.len() == 2 * self.n && band.bandwidths() == (3, 3) => self.band_entries_fast(y, &mut band),
             Some(mut band) => self.entries_fast(y, &mut band),
             None => self.entries_fast(y, &mut Each(|row, col, v| jac.add(row, col, v))),
         }
     }
 
     /// The two-field model's face derivatives at interior faces, from their
-    /// inputs (as [`Discretisation::interior_values`]): `[g, dsigma/dg,
-    /// dsigma/dphi, dF/dgammadot, dF/dphi_L, dF/dphi_R]`, one face or four.
+    /// inputs (as [`Discretisation::interior_values`]), scaled as they
+    /// enter the rates: `[P, Q, U, F_L, F_R]` with `P = c_u dsigma/dg g_s`,
+    /// `Q = c_u dsigma/dphi / 2`, `U = c_phi dF/dgammadot sign(g) g_s`,
+    /// `F_L,R = c_phi dF/dphi_L,R` (`g = g_s (u_R - u_L)`, `phi_f` the
+    /// mean), one face or four. The face's 4x4 block follows from them
+    /// ([`Discretisation::interior_block`]).
     #[inline(always)]
-    fn interior_derivatives<T: Real>(&self, x: FaceInputs<T>) -> [T; 6] {
-        let g = T::splat(self.gs) * (x.ur - x.ul);
+    fn interior_derivatives<T: Real>(&self, x: FaceInputs<T>) -> [T; 5] {
+        let (cu, cphi, gs) = (T::splat(self.cu), T::splat(self.cphi), T::splat(self.gs));
+        let g = gs * (x.ur - x.ul);
         let (_, dsg, dsp) = self.stress::<T, true>(g, T::splat(0.5) * (x.pl + x.pr), x.p, x.isq);
         let (_, dfg, dfl, dfr) = self.seg_flux::<T, true>(g.abs(), x.pl, x.pr, x.c1);
-        [g, dsg, dsp, dfg, dfl, dfr]
+        [cu * (dsg * gs), cu * (dsp * T::splat(0.5)), cphi * ((dfg * g.sign()) * gs), cphi * dfl, cphi * dfr]
     }
 
     /// The Jacobian contributions of an interior face from its
     /// [`Discretisation::interior_derivatives`]: rows and columns
     /// `2f-2 .. 2f+1` (`u_L, phi_L, u_R, phi_R`), column by column
-    /// (`block[c][r]`).
+    /// (`block[c][r]`). sigma and F enter cell f-1 (rows 2f-2, 2f-1) with
+    /// +, cell f with -; d(sigma)/d(u_L, phi_L, u_R, phi_R) is
+    /// `(-P, Q, P, Q) / c_u` and dF/d(...) is `(-U, F_L, U, F_R) / c_phi`.
     #[inline(always)]
-    fn interior_block(&self, [g, dsg, dsp, dfg, dfl, dfr]: [f64; 6]) -> [[f64; 4]; 4] {
-        let (cu, cphi, gs) = (self.cu, self.cphi, self.gs);
-        let sg = g.sign();
-        // d(sigma, F)/d(u_L, phi_L, u_R, phi_R).
-        let ds = [-dsg * gs, dsp * 0.5, dsg * gs, dsp * 0.5];
-        let dfu = dfg * sg * gs;
-        let df = [-dfu, dfl, dfu, dfr];
-        // sigma and F enter cell f-1 (rows 2f-2, 2f-1) with +, cell f with -.
-        std::array::from_fn(|c| [cu * ds[c], -cphi * df[c], -cu * ds[c], cphi * df[c]])
+    fn interior_block(&self, [p, q, u, fl, fr]: [f64; 5]) -> [[f64; 4]; 4] {
+        [[-p, u, p, -u], [q, -fl, -q, fl], [p, -u, -p, u], [q, -fr, -q, fr]]
     }
 
     /// The analytic Jacobian as a stream of `(row, column, value)`
@@ -546,6 +548,28 @@ impl Discretisation {
         self.entries::<true>(y, sink)
     }
 
+    /// The interior faces' [`Discretisation::interior_derivatives`] of faces
+    /// `f0 .. f0 + m` into `d[k][j + 1]` (`d[k][0]` is left for the face
+    /// above), four faces at a time with `V` (x86-64 with AVX2 and FMA).
+    #[inline(always)]
+    fn chunk_derivatives<const V: bool>(&self, y: &[f64], f0: usize, m: usize, d: &mut [[f64; FACE_CHUNK + 1]; 5]) {
+        let mut j = 0;
+        #[cfg(target_arch = "x86_64")]
+        while V && j + 4 <= m {
+            let v = self.interior_derivatives(self.face_inputs4(y, f0 + j));
+            for k in 0..5 {
+                v[k].store(&mut d[k][j + 1..]);
+            }
+            j += 4;
+        }
+        for j in j..m {
+            let v = self.interior_derivatives(self.face_inputs(y, f0 + j));
+            for k in 0..5 {
+                d[k][j + 1] = v[k];
+            }
+        }
+    }
+
     /// Every face's contributions into `sink`: in the two-field models the
     /// interior faces as 4x4 blocks, the wall faces (and the one-field
     /// models' faces) entry by entry.
@@ -559,33 +583,78 @@ impl Discretisation {
             // (four faces at a time where the CPU has AVX2 and FMA, one
             // array per derivative), then the blocks and their sums into
             // the matrix.
-            let mut d = [[0.0; FACE_CHUNK]; 6];
+            let mut d = [[0.0; FACE_CHUNK + 1]; 5];
             for f0 in (1..self.n).step_by(FACE_CHUNK) {
                 let m = FACE_CHUNK.min(self.n - f0);
-                let mut j = 0;
-                #[cfg(target_arch = "x86_64")]
-                while V && j + 4 <= m {
-                    let v = self.interior_derivatives(self.face_inputs4(y, f0 + j));
-                    for k in 0..6 {
-                        v[k].store(&mut d[k][j..]);
-                    }
-                    j += 4;
-                }
-                for j in j..m {
-                    let v = self.interior_derivatives(self.face_inputs(y, f0 + j));
-                    for k in 0..6 {
-                        d[k][j] = v[k];
-                    }
-                }
+                self.chunk_derivatives::<V>(y, f0, m, &mut d);
                 for j in 0..m {
                     let f = f0 + j;
-                    sink.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(std::array::from_fn(|k| d[k][j])));
+                    sink.add_block(2 * f - 2, 2 * f - 2, &self.interior_block(std::array::from_fn(|k| d[k][j + 1])));
                 }
             }
             return;
         }
         for f in 0..=self.n {
             self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
+        }
+    }
+
+    /// [`Discretisation::band_entries`], compiled for AVX2 where the CPU has it.
+    fn band_entries_fast(&self, y: &[f64], band: &mut BandAdder) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.band_entries_avx2(y, band) };
+        }
+        self.band_entries::<false>(y, band)
+    }
+
+    /// [`Discretisation::band_entries`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn band_entries_avx2(&self, y: &[f64], band: &mut BandAdder) {
+        self.band_entries::<true>(y, band)
+    }
+
+    /// The two-field Jacobian into a band matrix of bandwidths 3 (zeroed):
+    /// the entries of [`Discretisation::entries`] with the same sums, but
+    /// each cell's two columns written once, from the derivatives of the
+    /// faces above (`A`, face i) and below (`B`, face i + 1) it (zeros for
+    /// a wall face), instead of adding two 4x4 blocks into them; then the
+    /// wall faces' entries added. An entry is a sum of at most two terms
+    /// (one interior face's and a wall's, or two interior faces'), so the
+    /// order does not change it.
+    #[inline(always)]
+    fn band_entries<const V: bool>(&self, y: &[f64], band: &mut BandAdder) {
+        let n = self.n;
+        // Slot 0: the face above the chunk (face 0, a wall, to start with: zeros).
+        let mut d = [[0.0; FACE_CHUNK + 1]; 5];
+        let cells = |band: &mut BandAdder, i0: usize, m: usize, d: &[[f64; FACE_CHUNK + 1]; 5], last: bool| {
+            // Cells i0 .. i0 + m, cell i0 + j between slots j and j + 1 (the
+            // slot past the last face is the bottom wall when `last`).
+            for j in 0..m {
+                let at = |k: usize, s: usize| if last && s == m { 0.0 } else { d[k][s] };
+                let (pa, qa, ua, fra) = (d[0][j], d[1][j], d[2][j], d[4][j]);
+                let (pb, qb, ub, flb) = (at(0, j + 1), at(1, j + 1), at(2, j + 1), at(3, j + 1));
+                let i = i0 + j;
+                // Column u_i, rows 2i-3 .. 2i+3; column phi_i, rows 2i-2 .. 2i+4.
+                band.column(2 * i).copy_from_slice(&[0.0, pa, -ua, -pa + -pb, ua + ub, pb, -ub]);
+                band.column(2 * i + 1).copy_from_slice(&[qa, -fra, -qa + qb, fra + -flb, -qb, flb, 0.0]);
+            }
+        };
+        for f0 in (1..n).step_by(FACE_CHUNK) {
+            let m = FACE_CHUNK.min(n - f0);
+            self.chunk_derivatives::<V>(y, f0, m, &mut d);
+            // Cells f0 - 1 .. f0 + m - 2.
+            cells(band, f0 - 1, m, &d, false);
+            for k in 0..5 {
+                d[k][0] = d[k][m];
+            }
+        }
+        // The last cell, between face n - 1 (or the plate) and the bottom.
+        cells(band, n - 1, 1, &d, true);
+        for f in [0, n] {
+            self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| band.add(r, c, v));
         }
     }
 

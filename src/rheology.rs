@@ -156,27 +156,37 @@ impl Rheology {
         T::select(on_low, low, self.mu_upper(i))
     }
 
-    /// `(I / s) mu_law(s)` for `0 <= I <= s` and `s > 0` (normal) (the
-    /// smooth joint): `I` times [`Rheology::scaled_factor`].
+    /// Where the smooth joint's `s^2 = I^2 + I_min^2` is on the low branch
+    /// (`s <= I1`, tested as `s^2 <= I1^2`, so that a register of faces all
+    /// on it needs no square root).
     #[inline(always)]
-    fn scaled_law<T: Real>(&self, i: T, s: T) -> T {
-        i * self.scaled_factor(s)
+    fn low_branch_sq<T: Real>(&self, s2: T) -> T::Mask {
+        s2.le(T::splat(if self.law == Law::Regularised { self.i1 * self.i1 } else { f64::NEG_INFINITY }))
     }
 
-    /// `mu_law(s) / s`, evaluating only the branches that some lane is
-    /// on, each with one division: `(mu1 I0 + mu2 s + mu_inf s^2) / (s (s + I0))`
-    /// and `sqrt(alpha / (ln(A_reg / s) s^2))` (no `I^2`, which would be
-    /// subnormal in a bed at rest).
+    /// `ln(A_reg / s)` from `s^2`: `ln A_reg - ln(s^2) / 2`.
     #[inline(always)]
-    fn scaled_factor<T: Real>(&self, s: T) -> T {
-        let on_low = self.low_branch(s);
+    fn log_ratio_sq<T: Real>(&self, s2: T) -> T {
+        T::splat(self.ln_a_reg) - T::splat(0.5) * ln(s2)
+    }
+
+    /// The smooth joint `(I / s) mu_law(s)` for `0 <= I <= s`, `s^2 = I^2 +
+    /// I_min^2` (normal), evaluating only the branches that some lane is
+    /// on: on the low branch `I sqrt(alpha / (ln(A_reg / s) s^2))` from
+    /// `s^2` (one division, one square root; no `I^2`, which would be
+    /// subnormal in a bed at rest), on the upper `I (mu1 I0 + mu2 s +
+    /// mu_inf s^2) / (s (s + I0))` with `s = sqrt(s^2)`.
+    #[inline(always)]
+    fn smooth_law<T: Real>(&self, i: T, s2: T) -> T {
+        let on_low = self.low_branch_sq(s2);
         if !T::any(on_low) {
-            return self.scaled_upper(s);
+            return i * self.scaled_upper(s2.sqrt());
         }
+        let low = i * (T::splat(self.alpha) / (self.log_ratio_sq(s2) * s2)).sqrt();
         if T::all(on_low) {
-            return self.scaled_low(s);
+            return low;
         }
-        T::select(on_low, self.scaled_low(s), self.scaled_upper(s))
+        T::select(on_low, low, i * self.scaled_upper(s2.sqrt()))
     }
 
     #[inline(always)]
@@ -185,9 +195,39 @@ impl Rheology {
         T::splat(self.mu_inf).mul_add(s, T::splat(self.mu2)).mul_add(s, T::splat(self.mu1 * self.i0)) / (s * (s + T::splat(self.i0)))
     }
 
+    /// The smooth joint's `(mu, d mu / dI)` (as [`Rheology::smooth_law`]).
+    /// Low branch, with `l = ln(A_reg / s)` and `q = 1 / (l s^2)`:
+    /// `mu = I F`, `F = sqrt(alpha q)`, and since `d(l s^2)/d(s^2) = l - 1/2`,
+    /// `d mu / dI = F (1 + I^2 q (1/2 - l))` (one division, one square
+    /// root). Upper branch: `d/dI [r mu_law(s)]` with `r = I/s`, `ds/dI =
+    /// r`, `dr/dI = (1 - r^2)/s`.
     #[inline(always)]
-    fn scaled_low<T: Real>(&self, s: T) -> T {
-        (T::splat(self.alpha) / (self.log_ratio(s) * s * s)).sqrt()
+    fn smooth_law_and_slope<T: Real>(&self, i: T, s2: T) -> (T, T) {
+        let on_low = self.low_branch_sq(s2);
+        if !T::any(on_low) {
+            return self.smooth_upper_and_slope(i, s2);
+        }
+        let l = self.log_ratio_sq(s2);
+        let q = T::splat(1.0) / (l * s2);
+        let f = (T::splat(self.alpha) * q).sqrt();
+        let low = (i * f, f * (T::splat(1.0) + (i * q) * i * (T::splat(0.5) - l)));
+        if T::all(on_low) {
+            return low;
+        }
+        let up = self.smooth_upper_and_slope(i, s2);
+        (T::select(on_low, low.0, up.0), T::select(on_low, low.1, up.1))
+    }
+
+    /// The upper branch of [`Rheology::smooth_law_and_slope`] (a method,
+    /// not a closure: a closure is not compiled with the AVX2 face loop's
+    /// target features, and its intrinsics would become calls).
+    #[inline(always)]
+    fn smooth_upper_and_slope<T: Real>(&self, i: T, s2: T) -> (T, T) {
+        let s = s2.sqrt();
+        let inv_s = T::splat(1.0) / s;
+        let r = i * inv_s;
+        let (m, dm) = self.upper_and_slope(s);
+        (r * m, (T::splat(1.0) - r * r) * inv_s * m + r * r * dm)
     }
 
     /// `(mu_law, d mu_law / dI)` for `I > 0` (normal), given `1/I`,
@@ -234,8 +274,8 @@ impl Rheology {
     #[inline(always)]
     pub fn mu_t<T: Real>(&self, i: T) -> T {
         if self.joint == Joint::Smooth {
-            let s = i.mul_add(i, T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
-            return self.scaled_law(i, s); // s >= I_min > 0
+            // s^2 = I^2 + I_min^2 (I < 1e150 cannot overflow); s^2 >= I_min^2 > 0.
+            return self.smooth_law(i, i.mul_add(i, T::splat(self.i_min * self.i_min)));
         }
         // The chord below I_min (the law's value unused there).
         let above = T::splat(self.i_min).le(i);
@@ -253,12 +293,7 @@ impl Rheology {
     #[inline(always)]
     pub fn mu_dmu<T: Real>(&self, i: T) -> (T, T) {
         if self.joint == Joint::Smooth {
-            // d/dI [r mu_law(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
-            let s = i.mul_add(i, T::splat(self.i_min * self.i_min)).sqrt(); // not hypot: libm's is slow, and I < 1e150 cannot overflow
-            let inv_s = T::splat(1.0) / s;
-            let r = i * inv_s;
-            let (m, dm) = self.law_and_slope(s, inv_s); // s >= I_min > 0
-            return (r * m, (T::splat(1.0) - r * r) * inv_s * m + r * r * dm);
+            return self.smooth_law_and_slope(i, i.mul_add(i, T::splat(self.i_min * self.i_min)));
         }
         let above = T::splat(self.i_min).le(i);
         let (m, dm) = self.law_and_slope(i, T::splat(1.0) / i);

@@ -104,12 +104,20 @@ fn analytic_jacobian_matches_central_differences() {
     }
 }
 
-/// The band path of `jacobian` (one storage lookup for all entries) writes
-/// exactly the entries of the generic path, for both wall conditions.
+/// The band path of `jacobian` (each cell's two columns written at once)
+/// writes exactly the entries of the generic path (4x4 blocks added face by
+/// face), for both wall conditions, and wherever the face chunks end (N - 1
+/// interior faces: 8, 64, 65, 129).
 #[test]
 fn band_jacobian_equals_dense_jacobian() {
     let mut rng = Lcg(7);
-    for v in [&["grid.cells=9", "model=coupled"][..], &["grid.cells=9", "model=coupled", "wall.condition=stress", "pressure.profile=lithostatic"]] {
+    let mut variants: Vec<Vec<String>> = Vec::new();
+    for cells in [9, 65, 66, 130] {
+        variants.push(vec![format!("grid.cells={cells}"), "model=coupled".into()]);
+        variants.push(vec![format!("grid.cells={cells}"), "model=coupled".into(), "wall.condition=stress".into(), "pressure.profile=lithostatic".into()]);
+    }
+    for v in variants.iter().map(|v| v.iter().map(String::as_str).collect::<Vec<_>>()) {
+        let v = &v[..];
         let c = case(v);
         let p = Problem::new(&c).unwrap();
         let d = &p.disc;

@@ -297,12 +297,13 @@ static inline void swap_rows(realtype *b, sunindextype k, sunindextype l) {
 }
 
 /* The forward sweep's rows k0 .. n-1 (the rows above k0 of b already swept,
- * or zero): L y = P b with each y_k scaled by 1/d_k as it is final. */
+ * or zero): L y = P b with each y_k scaled by 1/d_k as it is final. p NULL
+ * means that the factorisation made no interchanges. */
 static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, sunindextype n, sunindextype smu,
                                                                   sunindextype ml, const sunindextype *p, realtype *b,
                                                                   sunindextype k0) {
   for (sunindextype k = k0; k < n; k++) {
-    swap_rows(b, k, p[k]);
+    if (p) swap_rows(b, k, p[k]);
     realtype bk = b[k];
     sunindextype last = k + ml < n - 1 ? k + ml : n - 1;
     for (sunindextype i = k + 1; i <= last; i++) b[i] -= a[k][i - k + smu] * bk;
@@ -317,7 +318,7 @@ static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, s
 static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunindextype smu, const sunindextype *p,
                                                              realtype *b, sunindextype n, sunindextype k,
                                                              realtype w[4]) {
-  sunindextype d = p[k] - k;
+  sunindextype d = p ? p[k] - k : 0; /* p NULL: no interchanges (the selects fold away) */
   realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
   w[1] = d == 1 ? w[0] : w[1];
   w[2] = d == 2 ? w[0] : w[2];
@@ -437,6 +438,7 @@ FMA static void band_solve(realtype **a, sunindextype n, sunindextype smu, sunin
 typedef struct {
   struct _SUNLinearSolverContent_Band band; /* SUNDIALS' fields, first: N, pivots, last_flag */
   int split;                                /* whether the last setup factored in two chains */
+  int swaps_t, swaps_r;                     /* whether T's (R's) LU interchanged any rows */
   sunindextype s, nb, cap;
   realtype *rdata, **rcols; /* R in band storage (widths 3/3, smu 6, ldim 10) */
   sunindextype *rpiv;
@@ -522,6 +524,13 @@ static int split_reserve(GsBand *c, sunindextype n) {
   return 0;
 }
 
+/* Whether the pivots p[0 .. n) interchange any rows. */
+static int any_interchange(const sunindextype *p, sunindextype n) {
+  sunindextype any = 0;
+  for (sunindextype k = 0; k < n; k++) any |= p[k] - k;
+  return any != 0;
+}
+
 /* Setup in two chains; 0, or k + 1 for a zero pivot, or -1 (no memory). */
 FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sunindextype *p) {
   if (split_reserve(c, n)) return -1;
@@ -541,6 +550,8 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
   if (e) return e;
   e = band_factor_w(r, nb, 3, 3, 6, c->rpiv);
   if (e) return e;
+  c->swaps_t = any_interchange(p, s);
+  c->swaps_r = any_interchange(c->rpiv, nb);
   /* The Schur complement, column by column. */
   realtype xt[SPLIT_W][3], xr[SPLIT_W][3];
   realtype *z = c->rb;
@@ -600,7 +611,16 @@ FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunin
   const sunindextype s = c->s, nb = c->nb, o = s + SPLIT_W;
   realtype *rb = c->rb;
   for (sunindextype k = 0; k < nb; k++) rb[k] = b[n - 1 - k];
-  fwd_two(a, p, b, s, c->rcols, c->rpiv, rb, nb);
+  /* Most setups interchange no rows (about 80 % of fig3-rd2's): their
+   * sweeps go without the selects (fwd_two inlined with NULL pivots). */
+  if (c->swaps_t && c->swaps_r)
+    fwd_two(a, p, b, s, c->rcols, c->rpiv, rb, nb);
+  else if (c->swaps_t)
+    fwd_two(a, p, b, s, c->rcols, NULL, rb, nb);
+  else if (c->swaps_r)
+    fwd_two(a, NULL, b, s, c->rcols, c->rpiv, rb, nb);
+  else
+    fwd_two(a, NULL, b, s, c->rcols, NULL, rb, nb);
   /* The last rows of U'^-1 y in both blocks, and the separator's unknowns. */
   realtype tt[3] = {b[s - 3], b[s - 2], b[s - 1]}, tr[3] = {rb[nb - 3], rb[nb - 2], rb[nb - 1]};
   sweep_bwd_tail(a, s, tt, 3);

@@ -75,17 +75,22 @@ mod tests {
 
     /// The shim's band LU (installed into every SUNLinSol_Band) solves
     /// `A x = b` to rounding, row interchanges included: `A` has small
-    /// diagonals at every third row, so that partial pivoting swaps rows
-    /// there, and the solution is checked against the `x` that made `b`
+    /// diagonals at every third row (of all rows, of the top or the bottom
+    /// half only, or of none), so that partial pivoting swaps rows there
+    /// (the two-chain LU's solve goes without interchanges in a half that
+    /// has none), and the solution is checked against the `x` that made `b`
     /// (condition numbers 3e1 … 7e2 here, so 1e-12 is a loose bound on
     /// rounding, and a wrong factor or pivot gives O(1) errors).
     #[test]
     fn band_lu_solves_with_row_interchanges() {
         let ctx = Context::new().unwrap();
-        for &(n, upper, lower) in &[(400usize, 3usize, 3usize), (64, 3, 3), (65, 3, 3), (101, 3, 3), (57, 1, 1), (60, 1, 2), (9, 3, 3), (5, 4, 4)] {
+        let cases = [(400usize, 3usize, 3usize), (64, 3, 3), (65, 3, 3), (101, 3, 3), (57, 1, 1), (60, 1, 2), (9, 3, 3), (5, 4, 4)];
+        let halves = [(true, true), (true, false), (false, true), (false, false)];
+        for (&(n, upper, lower), &(top, bottom)) in cases.iter().flat_map(|c| halves.iter().map(move |h| (c, h))) {
+            let small = |i: usize| i % 3 == 1 && if 2 * i < n { top } else { bottom };
             let entry = |i: usize, j: usize| -> f64 {
                 if i == j {
-                    if i % 3 == 1 { 0.05 } else { 4.0 + (i % 5) as f64 }
+                    if small(i) { 0.05 } else { 4.0 + (i % 5) as f64 }
                 } else {
                     ((3 * i + 7 * j) % 11) as f64 / 11.0 - 0.45
                 }
@@ -109,10 +114,10 @@ mod tests {
             let x = NVector::from_slice(&ctx, &vec![0.0; n]).unwrap();
             // SAFETY: ls, m, x and y are live and of matching sizes.
             let (setup, solve) = unsafe { (ffi::SUNLinSolSetup(ls.0, m.raw), ffi::SUNLinSolSolve(ls.0, m.raw, x.raw, y.raw, 0.0)) };
-            assert_eq!((setup, solve), (0, 0), "n {n}, bands {upper}/{lower}");
+            assert_eq!((setup, solve), (0, 0), "n {n}, bands {upper}/{lower}, small diagonals top {top} bottom {bottom}");
             let err = x.as_slice().iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            eprintln!("n {n}, bands {upper}/{lower}: max error {err:e}");
-            assert!(err < 1e-12, "n {n}, bands {upper}/{lower}: max error {err:e}");
+            eprintln!("n {n}, bands {upper}/{lower}, small diagonals top {top} bottom {bottom}: max error {err:e}");
+            assert!(err < 1e-12, "n {n}, bands {upper}/{lower}, small diagonals top {top} bottom {bottom}: max error {err:e}");
         }
     }
     /// The shim's `I - gamma J` from a saved Jacobian without fill-in room

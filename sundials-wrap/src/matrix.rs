@@ -166,6 +166,22 @@ impl BandAdder<'_> {
         self.data[k] += v;
     }
 
+    /// The upper and lower bandwidths.
+    pub fn bandwidths(&self) -> (usize, usize) {
+        (self.upper, self.lower)
+    }
+
+    /// The stored entries of column `j`, rows `j - upper ..= j + lower` in
+    /// order, to be written at once; near the matrix's first and last
+    /// columns the window includes storage outside the matrix, which
+    /// nothing reads (panics for `j >= n`).
+    #[inline(always)]
+    pub fn column(&mut self, j: usize) -> &mut [f64] {
+        assert!(j < self.n, "column {j} outside the matrix ({} columns)", self.n);
+        let at = j * self.ldim + self.smu - self.upper;
+        &mut self.data[at..at + self.upper + self.lower + 1]
+    }
+
     /// `J[r0 + r][c0 + c] += block[c][r]` (a dense block, column by column),
     /// checked at its corners: the band is convex, so the whole block is
     /// inside it when they are.
