@@ -629,32 +629,36 @@ impl Discretisation {
         let n = self.n;
         // Slot 0: the face above the chunk (face 0, a wall, to start with: zeros).
         let mut d = [[0.0; FACE_CHUNK + 1]; 5];
-        let cells = |band: &mut BandAdder, i0: usize, m: usize, d: &[[f64; FACE_CHUNK + 1]; 5], last: bool| {
-            // Cells i0 .. i0 + m, cell i0 + j between slots j and j + 1 (the
-            // slot past the last face is the bottom wall when `last`).
-            for j in 0..m {
-                let at = |k: usize, s: usize| if last && s == m { 0.0 } else { d[k][s] };
-                let (pa, qa, ua, fra) = (d[0][j], d[1][j], d[2][j], d[4][j]);
-                let (pb, qb, ub, flb) = (at(0, j + 1), at(1, j + 1), at(2, j + 1), at(3, j + 1));
-                let i = i0 + j;
-                // Column u_i, rows 2i-3 .. 2i+3; column phi_i, rows 2i-2 .. 2i+4.
-                band.column(2 * i).copy_from_slice(&[0.0, pa, -ua, -pa + -pb, ua + ub, pb, -ub]);
-                band.column(2 * i + 1).copy_from_slice(&[qa, -fra, -qa + qb, fra + -flb, -qb, flb, 0.0]);
-            }
-        };
         for f0 in (1..n).step_by(FACE_CHUNK) {
             let m = FACE_CHUNK.min(n - f0);
             self.chunk_derivatives::<V>(y, f0, m, &mut d);
             // Cells f0 - 1 .. f0 + m - 2.
-            cells(band, f0 - 1, m, &d, false);
+            Self::band_columns(band, f0 - 1, m, &d, false);
             for k in 0..5 {
                 d[k][0] = d[k][m];
             }
         }
         // The last cell, between face n - 1 (or the plate) and the bottom.
-        cells(band, n - 1, 1, &d, true);
+        Self::band_columns(band, n - 1, 1, &d, true);
         for f in [0, n] {
             self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| band.add(r, c, v));
+        }
+    }
+
+    /// [`Discretisation::band_entries`]' columns of cells `i0 .. i0 + m`,
+    /// cell `i0 + j` between the faces in slots `j` and `j + 1` of `d` (the
+    /// slot past the last face is the bottom wall when `last`). A method,
+    /// not a closure, so that it is inlined into the AVX2 build.
+    #[inline(always)]
+    fn band_columns(band: &mut BandAdder, i0: usize, m: usize, d: &[[f64; FACE_CHUNK + 1]; 5], last: bool) {
+        for j in 0..m {
+            let below = |k: usize| if last && j + 1 == m { 0.0 } else { d[k][j + 1] };
+            let (pa, qa, ua, fra) = (d[0][j], d[1][j], d[2][j], d[4][j]);
+            let (pb, qb, ub, flb) = (below(0), below(1), below(2), below(3));
+            let i = i0 + j;
+            // Column u_i, rows 2i-3 .. 2i+3; column phi_i, rows 2i-2 .. 2i+4.
+            band.column(2 * i).copy_from_slice(&[0.0, pa, -ua, -pa + -pb, ua + ub, pb, -ub]);
+            band.column(2 * i + 1).copy_from_slice(&[qa, -fra, -qa + qb, fra + -flb, -qb, flb, 0.0]);
         }
     }
 

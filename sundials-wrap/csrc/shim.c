@@ -314,10 +314,12 @@ static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, s
 /* One step k of the forward sweep for ml = 3 (k + 3 < n), rows k .. k + 3
  * held in w so that the chain of updates does not pass through memory; the
  * interchange (p[k] - k in 0 .. 3) by selects. The operations of
- * sweep_fwd_from. */
+ * sweep_fwd_from, reading the right-hand side's rows from src and writing
+ * the result's into b (src may be b: row k + 4 is read before it is
+ * written). */
 static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunindextype smu, const sunindextype *p,
-                                                             realtype *b, sunindextype n, sunindextype k,
-                                                             realtype w[4]) {
+                                                             const realtype *src, realtype *b, sunindextype n,
+                                                             sunindextype k, realtype w[4]) {
   sunindextype d = p ? p[k] - k : 0; /* p NULL: no interchanges (the selects fold away) */
   realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
   w[1] = d == 1 ? w[0] : w[1];
@@ -332,7 +334,7 @@ static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunind
   w[0] = w[1];
   w[1] = w[2];
   w[2] = w[3];
-  w[3] = k + 4 < n ? b[k + 4] : 0.0;
+  w[3] = k + 4 < n ? src[k + 4] : 0.0;
 }
 
 /* One step k >= 6 of the backward sweep for smu = 6, rows k-6 .. k held in
@@ -367,7 +369,7 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
   if (ml == 3 && bulk > 0) {
     /* The coupled model: the rows in flight in registers (fwd3_step). */
     realtype w[4] = {b[0], b[1], b[2], b[3]};
-    for (sunindextype k = 0; k < bulk; k++) fwd3_step(a, smu, p, b, n, k, w);
+    for (sunindextype k = 0; k < bulk; k++) fwd3_step(a, smu, p, b, b, n, k, w);
     for (int r = 0; r < 3; r++) b[bulk + r] = w[r];
     k0 = bulk;
   }
@@ -459,19 +461,20 @@ static inline void sweep_bwd_tail(realtype **a, sunindextype n, realtype *t, sun
   }
 }
 
-/* The forward sweeps of T (size n1) and R (size n2) in one loop. */
-static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const sunindextype *p1, realtype *b1,
-                                                           sunindextype n1, realtype **a2, const sunindextype *p2,
-                                                           realtype *b2, sunindextype n2) {
+/* The forward sweeps of T (size n1; right-hand side read from src1, the
+ * result written to b1) and R (size n2, in place in b2) in one loop. */
+static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const sunindextype *p1, const realtype *src1,
+                                                           realtype *b1, sunindextype n1, realtype **a2,
+                                                           const sunindextype *p2, realtype *b2, sunindextype n2) {
   sunindextype bulk1 = n1 - 3, bulk2 = n2 - 3, both = bulk1 < bulk2 ? bulk1 : bulk2;
-  realtype w1[4] = {b1[0], b1[1], b1[2], b1[3]}, w2[4] = {b2[0], b2[1], b2[2], b2[3]};
+  realtype w1[4] = {src1[0], src1[1], src1[2], src1[3]}, w2[4] = {b2[0], b2[1], b2[2], b2[3]};
   sunindextype k = 0;
   for (; k < both; k++) {
-    fwd3_step(a1, 6, p1, b1, n1, k, w1);
-    fwd3_step(a2, 6, p2, b2, n2, k, w2);
+    fwd3_step(a1, 6, p1, src1, b1, n1, k, w1);
+    fwd3_step(a2, 6, p2, b2, b2, n2, k, w2);
   }
-  for (sunindextype j = k; j < bulk1; j++) fwd3_step(a1, 6, p1, b1, n1, j, w1);
-  for (sunindextype j = k; j < bulk2; j++) fwd3_step(a2, 6, p2, b2, n2, j, w2);
+  for (sunindextype j = k; j < bulk1; j++) fwd3_step(a1, 6, p1, src1, b1, n1, j, w1);
+  for (sunindextype j = k; j < bulk2; j++) fwd3_step(a2, 6, p2, b2, b2, n2, j, w2);
   for (int r = 0; r < 3; r++) {
     b1[bulk1 + r] = w1[r];
     b2[bulk2 + r] = w2[r];
@@ -607,20 +610,22 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
   return 0;
 }
 
-FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunindextype *p, realtype *b) {
+/* Solves A x = b (src: b, b: where x goes; they may be the same array). */
+FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunindextype *p, const realtype *src,
+                            realtype *b) {
   const sunindextype s = c->s, nb = c->nb, o = s + SPLIT_W;
   realtype *rb = c->rb;
-  for (sunindextype k = 0; k < nb; k++) rb[k] = b[n - 1 - k];
+  for (sunindextype k = 0; k < nb; k++) rb[k] = src[n - 1 - k];
   /* Most setups interchange no rows (about 80 % of fig3-rd2's): their
    * sweeps go without the selects (fwd_two inlined with NULL pivots). */
   if (c->swaps_t && c->swaps_r)
-    fwd_two(a, p, b, s, c->rcols, c->rpiv, rb, nb);
+    fwd_two(a, p, src, b, s, c->rcols, c->rpiv, rb, nb);
   else if (c->swaps_t)
-    fwd_two(a, p, b, s, c->rcols, NULL, rb, nb);
+    fwd_two(a, p, src, b, s, c->rcols, NULL, rb, nb);
   else if (c->swaps_r)
-    fwd_two(a, NULL, b, s, c->rcols, c->rpiv, rb, nb);
+    fwd_two(a, NULL, src, b, s, c->rcols, c->rpiv, rb, nb);
   else
-    fwd_two(a, NULL, b, s, c->rcols, NULL, rb, nb);
+    fwd_two(a, NULL, src, b, s, c->rcols, NULL, rb, nb);
   /* The last rows of U'^-1 y in both blocks, and the separator's unknowns. */
   realtype tt[3] = {b[s - 3], b[s - 2], b[s - 1]}, tr[3] = {rb[nb - 3], rb[nb - 2], rb[nb - 1]};
   sweep_bwd_tail(a, s, tt, 3);
@@ -628,7 +633,7 @@ FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunin
   realtype x[SPLIT_W];
   for (sunindextype row = 0; row < SPLIT_W; row++) {
     sunindextype i = s + row;
-    realtype v = b[i];
+    realtype v = src[i];
     for (int t = 0; t < 3; t++) v -= band_at(a, i, s - 3 + t) * tt[t];
     for (int q = 0; q < 3; q++) v -= band_at(a, i, o + q) * tr[2 - q];
     x[row] = v;
@@ -688,12 +693,14 @@ static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
 static int fast_band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
   (void)tol;
   SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
-  N_VScale(1.0, b, x);
   GsBand *g = (GsBand *)S->content;
-  if (g->split)
-    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(x));
-  else
+  if (g->split) {
+    /* Reads b and writes x, without copying b into x first. */
+    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(b), N_VGetArrayPointer(x));
+  } else {
+    N_VScale(1.0, b, x);
     band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
+  }
   c->last_flag = SUNLS_SUCCESS;
   return SUNLS_SUCCESS;
 }

@@ -41,11 +41,15 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     /// (owned by the integrator, which outlives every callback; null
     /// otherwise).
     pub(crate) saved_jac: crate::ffi::SUNMatrix,
+    /// CVODE with the shim's kernels: the tolerances that `cv_ewt` forms the
+    /// error weights from (`rtol`, and `atol` per component).
+    pub(crate) ewt_rtol: f64,
+    pub(crate) ewt_atol: Vec<f64>,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
     pub(crate) fn new(n: usize, f: Box<F>) -> Box<Self> {
-        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None, saved_jac: std::ptr::null_mut() })
+        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None, saved_jac: std::ptr::null_mut(), ewt_rtol: 0.0, ewt_atol: Vec::new() })
     }
 }
 

@@ -89,6 +89,31 @@ unsafe fn call_jacobian(d: &mut CvData, t: f64, y: ffi::N_Vector, fy: ffi::N_Vec
     })
 }
 
+/// CVODE's error weights `w_i = 1 / (rtol |y_i| + atol_i)` (CVEwtFn) in one
+/// pass, with the tolerances of [`Cvode::set_tolerances`]. CVODE's own rule
+/// for scalar or vector tolerances makes four or five passes over the
+/// vectors (`|y|`, `rtol |y| + atol`, their minimum, the reciprocals); this
+/// computes the same values, bit for bit (`1.0 atol` is `atol`), and fails
+/// (-1) where a denominator is not positive, as CVODE's does.
+unsafe extern "C" fn cv_ewt(y: ffi::N_Vector, w: ffi::N_Vector, ud: *mut c_void) -> c_int {
+    // SAFETY: ud is the CvData box set by Cvode::new; y and w are serial
+    // vectors of length n owned by CVODE for the duration of the call.
+    let d = &*(ud as *const CvData);
+    let (y, w) = (slice(y, d.n), slice_mut(w, d.n));
+    let rtol = d.ewt_rtol;
+    let mut ok = d.ewt_atol.len() == d.n;
+    for ((wi, &yi), &ai) in w.iter_mut().zip(y).zip(&d.ewt_atol) {
+        let t = rtol * yi.abs() + ai;
+        ok &= t > 0.0;
+        *wi = 1.0 / t;
+    }
+    if ok {
+        0
+    } else {
+        -1
+    }
+}
+
 /// CVODE's linear system `A = I - gamma J` (CVLsLinSysFn) for a band
 /// matrix: when CVODE asks for a fresh Jacobian (`jok` false) the callback
 /// writes it into the saved matrix; then `A` is formed from the saved one in
@@ -191,9 +216,30 @@ impl Cvode {
     }
 
     /// Relative tolerance and scalar or per-component absolute tolerance.
+    /// With the shim's kernels ([`crate::fast_kernels_enabled`]) CVODE gets
+    /// them as an error-weight function (`cv_ewt`: the same weights in one
+    /// pass), otherwise as CVodeSStolerances / CVodeSVtolerances.
     pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
         if !(rtol > 0.0) {
             return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
+        }
+        if crate::fast_kernels_enabled() {
+            let atol = match atol {
+                Tolerance::Scalar(a) => vec![*a; self.n],
+                Tolerance::Vector(v) if v.len() == self.n => v.clone(),
+                Tolerance::Vector(v) => return Err(Error::Invalid(format!("atol has {} components, the system {}", v.len(), self.n))),
+            };
+            if let Some(a) = atol.iter().find(|a| !(**a >= 0.0 && a.is_finite())) {
+                return Err(Error::Invalid(format!("atol must be finite and >= 0, got {a}")));
+            }
+            if !rtol.is_finite() {
+                return Err(Error::Invalid(format!("rtol must be finite, got {rtol}")));
+            }
+            (self.data.ewt_rtol, self.data.ewt_atol) = (rtol, atol);
+            // SAFETY: mem is live; cv_ewt reads the CvData box (CVODE's
+            // user data), which lives as long as mem.
+            check(Package::Cvode, unsafe { ffi::CVodeWFtolerances(self.mem.0, Some(cv_ewt)) }, "CVodeWFtolerances")?;
+            return Ok(());
         }
         match atol {
             Tolerance::Scalar(a) => {
@@ -428,5 +474,42 @@ impl Cvode {
             read_step_info!(m, s; CVodeGetLastOrder, CVodeGetLastStep, CVodeGetCurrentTime);
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `cv_ewt` gives CVODE's error weights for vector tolerances bit for
+    /// bit: SUNDIALS' own serial operations in cvEwtSetSV's order (`|y|`,
+    /// `rtol |y| + 1 atol`, the reciprocals), on values spanning many
+    /// decades and both signs; and fails where `rtol |y_i| + atol_i` is 0.
+    #[test]
+    fn error_weights_equal_cvodes_rule() {
+        let ctx = Context::new().unwrap();
+        let n = 37;
+        let y0: Vec<f64> = (0..n).map(|i| (if i % 3 == 0 { -1.0 } else { 1.0 }) * 10f64.powf(i as f64 * 0.41 - 9.0) * (1.0 + 0.1 * i as f64)).collect();
+        let atol: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 1e-8 } else { 3.7e-11 }).collect();
+        let rtol = 3.16e-7;
+        let mut data = CvData::new(n, Box::new(|_: f64, _: &[f64], _: &mut [f64]| Ok(())));
+        (data.ewt_rtol, data.ewt_atol) = (rtol, atol.clone());
+        let (y, mut w) = (NVector::from_slice(&ctx, &y0).unwrap(), NVector::from_slice(&ctx, &vec![0.0; n]).unwrap());
+        let (a, mut t) = (NVector::from_slice(&ctx, &atol).unwrap(), NVector::from_slice(&ctx, &vec![0.0; n]).unwrap());
+        let ud = &mut *data as *mut CvData as *mut c_void;
+        // SAFETY: live serial vectors of length n; ud points at the CvData box.
+        unsafe {
+            assert_eq!(cv_ewt(y.raw, w.raw, ud), 0);
+            ffi::N_VAbs_Serial(y.raw, t.raw);
+            ffi::N_VLinearSum_Serial(rtol, t.raw, 1.0, a.raw, t.raw);
+            ffi::N_VInv_Serial(t.raw, t.raw);
+        }
+        for (i, (x, z)) in w.as_mut_slice().iter().zip(t.as_mut_slice().iter()).enumerate() {
+            assert_eq!(x.to_bits(), z.to_bits(), "component {i}: {x} against {z}");
+        }
+        data.ewt_atol[5] = 0.0;
+        let z = NVector::from_slice(&ctx, &vec![0.0; n]).unwrap();
+        // SAFETY: as above.
+        assert_eq!(unsafe { cv_ewt(z.raw, w.raw, &mut *data as *mut CvData as *mut c_void) }, -1);
     }
 }

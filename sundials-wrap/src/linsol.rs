@@ -118,6 +118,10 @@ mod tests {
             let err = x.as_slice().iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             eprintln!("n {n}, bands {upper}/{lower}, small diagonals top {top} bottom {bottom}: max error {err:e}");
             assert!(err < 1e-12, "n {n}, bands {upper}/{lower}, small diagonals top {top} bottom {bottom}: max error {err:e}");
+            // In place (x and b the same vector): the same solution.
+            // SAFETY: as above.
+            assert_eq!(unsafe { ffi::SUNLinSolSolve(ls.0, m.raw, y.raw, y.raw, 0.0) }, 0);
+            assert!(y.as_slice().iter().zip(x.as_slice()).all(|(a, b)| a == b), "n {n}, bands {upper}/{lower}: in place differs");
         }
     }
     /// The shim's `I - gamma J` from a saved Jacobian without fill-in room
