@@ -488,13 +488,22 @@ impl Discretisation {
     }
 
     /// The analytic Jacobian `df/dy`, written into any matrix kind (which
-    /// arrives zeroed).
+    /// arrives zeroed, except a band matrix where
+    /// [`Discretisation::jacobian_fills_band`]).
     pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
         match jac.band_adder() {
-            Some(mut band) if self.len() == 2 * self.n && band.bandwidths() == (3, 3) => self.band_entries_fast(y, &mut band),
+            Some(mut band) if self.jacobian_fills_band() && band.bandwidths() == (3, 3) => self.band_entries_fast(y, &mut band),
             Some(mut band) => self.entries_fast(y, &mut band),
             None => self.entries_fast(y, &mut Each(|row, col, v| jac.add(row, col, v))),
         }
+    }
+
+    /// Whether [`Discretisation::jacobian`] assigns every entry of a band
+    /// matrix (of bandwidths 3) before it adds the wall faces' terms, so
+    /// that the matrix need not arrive zeroed: the two-field models
+    /// ([`Discretisation::band_entries`]).
+    pub fn jacobian_fills_band(&self) -> bool {
+        self.len() == 2 * self.n && self.bandwidths() == (3, 3)
     }
 
     /// The two-field model's face derivatives at interior faces, from their

@@ -178,6 +178,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
         cv.set_eps_lin(e)?;
     }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
+        cv.set_jacobian_fills_band(disc.jacobian_fills_band());
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {
             d.jacobian(y, jac);

@@ -107,7 +107,9 @@ fn analytic_jacobian_matches_central_differences() {
 /// The band path of `jacobian` (each cell's two columns written at once)
 /// writes exactly the entries of the generic path (4x4 blocks added face by
 /// face), for both wall conditions, and wherever the face chunks end (N - 1
-/// interior faces: 8, 64, 65, 129).
+/// interior faces: 8, 64, 65, 129); into a matrix holding NaNs where it
+/// declares that it assigns every band entry (`jacobian_fills_band`: CVODE's
+/// band path then does not zero the matrix first).
 #[test]
 fn band_jacobian_equals_dense_jacobian() {
     let mut rng = Lcg(7);
@@ -131,7 +133,8 @@ fn band_jacobian_equals_dense_jacobian() {
         d.jacobian(&y, &mut JacMatrix::Dense { data: &mut dense, n });
         let (upper, lower) = d.bandwidths();
         let (smu, ldim) = (upper + lower, upper + 2 * lower + 1);
-        let mut band = vec![0.0; n * ldim];
+        // Where it assigns every band entry, it must not read what the matrix held.
+        let mut band = vec![if d.jacobian_fills_band() { f64::NAN } else { 0.0 }; n * ldim];
         d.jacobian(&y, &mut JacMatrix::Band { data: &mut band, n, ldim, smu, upper, lower });
         for j in 0..n {
             for i in 0..n {

@@ -796,12 +796,31 @@ static void fast_band_ops(SUNMatrix A) {
  * which passes over A three times and over savedJ once. A's fill-in rows
  * are left as they are: the band LU (band_factor_w) zeroes them. Returns 0,
  * or -1 when the matrices do not match. */
+/* gs_band_linsys for the coupled model's widths (3/3): each column's seven
+ * entries with a constant trip count (unrolled, four at a time), the
+ * diagonal's `c J + 1` as the general loop's `c J`, then `+= 1`. */
+VEC static void band_linsys_33(realtype *a, sunindextype lda, sunindextype smua, const realtype *jd, sunindextype ldj,
+                               sunindextype smuj, sunindextype n, realtype c) {
+  for (sunindextype j = 0; j < n; j++) {
+    realtype *ac = a + j * lda + smua - 3; /* rows j-3 .. j+3 */
+    const realtype *jc = jd + j * ldj + smuj - 3;
+    realtype t[7];
+    for (int i = 0; i < 7; i++) t[i] = jc[i] * c;
+    t[3] += 1.0;
+    for (int i = 0; i < 7; i++) ac[i] = t[i];
+  }
+}
+
 int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
   if (A == NULL || J == NULL || SUNMatGetID(A) != SUNMATRIX_BAND || SUNMatGetID(J) != SUNMATRIX_BAND ||
       SM_COLUMNS_B(A) != SM_COLUMNS_B(J) || SM_UBAND_B(A) != SM_UBAND_B(J) || SM_LBAND_B(A) != SM_LBAND_B(J))
     return -1;
   sunindextype n = SM_COLUMNS_B(A), mu = SM_UBAND_B(A), ml = SM_LBAND_B(A);
   realtype c = -gamma;
+  if (mu == 3 && ml == 3) {
+    band_linsys_33(SM_DATA_B(A), SM_LDIM_B(A), SM_SUBAND_B(A), SM_DATA_B(J), SM_LDIM_B(J), SM_SUBAND_B(J), n, c);
+    return 0;
+  }
   for (sunindextype j = 0; j < n; j++) {
     realtype *a = SM_COLUMN_B(A, j); /* both point at the diagonal */
     const realtype *jc = SM_COLUMN_B(J, j);

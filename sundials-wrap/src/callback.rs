@@ -45,11 +45,14 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     /// error weights from (`rtol`, and `atol` per component).
     pub(crate) ewt_rtol: f64,
     pub(crate) ewt_atol: Vec<f64>,
+    /// The Jacobian callback assigns every entry of the saved band matrix
+    /// (`Cvode::set_jacobian_fills_band`), which is then not zeroed first.
+    pub(crate) jac_fills_band: bool,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
     pub(crate) fn new(n: usize, f: Box<F>) -> Box<Self> {
-        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None, saved_jac: std::ptr::null_mut(), ewt_rtol: 0.0, ewt_atol: Vec::new() })
+        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None, saved_jac: std::ptr::null_mut(), ewt_rtol: 0.0, ewt_atol: Vec::new(), jac_fills_band: false })
     }
 }
 

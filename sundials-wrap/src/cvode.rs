@@ -141,7 +141,7 @@ unsafe extern "C" fn cv_linsys(
         return -1;
     }
     if jok == 0 {
-        if ffi::SUNMatZero(saved) != 0 {
+        if !d.jac_fills_band && ffi::SUNMatZero(saved) != 0 {
             return -1;
         }
         let r = call_jacobian(d, t, y, fy, saved);
@@ -336,6 +336,17 @@ impl Cvode {
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::CvodeLs, unsafe { ffi::CVodeSetJacFn(self.mem.0, Some(cv_jac)) }, "CVodeSetJacFn")?;
         Ok(())
+    }
+
+    /// Declares that the Jacobian callback assigns every entry of a band
+    /// [`JacMatrix`] (rows `j - upper ..= j + lower` of every column `j`)
+    /// before it adds anything, so that the band path (a band linear
+    /// solver with the shim's kernels: the saved Jacobian of `cv_linsys`,
+    /// which has no fill-in rows) need not zero the matrix first: it then
+    /// arrives holding the previous Jacobian. Other paths are unaffected
+    /// (their matrices arrive zeroed).
+    pub fn set_jacobian_fills_band(&mut self, fills: bool) {
+        self.data.jac_fills_band = fills;
     }
 
     setters! { Package::Cvode;

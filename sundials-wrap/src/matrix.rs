@@ -218,7 +218,9 @@ fn band_index(i: usize, j: usize, n: usize, ldim: usize, smu: usize, upper: usiz
 
 /// The Jacobian matrix a callback fills: `J[i][j] = d f_i / d y_j`.
 ///
-/// It arrives zeroed. Entries outside the structure (the band, or the sparse
+/// It arrives zeroed (a band matrix may not, where the callback declared
+/// that it assigns every band entry: `Cvode::set_jacobian_fills_band`).
+/// Entries outside the structure (the band, or the sparse
 /// pattern) are a programming error and panic, which the wrapper catches and
 /// reports as [`Error::CallbackPanic`].
 pub enum JacMatrix<'a> {
