@@ -339,8 +339,9 @@ static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunind
 
 /* One step k >= 6 of the backward sweep for smu = 6, rows k-6 .. k held in
  * w (as fwd3_step). */
-static inline __attribute__((always_inline)) void bwd6_step(realtype **a, realtype *b, sunindextype k, realtype w[7]) {
-  b[k] = w[6];
+static inline __attribute__((always_inline)) void bwd6_step(realtype **a, realtype *b, sunindextype k, realtype w[7],
+                                                             realtype scale) {
+  b[k] = w[6] * scale; /* stored scaled (x 1.0 is exact); w[6] goes on unscaled */
   const realtype *uk = a[k]; /* A(k - 6, k) */
   for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
   for (int r = 6; r > 0; r--) w[r] = w[r - 1];
@@ -386,7 +387,7 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
     /* The coupled model: rows k - 6 .. k in registers (bwd6_step). */
     realtype w[7];
     for (int r = 0; r < 7; r++) w[r] = b[n - 7 + r];
-    for (sunindextype k = n - 1; k >= smu; k--) bwd6_step(a, b, k, w);
+    for (sunindextype k = n - 1; k >= smu; k--) bwd6_step(a, b, k, w, 1.0);
     for (int r = 0; r < 6; r++) b[r] = w[r + 1];
     k1 = smu - 1;
   }
@@ -483,9 +484,11 @@ static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const s
   sweep_fwd_from(a2, n2, 6, 3, p2, b2, bulk2);
 }
 
-/* The backward sweeps of T and R in one loop. */
+/* The backward sweeps of T and R in one loop; T's rows 6 .. n1-1 are
+ * stored times scale (the caller scales the rest). */
 static inline __attribute__((always_inline)) void bwd_two(realtype **a1, realtype *b1, sunindextype n1,
-                                                           realtype **a2, realtype *b2, sunindextype n2) {
+                                                           realtype **a2, realtype *b2, sunindextype n2,
+                                                           realtype scale) {
   realtype w1[7], w2[7];
   for (int r = 0; r < 7; r++) {
     w1[r] = b1[n1 - 7 + r];
@@ -493,11 +496,11 @@ static inline __attribute__((always_inline)) void bwd_two(realtype **a1, realtyp
   }
   sunindextype k1 = n1 - 1, k2 = n2 - 1;
   for (; k1 >= 6 && k2 >= 6; k1--, k2--) {
-    bwd6_step(a1, b1, k1, w1);
-    bwd6_step(a2, b2, k2, w2);
+    bwd6_step(a1, b1, k1, w1, scale);
+    bwd6_step(a2, b2, k2, w2, 1.0);
   }
-  for (; k1 >= 6; k1--) bwd6_step(a1, b1, k1, w1);
-  for (; k2 >= 6; k2--) bwd6_step(a2, b2, k2, w2);
+  for (; k1 >= 6; k1--) bwd6_step(a1, b1, k1, w1, scale);
+  for (; k2 >= 6; k2--) bwd6_step(a2, b2, k2, w2, 1.0);
   for (int r = 0; r < 6; r++) {
     b1[r] = w1[r + 1];
     b2[r] = w2[r + 1];
@@ -610,9 +613,11 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
   return 0;
 }
 
-/* Solves A x = b (src: b, b: where x goes; they may be the same array). */
+/* Solves A x = b and writes scale x (src: b, b: where scale x goes; they
+ * may be the same array). Each x_i is multiplied by scale once, as it is
+ * stored, so the result is x then N_VScale(scale, x) to the bit. */
 FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunindextype *p, const realtype *src,
-                            realtype *b) {
+                            realtype *b, realtype scale) {
   const sunindextype s = c->s, nb = c->nb, o = s + SPLIT_W;
   realtype *rb = c->rb;
   for (sunindextype k = 0; k < nb; k++) rb[k] = src[n - 1 - k];
@@ -658,9 +663,10 @@ FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunin
     b[s - 6 + i] -= dt;
     rb[nb - 6 + i] -= dr;
   }
-  bwd_two(a, b, s, c->rcols, rb, nb);
-  for (int k = 0; k < SPLIT_W; k++) b[s + k] = x[k];
-  for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k];
+  bwd_two(a, b, s, c->rcols, rb, nb, scale);
+  for (int k = 0; k < 6; k++) b[k] *= scale;
+  for (int k = 0; k < SPLIT_W; k++) b[s + k] = x[k] * scale;
+  for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k] * scale;
 }
 
 static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
@@ -696,7 +702,7 @@ static int fast_band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector 
   GsBand *g = (GsBand *)S->content;
   if (g->split) {
     /* Reads b and writes x, without copying b into x first. */
-    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(b), N_VGetArrayPointer(x));
+    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(b), N_VGetArrayPointer(x), 1.0);
   } else {
     N_VScale(1.0, b, x);
     band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
@@ -835,4 +841,213 @@ int gs_fast_band_matrix(SUNMatrix A) {
   if (A == NULL || SUNMatGetID(A) != SUNMATRIX_BAND || plain_sundials()) return 0;
   fast_band_ops(A);
   return 1;
+}
+
+/* ----------------------------------------------------------------------
+ * Newton's method for CVODE's BDF with the band solver above: SUNDIALS'
+ * SUNNonlinSol_Newton (the same iteration, counters, convergence test and
+ * retry with a fresh Jacobian), but with the linear solve done here
+ * instead of through CVODE's linear-solver interface (cvLsSolve), which
+ * around every solve zeroes its own x, copies b into x, copies x back and,
+ * when gamma has changed since the last setup, scales the result by
+ * 2/(1 + gamma/gamma_p): four passes over the vectors, and a fifth for
+ * Newton's negated residual. Here the residual is solved in place, the
+ * solution scaled as it is stored (band_solve_scaled) and subtracted from
+ * the correction: A^-1 (-r) = -(A^-1 r) to the bit, so the iterates, and
+ * every step CVODE takes, are those of SUNDIALS' own Newton (tested in
+ * sundials-wrap/tests/robertson.rs). gamma_p is gamma at this solver's
+ * last call of CVODE's setup, which is where CVODE sets its own.
+ * ---------------------------------------------------------------------- */
+#include <cvode/cvode.h>
+
+typedef struct {
+  SUNNonlinSolSysFn sys;
+  SUNNonlinSolLSetupFn lsetup;
+  SUNNonlinSolConvTestFn ctest;
+  void *ctest_data;
+  N_Vector delta;
+  SUNLinearSolver ls; /* a band solver with gs_fast_band_solver's ops */
+  SUNMatrix a;        /* its matrix */
+  realtype gammap;    /* gamma at the last setup (0: none yet) */
+  int maxiters, curiter;
+  long niters, nconvfails;
+  booleantype jcur;
+} GsNewton;
+
+#define GN(S) ((GsNewton *)(S)->content)
+
+/* b <- scale A^-1 b with the factors of the last setup. */
+static int band_solve_scaled(SUNLinearSolver S, SUNMatrix A, N_Vector b, realtype scale) {
+  SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
+  GsBand *g = (GsBand *)S->content;
+  realtype *bd = N_VGetArrayPointer(b);
+  sunindextype n = SM_COLUMNS_B(A);
+  if (c->last_flag != 0) return SUNLS_LUFACT_FAIL;
+  if (g->split) {
+    split_solve(g, SM_COLS_B(A), n, c->pivots, bd, bd, scale);
+  } else {
+    band_solve(SM_COLS_B(A), n, SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, bd);
+    if (scale != 1.0) N_VScale(scale, b, b);
+  }
+  return SUNLS_SUCCESS;
+}
+
+static SUNNonlinearSolver_Type gn_gettype(SUNNonlinearSolver S) {
+  (void)S;
+  return SUNNONLINEARSOLVER_ROOTFIND;
+}
+
+static int gn_initialize(SUNNonlinearSolver S) {
+  if (GN(S)->sys == NULL || GN(S)->ctest == NULL || GN(S)->lsetup == NULL) return SUN_NLS_MEM_NULL;
+  GN(S)->jcur = SUNFALSE;
+  return SUN_NLS_SUCCESS;
+}
+
+static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w, realtype tol,
+                    booleantype call_lsetup, void *mem) {
+  (void)y0;
+  GsNewton *g = GN(S);
+  N_Vector delta = g->delta;
+  booleantype jbad = SUNFALSE;
+  int r;
+  g->niters = 0;
+  g->nconvfails = 0;
+  for (;;) {
+    r = g->sys(ycor, delta, mem); /* the residual, into delta */
+    if (r != SUN_NLS_SUCCESS) break;
+    if (call_lsetup) {
+      r = g->lsetup(jbad, &g->jcur, mem);
+      /* CVODE sets its gamma_p in the setup, whether or not it succeeded. */
+      if (CVodeGetCurrentGamma(mem, &g->gammap) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
+      if (r != SUN_NLS_SUCCESS) break;
+    }
+    g->curiter = 0;
+    for (;;) {
+      g->niters++;
+      /* CVODE's scaling of the correction after a change of gamma (its gamrat). */
+      realtype gamma, scale = 1.0;
+      if (CVodeGetCurrentGamma(mem, &gamma) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
+      if (g->gammap != 0.0) {
+        realtype gamrat = gamma / g->gammap;
+        if (gamrat != 1.0) scale = 2.0 / (1.0 + gamrat);
+      }
+      if (band_solve_scaled(g->ls, g->a, delta, scale) != SUNLS_SUCCESS) {
+        r = SUN_NLS_CONV_RECVR;
+        break;
+      }
+      /* delta holds -(Newton's update): ycor + update = ycor - delta. */
+      N_VLinearSum(1.0, ycor, -1.0, delta, ycor);
+      r = g->ctest(S, ycor, delta, tol, w, g->ctest_data); /* a norm of delta: its sign does not matter */
+      if (r == SUN_NLS_SUCCESS) {
+        g->jcur = SUNFALSE;
+        return SUN_NLS_SUCCESS;
+      }
+      if (r != SUN_NLS_CONTINUE) break;
+      g->curiter++;
+      if (g->curiter >= g->maxiters) {
+        r = SUN_NLS_CONV_RECVR;
+        break;
+      }
+      r = g->sys(ycor, delta, mem);
+      if (r != SUN_NLS_SUCCESS) break;
+    }
+    /* A recoverable failure with a Jacobian that may be stale: again, from
+     * a zero correction, with a fresh one. */
+    if (r > 0 && !g->jcur) {
+      g->nconvfails++;
+      call_lsetup = SUNTRUE;
+      jbad = SUNTRUE;
+      N_VConst(0.0, ycor);
+      continue;
+    }
+    break;
+  }
+  g->nconvfails++;
+  return r;
+}
+
+static int gn_free(SUNNonlinearSolver S) {
+  if (S == NULL) return SUN_NLS_SUCCESS;
+  if (S->content != NULL) {
+    if (GN(S)->delta != NULL) N_VDestroy(GN(S)->delta);
+    free(S->content);
+    S->content = NULL;
+  }
+  SUNNonlinSolFreeEmpty(S);
+  return SUN_NLS_SUCCESS;
+}
+
+static int gn_setsysfn(SUNNonlinearSolver S, SUNNonlinSolSysFn f) {
+  if (f == NULL) return SUN_NLS_ILL_INPUT;
+  GN(S)->sys = f;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_setlsetupfn(SUNNonlinearSolver S, SUNNonlinSolLSetupFn f) {
+  GN(S)->lsetup = f;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_setlsolvefn(SUNNonlinearSolver S, SUNNonlinSolLSolveFn f) {
+  (void)S; /* the solve is done here (band_solve_scaled) */
+  (void)f;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_setctestfn(SUNNonlinearSolver S, SUNNonlinSolConvTestFn f, void *data) {
+  if (f == NULL) return SUN_NLS_ILL_INPUT;
+  GN(S)->ctest = f;
+  GN(S)->ctest_data = data;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_setmaxiters(SUNNonlinearSolver S, int m) {
+  if (m < 1) return SUN_NLS_ILL_INPUT;
+  GN(S)->maxiters = m;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_getnumiters(SUNNonlinearSolver S, long *n) {
+  *n = GN(S)->niters;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_getcuriter(SUNNonlinearSolver S, int *m) {
+  *m = GN(S)->curiter;
+  return SUN_NLS_SUCCESS;
+}
+static int gn_getnumconvfails(SUNNonlinearSolver S, long *n) {
+  *n = GN(S)->nconvfails;
+  return SUN_NLS_SUCCESS;
+}
+
+/* The Newton solver above for CVODE, solving with ls (a band solver that
+ * gs_fast_band_solver installed into) and its matrix a; y a template
+ * vector. NULL if ls is not such a solver or on failure. */
+SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a) {
+  if (y == NULL || ls == NULL || a == NULL || ls->ops->solve != fast_band_solve || SUNMatGetID(a) != SUNMATRIX_BAND)
+    return NULL;
+  SUNNonlinearSolver S = SUNNonlinSolNewEmpty(y->sunctx);
+  if (S == NULL) return NULL;
+  GsNewton *g = calloc(1, sizeof(GsNewton));
+  if (g == NULL) {
+    SUNNonlinSolFreeEmpty(S);
+    return NULL;
+  }
+  S->content = g;
+  S->ops->gettype = gn_gettype;
+  S->ops->initialize = gn_initialize;
+  S->ops->solve = gn_solve;
+  S->ops->free = gn_free;
+  S->ops->setsysfn = gn_setsysfn;
+  S->ops->setlsetupfn = gn_setlsetupfn;
+  S->ops->setlsolvefn = gn_setlsolvefn;
+  S->ops->setctestfn = gn_setctestfn;
+  S->ops->setmaxiters = gn_setmaxiters;
+  S->ops->getnumiters = gn_getnumiters;
+  S->ops->getcuriter = gn_getcuriter;
+  S->ops->getnumconvfails = gn_getnumconvfails;
+  g->delta = N_VClone(y);
+  g->ls = ls;
+  g->a = a;
+  g->maxiters = 3;
+  if (g->delta == NULL) {
+    gn_free(S);
+    return NULL;
+  }
+  return S;
 }

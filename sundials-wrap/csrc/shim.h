@@ -11,3 +11,5 @@ void gs_fast_vector_ops(N_Vector v);
 int gs_fast_band_solver(SUNLinearSolver S);
 int gs_fast_band_matrix(SUNMatrix A);
 int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma);
+#include <sundials/sundials_nonlinearsolver.h>
+SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a);

@@ -1,7 +1,8 @@
 //! Exercises every SUNDIALS object the wrapper owns (context, vectors,
 //! dense/band/sparse matrices, dense/band (one and two chains)/KLU/SPGMR solvers with the band
-//! preconditioner, the fixed-point nonlinear solver, CVODE and IDA, and the
-//! error paths), for `make memcheck` to run under valgrind.
+//! preconditioner, the shim's Newton solver and SUNDIALS' in its place,
+//! the fixed-point nonlinear solver, CVODE and IDA, and the error paths),
+//! for `make memcheck` to run under valgrind.
 
 use sundials_wrap::testproblems::{Dae, Heat};
 use sundials_wrap::{Cvode, Ida, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Tolerance};
@@ -32,7 +33,14 @@ fn main() {
     cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
     cv.set_jacobian(wide.jac()).unwrap();
     cv.solve(0.05).unwrap();
-    println!("cvode band 3/3 ok, steps {}", cv.stats().steps);
+    println!("cvode band 3/3 ok, steps {} (the shim's Newton: {})", cv.stats().steps, cv.fast_newton());
+    // SUNDIALS' Newton in place of the shim's, which is then freed.
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
+    cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+    cv.use_sundials_newton().unwrap();
+    cv.set_jacobian(wide.jac()).unwrap();
+    cv.solve(0.05).unwrap();
+    println!("cvode band 3/3, SUNDIALS' Newton ok, steps {}", cv.stats().steps);
     let mut fp = Cvode::new(Method::Adams, 0.0, &p.initial(), p.rhs()).unwrap();
     fp.set_nonlinear(Nonlinear::FixedPoint { acceleration: 2 }).unwrap();
     fp.set_max_steps(5).unwrap();

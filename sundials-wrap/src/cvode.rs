@@ -48,6 +48,8 @@ pub struct Cvode {
     method: Method,
     nonlinear: Nonlinear,
     linear: Option<LinearSolver>,
+    /// Whether `nls` is the shim's Newton solver (`gs_fast_newton`).
+    fast_newton: bool,
     ctx: Context,
 }
 
@@ -199,6 +201,7 @@ impl Cvode {
             method,
             nonlinear: Nonlinear::Newton,
             linear: None,
+            fast_newton: false,
             ctx,
         })
     }
@@ -263,12 +266,12 @@ impl Cvode {
     pub fn set_nonlinear(&mut self, nl: Nonlinear) -> Result<()> {
         match nl {
             Nonlinear::Newton => {
-                if self.nls.is_some() {
+                if self.nls.is_some() && !self.fast_newton {
                     return Err(Error::Invalid("the nonlinear solver can be chosen once".into()));
                 }
             }
             Nonlinear::FixedPoint { acceleration } => {
-                if self.nls.is_some() {
+                if self.nls.is_some() && !self.fast_newton {
                     return Err(Error::Invalid("the nonlinear solver can be chosen once".into()));
                 }
                 // SAFETY: y and ctx are live.
@@ -277,6 +280,7 @@ impl Cvode {
                 // SAFETY: mem and nls are live; nls outlives mem's use of it.
                 check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
                 self.nls = Some(nls);
+                self.fast_newton = false;
             }
         }
         self.nonlinear = nl;
@@ -308,6 +312,48 @@ impl Cvode {
         self.ls = Some(lsol);
         self.mat = mat;
         self.linear = Some(ls);
+        if let (Method::Bdf, Nonlinear::Newton, None, Some(LinearSolver::Band { .. })) = (self.method, self.nonlinear, &self.nls, &self.linear) {
+            if let (Some(l), Some(m)) = (&self.ls, &self.mat) {
+                // SAFETY: y, the solver and its matrix are live; the shim's
+                // Newton keeps pointers to the latter two, which self keeps
+                // as long as mem (and drops after it).
+                let raw = unsafe { ffi::gs_fast_newton(self.y.raw, l.0, m.raw) };
+                if !raw.is_null() {
+                    let nls = NonlinSol(raw);
+                    // SAFETY: mem and nls are live; nls outlives mem's use of it.
+                    check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
+                    self.nls = Some(nls);
+                    self.fast_newton = true;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether BDF's Newton iteration is the shim's (`gs_fast_newton`: with
+    /// a band solver and the shim's kernels, installed by
+    /// [`Cvode::set_linear_solver`]; the iterates of SUNDIALS' own Newton,
+    /// with fewer passes over the vectors per iteration).
+    pub fn fast_newton(&self) -> bool {
+        self.fast_newton
+    }
+
+    /// Puts SUNDIALS' own Newton solver (SUNNonlinSol_Newton) back in place
+    /// of the shim's (for comparisons: the two take the same steps). Call
+    /// it before [`Cvode::set_max_nonlin_iters`]: CVODE gives a new
+    /// nonlinear solver its default of 3.
+    pub fn use_sundials_newton(&mut self) -> Result<()> {
+        if !self.fast_newton {
+            return Ok(());
+        }
+        // SAFETY: y and ctx are live.
+        let raw = unsafe { ffi::SUNNonlinSol_Newton(self.y.raw, self.ctx.raw) };
+        let nls = NonlinSol(non_null(raw, "SUNNonlinSol_Newton")?);
+        // SAFETY: mem and nls are live; the shim's solver is dropped only
+        // after CVODE has let go of it.
+        check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
+        self.nls = Some(nls);
+        self.fast_newton = false;
         Ok(())
     }
 
