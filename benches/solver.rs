@@ -1,5 +1,6 @@
 //! Criterion benchmarks (README, "Performance"): the model's right-hand side
-//! and analytic Jacobian (src/fv.rs), and whole solves of `fig3-rd2` with
+//! and analytic Jacobian (src/fv.rs; as an entry stream and as CVODE's band
+//! path writes it), and whole solves of `fig3-rd2` with
 //! CVODE BDF + band + analytic Jacobian at rtol 1e-6 (atol 1e-8) for
 //! N = 100 … 1600.
 //!
@@ -43,6 +44,16 @@ fn model(c: &mut Criterion) {
             b.iter(|| {
                 band.fill(0.0);
                 p.disc.jacobian_entries(black_box(&y), &mut |r, col, v| band[col * w + (r + u - col)] += v);
+            })
+        });
+        // The Jacobian as CVODE's band path gets it: into a band matrix
+        // without fill-in rows (the saved Jacobian of sundials-wrap's
+        // cv_linsys), each cell's columns written once, not zeroed first.
+        let mut saved = vec![0.0; w * y.len()];
+        g.bench_with_input(BenchmarkId::new("jacobian-band", cells), &cells, |b, _| {
+            b.iter(|| {
+                let mut m = sundials_wrap::JacMatrix::Band { data: &mut saved, n: y.len(), ldim: w, smu: u, upper: u, lower: l };
+                p.disc.jacobian(black_box(&y), &mut m);
             })
         });
     }
