@@ -396,7 +396,7 @@ impl Discretisation {
     /// The right-hand side `ydot = f(y)`.
     pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if crate::lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.rhs_avx2(y, ydot) };
         }
@@ -543,7 +543,7 @@ impl Discretisation {
     /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
     fn entries_fast(&self, y: &[f64], sink: &mut impl Sink) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if crate::lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.entries_avx2(y, sink) };
         }
@@ -611,7 +611,7 @@ impl Discretisation {
     /// [`Discretisation::band_entries`], compiled for AVX2 where the CPU has it.
     fn band_entries_fast(&self, y: &[f64], band: &mut BandAdder) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if crate::lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.band_entries_avx2(y, band) };
         }

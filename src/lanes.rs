@@ -102,12 +102,21 @@ impl Real for f64 {
 #[cfg(target_arch = "x86_64")]
 pub use avx2::F4;
 
+/// Whether this CPU has AVX2 and FMA, which [`F4`] and the face loops
+/// compiled with `#[target_feature(enable = "avx2,fma")]` need (cached by
+/// the standard library after the first call).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     //! Four lanes in an AVX2 register. Every method is `inline(always)` and
     //! is to be used only inside functions compiled with
     //! `#[target_feature(enable = "avx2,fma")]` on a CPU that has both
-    //! (checked by the caller with `is_x86_feature_detected!`): the
+    //! (checked by the caller with [`avx2_fma`](super::avx2_fma)): the
     //! intrinsics are then inlined into them as single instructions. (No
     //! closures around them: a closure is compiled without the features, and
     //! its intrinsics become calls.)
@@ -248,7 +257,7 @@ mod avx2 {
         /// Every operation gives, lane by lane, the bits of the scalar one.
         #[test]
         fn lanes_equal_scalars() {
-            if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
+            if !super::super::avx2_fma() {
                 return;
             }
             // SAFETY: the CPU has AVX2 and FMA (checked above).

@@ -178,7 +178,8 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
         cv.set_eps_lin(e)?;
     }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
-        cv.set_jacobian_fills_band(disc.jacobian_fills_band());
+        // The band matrix has the discretisation's bandwidths (linear_solver()).
+        cv.set_jacobian_fills_band(s.linear_solver == LinearSolverKind::Band && disc.jacobian_fills_band());
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {
             d.jacobian(y, jac);

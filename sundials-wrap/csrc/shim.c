@@ -898,7 +898,7 @@ static SUNNonlinearSolver_Type gn_gettype(SUNNonlinearSolver S) {
 }
 
 static int gn_initialize(SUNNonlinearSolver S) {
-  if (GN(S)->sys == NULL || GN(S)->ctest == NULL || GN(S)->lsetup == NULL) return SUN_NLS_MEM_NULL;
+  if (GN(S)->sys == NULL || GN(S)->ctest == NULL) return SUN_NLS_MEM_NULL;
   GN(S)->jcur = SUNFALSE;
   return SUN_NLS_SUCCESS;
 }
@@ -910,6 +910,7 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
   N_Vector delta = g->delta;
   booleantype jbad = SUNFALSE;
   int r;
+  if (call_lsetup && g->lsetup == NULL) return SUN_NLS_MEM_NULL;
   g->niters = 0;
   g->nconvfails = 0;
   for (;;) {
@@ -953,7 +954,7 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
     }
     /* A recoverable failure with a Jacobian that may be stale: again, from
      * a zero correction, with a fresh one. */
-    if (r > 0 && !g->jcur) {
+    if (r > 0 && !g->jcur && g->lsetup != NULL) {
       g->nconvfails++;
       call_lsetup = SUNTRUE;
       jbad = SUNTRUE;
