@@ -13,8 +13,10 @@ use crate::lanes::Real;
 
 use super::{Discretisation, Face, FaceInputs, FACE_CHUNK};
 
-/// Where Jacobian contributions go: entry by entry, or (a band matrix) a
-/// dense 4x4 block at once.
+/// Where Jacobian contributions go, entry by entry (an interior face's 4x4
+/// block column by column). CVODE's band matrix of the two-field models
+/// does not come through here: [`Discretisation::band_entries`] writes its
+/// columns directly.
 trait Sink {
     fn add(&mut self, row: usize, col: usize, v: f64);
     fn add_block(&mut self, r0: usize, c0: usize, block: &[[f64; 4]; 4]) {
@@ -38,12 +40,6 @@ impl<F: FnMut(usize, usize, f64)> Sink for Each<F> {
 impl Sink for BandAdder<'_> {
     fn add(&mut self, row: usize, col: usize, v: f64) {
         BandAdder::add(self, row, col, v)
-    }
-    /// Inlined into the face loop (compiled for AVX2 there: a column of
-    /// the block is one four-wide addition).
-    #[inline(always)]
-    fn add_block(&mut self, r0: usize, c0: usize, block: &[[f64; 4]; 4]) {
-        BandAdder::add_block(self, r0, c0, block)
     }
 }
 
@@ -186,8 +182,9 @@ impl Discretisation {
         self.band_entries::<true>(y, band)
     }
 
-    /// The two-field Jacobian into a band matrix of bandwidths 3 (zeroed):
-    /// the entries of [`Discretisation::entries`] with the same sums, but
+    /// The two-field Jacobian into a band matrix of bandwidths 3 (whatever
+    /// it held: every band entry is assigned before the walls' terms are
+    /// added): the entries of [`Discretisation::entries`] with the same sums, but
     /// each cell's two columns written once, from the derivatives of the
     /// faces above (`A`, face i) and below (`B`, face i + 1) it (zeros for
     /// a wall face), instead of adding two 4x4 blocks into them; then the

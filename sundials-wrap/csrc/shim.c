@@ -696,18 +696,25 @@ static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {
   return c->last_flag > 0 ? SUNLS_LUFACT_FAIL : SUNLS_SUCCESS;
 }
 
-static int fast_band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
-  (void)tol;
+/* x <- scale A^-1 b with the factors of the last setup (x may be b): the
+ * two-chain solve reads b and writes x without a copy, and scales each
+ * x_i as it stores it; the one-chain solve works in place in x. */
+static void band_solve_into(SUNLinearSolver S, SUNMatrix A, N_Vector b, N_Vector x, realtype scale) {
   SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
   GsBand *g = (GsBand *)S->content;
   if (g->split) {
-    /* Reads b and writes x, without copying b into x first. */
-    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(b), N_VGetArrayPointer(x), 1.0);
-  } else {
-    N_VScale(1.0, b, x);
-    band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
+    split_solve(g, SM_COLS_B(A), SM_COLUMNS_B(A), c->pivots, N_VGetArrayPointer(b), N_VGetArrayPointer(x), scale);
+    return;
   }
-  c->last_flag = SUNLS_SUCCESS;
+  if (x != b) N_VScale(1.0, b, x);
+  band_solve(SM_COLS_B(A), SM_COLUMNS_B(A), SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, N_VGetArrayPointer(x));
+  if (scale != 1.0) N_VScale(scale, x, x);
+}
+
+static int fast_band_solve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, realtype tol) {
+  (void)tol;
+  band_solve_into(S, A, b, x, 1.0);
+  ((SUNLinearSolverContent_Band)S->content)->last_flag = SUNLS_SUCCESS;
   return SUNLS_SUCCESS;
 }
 
@@ -852,7 +859,7 @@ int gs_fast_band_matrix(SUNMatrix A) {
  * when gamma has changed since the last setup, scales the result by
  * 2/(1 + gamma/gamma_p): four passes over the vectors, and a fifth for
  * Newton's negated residual. Here the residual is solved in place, the
- * solution scaled as it is stored (band_solve_scaled) and subtracted from
+ * solution scaled as it is stored (band_solve_into) and subtracted from
  * the correction: A^-1 (-r) = -(A^-1 r) to the bit, so the iterates, and
  * every step CVODE takes, are those of SUNDIALS' own Newton (tested in
  * sundials-wrap/tests/robertson.rs). gamma_p is gamma at this solver's
@@ -875,22 +882,6 @@ typedef struct {
 } GsNewton;
 
 #define GN(S) ((GsNewton *)(S)->content)
-
-/* b <- scale A^-1 b with the factors of the last setup. */
-static int band_solve_scaled(SUNLinearSolver S, SUNMatrix A, N_Vector b, realtype scale) {
-  SUNLinearSolverContent_Band c = (SUNLinearSolverContent_Band)S->content;
-  GsBand *g = (GsBand *)S->content;
-  realtype *bd = N_VGetArrayPointer(b);
-  sunindextype n = SM_COLUMNS_B(A);
-  if (c->last_flag != 0) return SUNLS_LUFACT_FAIL;
-  if (g->split) {
-    split_solve(g, SM_COLS_B(A), n, c->pivots, bd, bd, scale);
-  } else {
-    band_solve(SM_COLS_B(A), n, SM_SUBAND_B(A), SM_LBAND_B(A), c->pivots, bd);
-    if (scale != 1.0) N_VScale(scale, b, b);
-  }
-  return SUNLS_SUCCESS;
-}
 
 static SUNNonlinearSolver_Type gn_gettype(SUNNonlinearSolver S) {
   (void)S;
@@ -922,20 +913,22 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
       if (CVodeGetCurrentGamma(mem, &g->gammap) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
       if (r != SUN_NLS_SUCCESS) break;
     }
+    /* CVODE's scaling of the correction after a change of gamma (its
+     * gamrat; gamma is fixed during a solve, gamma_p changes at a setup). */
+    realtype gamma, scale = 1.0;
+    if (CVodeGetCurrentGamma(mem, &gamma) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
+    if (g->gammap != 0.0) {
+      realtype gamrat = gamma / g->gammap;
+      if (gamrat != 1.0) scale = 2.0 / (1.0 + gamrat);
+    }
     g->curiter = 0;
     for (;;) {
       g->niters++;
-      /* CVODE's scaling of the correction after a change of gamma (its gamrat). */
-      realtype gamma, scale = 1.0;
-      if (CVodeGetCurrentGamma(mem, &gamma) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
-      if (g->gammap != 0.0) {
-        realtype gamrat = gamma / g->gammap;
-        if (gamrat != 1.0) scale = 2.0 / (1.0 + gamrat);
-      }
-      if (band_solve_scaled(g->ls, g->a, delta, scale) != SUNLS_SUCCESS) {
+      if (((SUNLinearSolverContent_Band)g->ls->content)->last_flag != 0) { /* no factors to solve with */
         r = SUN_NLS_CONV_RECVR;
         break;
       }
+      band_solve_into(g->ls, g->a, delta, delta, scale);
       /* delta holds -(Newton's update): ycor + update = ycor - delta. */
       N_VLinearSum(1.0, ycor, -1.0, delta, ycor);
       r = g->ctest(S, ycor, delta, tol, w, g->ctest_data); /* a norm of delta: its sign does not matter */
@@ -988,7 +981,7 @@ static int gn_setlsetupfn(SUNNonlinearSolver S, SUNNonlinSolLSetupFn f) {
   return SUN_NLS_SUCCESS;
 }
 static int gn_setlsolvefn(SUNNonlinearSolver S, SUNNonlinSolLSolveFn f) {
-  (void)S; /* the solve is done here (band_solve_scaled) */
+  (void)S; /* the solve is done here (band_solve_into) */
   (void)f;
   return SUN_NLS_SUCCESS;
 }

@@ -181,21 +181,6 @@ impl BandAdder<'_> {
         let at = j * self.ldim + self.smu - self.upper;
         &mut self.data[at..at + self.upper + self.lower + 1]
     }
-
-    /// `J[r0 + r][c0 + c] += block[c][r]` (a dense block, column by column),
-    /// checked at its corners: the band is convex, so the whole block is
-    /// inside it when they are.
-    #[inline(always)]
-    pub fn add_block<const R: usize, const C: usize>(&mut self, r0: usize, c0: usize, block: &[[f64; R]; C]) {
-        self.at(r0, c0 + C - 1);
-        self.at(r0 + R - 1, c0);
-        for (c, col) in block.iter().enumerate() {
-            let at = band_offset(r0, c0 + c, self.ldim, self.smu);
-            for (slot, v) in self.data[at..at + R].iter_mut().zip(col) {
-                *slot += v;
-            }
-        }
-    }
 }
 
 /// The storage index of `J[i][j]` in SUNDIALS' band layout,
