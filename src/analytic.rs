@@ -1,4 +1,4 @@
-//! The exact solutions of MODEL.md §4, by quadrature (no time stepping):
+//! The exact solutions of docs/model.md §4, by quadrature (no time stepping):
 //!
 //! 1. the zero-flux steady concentration
 //!    `G(phi(z)) = G(phi(0)) + K(z)`, `G(phi) = ln(phi)/a - ln(1-phi) + (eps/a) ln(a - eps phi)`,

@@ -1,4 +1,4 @@
-//! The case file: every parameter of MODEL.md §1 (defaults from the paper's
+//! The case file: every parameter of docs/model.md §1 (defaults from the paper's
 //! tables 1–2), the model, the grid, the solver and the output times. A case
 //! is TOML; `--set key=value` overrides apply to the same tree before it is
 //! read, so a key means the same in a file and on the command line.
@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::InputError;
 
-/// Which equations a run solves (MODEL.md §3; "no more than a scene needs").
+/// Which equations a run solves (docs/model.md §3; "no more than a scene needs").
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
@@ -37,14 +37,14 @@ pub enum Law {
     Jop,
 }
 
-/// How the law is continued below `rheology.i_min` (MODEL.md §2).
+/// How the law is continued below `rheology.i_min` (docs/model.md §2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Joint {
     /// `mu(I) = (I/s) mu_law(s)`, `s = sqrt(I^2 + I_min^2)`: the chord's slope
     /// at rest, the law above I_min, smooth in between (the default).
     Smooth,
-    /// MODEL.md's chord `mu(I_min) I / I_min` below I_min, the law above
+    /// the chord of docs/model.md §2 `mu(I_min) I / I_min` below I_min, the law above
     /// (a kink at I_min).
     Chord,
 }
@@ -164,7 +164,7 @@ pub struct Rheology {
     /// Overrides the computed continuity constant (the paper prints 1.5647e4).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub a_reg: Option<f64>,
-    /// Below this inertial number the law is continued linearly to 0 (MODEL.md §2).
+    /// Below this inertial number the law is continued linearly to 0 (docs/model.md §2).
     #[serde(default = "d_i_min")]
     pub i_min: f64,
     /// How: `smooth` (default) or `chord`.
@@ -433,29 +433,16 @@ impl Default for Case {
     }
 }
 
-/// Directory of the built-in cases.
-pub fn cases_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/cases")
+include!(concat!(env!("OUT_DIR"), "/builtin_cases.rs"));
+
+/// Names of the built-in cases (compiled in from `data/cases/`), sorted.
+pub fn builtin_cases() -> Vec<String> {
+    BUILTIN_CASES.iter().map(|(n, _)| n.to_string()).collect()
 }
 
-/// Names of the built-in cases, sorted.
-pub fn builtin_cases() -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(cases_dir())
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    let p = e.path();
-                    if p.extension()? == "toml" {
-                        Some(p.file_stem()?.to_string_lossy().into_owned())
-                    } else {
-                        None
-                    }
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
+/// The TOML text of a built-in case.
+pub fn builtin_case_text(name: &str) -> Option<&'static str> {
+    BUILTIN_CASES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
 /// Parses `KEY=VALUE` (a dotted key and a TOML value; a bare word is a string).
@@ -491,16 +478,26 @@ impl Case {
     /// Reads a case from a TOML file or a built-in name, applies the `--set`
     /// overrides, and validates it.
     pub fn load(spec: &str, sets: &[(String, toml::Value)]) -> Result<Case, InputError> {
-        let path = resolve(spec)?;
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| InputError::new("CASE", format!("cannot read {}: {e}", path.display())))?;
-        let mut table: toml::Table = toml::from_str(&text)
-            .map_err(|e| InputError::new("CASE", format!("{} is not valid TOML: {e}", path.display())))?;
-        if !table.contains_key("name") {
+        let (text, origin, name, base) = if Path::new(spec).exists() {
+            let path = PathBuf::from(spec);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| InputError::new("CASE", format!("cannot read {}: {e}", path.display())))?;
             let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            table.insert("name".into(), toml::Value::String(stem));
+            let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+            (std::borrow::Cow::Owned(text), path.display().to_string(), stem, base)
+        } else if let Some(text) = builtin_case_text(spec) {
+            (std::borrow::Cow::Borrowed(text), format!("the built-in case {spec}"), spec.to_string(), PathBuf::from("."))
+        } else {
+            return Err(InputError::new(
+                "CASE",
+                format!("`{spec}` is neither a file nor a built-in case (see `granstokes cases`)"),
+            ));
+        };
+        let mut table: toml::Table =
+            toml::from_str(&text).map_err(|e| InputError::new("CASE", format!("{origin} is not valid TOML: {e}")))?;
+        if !table.contains_key("name") {
+            table.insert("name".into(), toml::Value::String(name));
         }
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
         Self::from_table(table, sets, &base)
     }
 
@@ -708,19 +705,4 @@ impl Case {
             m => m,
         }
     }
-}
-
-fn resolve(spec: &str) -> Result<PathBuf, InputError> {
-    let p = PathBuf::from(spec);
-    if p.exists() {
-        return Ok(p);
-    }
-    let builtin = cases_dir().join(format!("{spec}.toml"));
-    if builtin.exists() {
-        return Ok(builtin);
-    }
-    Err(InputError::new(
-        "CASE",
-        format!("`{spec}` is neither a file nor a built-in case (see `granstokes cases`)"),
-    ))
 }

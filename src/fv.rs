@@ -1,4 +1,4 @@
-//! Conservative finite volumes for MODEL.md §3 (paper 2.1b, 2.5a, 2.8), in
+//! Conservative finite volumes for docs/model.md §3 (paper 2.1b, 2.5a, 2.8), in
 //! the variables `uhat = u/u_w`, `phi` and `that = u_w t / H`.
 //!
 //! N uniform cells of width `dz = H/N`; face `f` (0..=N) lies between cells

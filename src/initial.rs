@@ -1,4 +1,4 @@
-//! Initial concentration profiles (MODEL.md §3): graded (small grains on
+//! Initial concentration profiles (docs/model.md §3): graded (small grains on
 //! top, figure 1a), mixed (figure 1b), inverse, or read from a CSV file.
 //! Cell values are exact cell averages, so `sum phi_i / N` is exactly the
 //! requested mean.

@@ -1,5 +1,5 @@
 //! One face or four at once: the arithmetic that the model's face formulas
-//! (MODEL.md §2 and §3: `mu(I)`, the stress, the segregation flux) are
+//! (docs/model.md §2 and §3: `mu(I)`, the stress, the segregation flux) are
 //! written in, so that each formula is written once and runs on a scalar
 //! `f64` (wall faces, the Jacobian, machines without AVX2) and on four
 //! interior faces in one AVX2 register ([`F4`], the right-hand side's face

@@ -1,7 +1,7 @@
 //! granstokes: the granular Stokes' first problem of Trewhela (J. Fluid
 //! Mech. 2024) — a sheared bidisperse granular layer with mu(I) rheology and
 //! size segregation — solved with SUNDIALS through `sundials-wrap`.
-//! The model is fixed by `MODEL.md` (in the project's shared folder).
+//! The model it implements is `docs/model.md`.
 //!
 //! Data flow: [`case::Case`] (TOML) → [`params::Params`] →
 //! [`fv::Discretisation`] → [`solve::Problem`] → CVODE → [`solve::Outcome`]

@@ -49,7 +49,7 @@ enum Command {
         #[arg(long)]
         plot: bool,
     },
-    /// The exact steady state by quadrature (MODEL.md §4), no time stepping;
+    /// The exact steady state by quadrature (docs/model.md §4), no time stepping;
     /// writes steady.csv (with the paper's (3.4) variant as u_hat_paper34),
     /// rhomboid.csv and scales.json.
     Steady {
@@ -58,7 +58,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Print the time scales and numbers of MODEL.md §5 (h, A_reg, t_gamma,
+    /// Print the time scales and numbers of docs/model.md §5 (h, A_reg, t_gamma,
     /// t_nu, t_f, t_D, Sc, Pe_sr); with --grid, map Sc and Pe_sr over one or
     /// two case keys (figure 7) into scales-map.csv and charts.
     Scales {
@@ -125,7 +125,7 @@ enum Command {
         /// The directory.
         dir: PathBuf,
     },
-    /// The error against the exact steady state (MODEL.md §4) as the grid
+    /// The error against the exact steady state (docs/model.md §4) as the grid
     /// doubles, with the observed orders; writes convergence.csv.
     Convergence {
         #[command(flatten)]

@@ -1,4 +1,4 @@
-//! The resolved physical parameters of a case (MODEL.md §1), with the mixture
+//! The resolved physical parameters of a case (docs/model.md §1), with the mixture
 //! relations (§2): `dbar = (1 - chi_d phi) d_l` (paper 2.7),
 //! `mubar = (1 - chi_mu phi) mu(I)` (2.3), the pressure (constant or
 //! lithostatic, §3), the sheared-layer depth h (2.4) and the segregation
@@ -63,7 +63,7 @@ impl Params {
         }
     }
 
-    /// Pressure at depth z (MODEL.md §3).
+    /// Pressure at depth z (docs/model.md §3).
     pub fn pressure(&self, z: f64) -> f64 {
         match self.profile {
             PressureProfile::Constant => self.p_w,
@@ -88,7 +88,7 @@ impl Params {
         self.b * self.rho * self.g * (self.r_d - 1.0) / p
     }
 
-    /// `k(z) = B rho g (R_d - 1) / (A p(z))` of the zero-flux profile (MODEL.md §4.1).
+    /// `k(z) = B rho g (R_d - 1) / (A p(z))` of the zero-flux profile (docs/model.md §4.1).
     pub fn k(&self, z: f64) -> f64 {
         self.seg_coefficient(self.pressure(z)) / self.a
     }

@@ -2,7 +2,7 @@
 //! SVG and PNG (src/chart.rs):
 //!
 //! - `profiles.csv` → `profiles`: `phi_s` and `u_hat` against depth at the
-//!   output times, the final one thick, the exact steady state (MODEL.md §4,
+//!   output times, the final one thick, the exact steady state (docs/model.md §4,
 //!   from `steady.csv`) dashed — the paper's figure 3 d–i;
 //!   `spacetime`: `phi_s(z_hat, t_hat)` — figure 3 a–c;
 //! - with `rhomboid.csv` → `rhomboid`: `u_hat` at the output times against
@@ -214,7 +214,7 @@ pub fn work_precision_chart(dir: &Path, rows: &[SweepRow]) -> Result<Vec<PathBuf
     Ok(save(&dir.join("work-precision"), &panels, W + 80, H)?)
 }
 
-/// The paper's interval of `chi_mu` at `R_d = 2` (MODEL.md, figure 5/6 text).
+/// The paper's interval of `chi_mu` at `R_d = 2` (the paper, figures 5 and 6; docs/model.md §6).
 const PAPER_CHI: (f64, f64) = (-0.033, 0.013);
 
 fn paper_overlay(kx: &str, ky: &str, xs: &[f64], ys: &[f64]) -> Vec<Series> {

@@ -1,4 +1,4 @@
-//! The mu(I) rheology of MODEL.md §2.
+//! The mu(I) rheology of docs/model.md §2.
 //!
 //! - Partially regularised law (paper 2.2, Barker & Gray 2017):
 //!   `mu = (mu1 I0 + mu2 I + mu_inf I^2)/(I + I0)` for `I > I1`,
@@ -9,12 +9,12 @@
 //! - Jop et al. (2006): the upper formula with `mu_inf = 0` for all `I > 0`
 //!   (a yield stress `mu1 p`).
 //! - Near rest, `d mu / dI` is unbounded as `I -> 0`; `I_min` bounds the
-//!   effective viscosity of a bed at rest (MODEL.md §2) in one of two ways:
+//!   effective viscosity of a bed at rest (docs/model.md §2) in one of two ways:
 //!   - `joint = "smooth"` (default): `mu(I) = (I/s) mu_law(s)`,
 //!     `s = sqrt(I^2 + I_min^2)`. At rest its slope is the chord's,
 //!     `mu_law(I_min)/I_min`; above I_min it is the law to a relative
 //!     `O((I_min/I)^2)`; and `sign(g) mu(|g|)` is smooth through `g = 0`.
-//!   - `joint = "chord"`: MODEL.md's chord `mu(I_min) I / I_min` below
+//!   - `joint = "chord"`: the chord of docs/model.md §2 `mu(I_min) I / I_min` below
 //!     I_min and the law above, with a kink at I_min where the slope drops
 //!     by a factor `2 ln(A_reg / I_min)` (about 56 at 1e-8).
 //!   The chord makes the start from rest very slow, and the lithostatic

@@ -1,5 +1,5 @@
 //! A safeguarded Newton iteration for monotone increasing scalar functions,
-//! shared by the rheology's inverse (MODEL.md §2) and the steady-state
+//! shared by the rheology's inverse (docs/model.md §2) and the steady-state
 //! concentration's constant of integration (§4.1).
 
 /// Finds `x` in `[lo, hi]` with `f(x) = 0`, for `f` increasing with

@@ -1,6 +1,6 @@
 //! The commands' work, independent of the command line: `run` (integrate a
 //! case and write its files) and `steady` (the exact steady state and the
-//! transient "rhomboid" of MODEL.md §4, by quadrature).
+//! transient "rhomboid" of docs/model.md §4, by quadrature).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -155,7 +155,7 @@ pub fn phibar(case: &Case) -> f64 {
     crate::initial::initial_phi(case, n).map(|v| v.iter().sum::<f64>() / n as f64).unwrap_or(case.initial.phi)
 }
 
-/// MODEL.md §4.1–4.2 at the centres of `case.grid.cells` cells.
+/// docs/model.md §4.1–4.2 at the centres of `case.grid.cells` cells.
 pub fn steady_state(case: &Case) -> Steady {
     let p = Params::new(case);
     let n = case.grid.cells as usize;
@@ -227,7 +227,7 @@ pub fn write_steady(case: &Case, out_dir: &Path) -> Result<Steady, RunError> {
 }
 
 /// Max-norm errors `(phi, u_hat)` of the final state of a run against the
-/// exact steady state of MODEL.md §4 at the cell centres.
+/// exact steady state of docs/model.md §4 at the cell centres.
 pub fn steady_errors(case: &Case) -> Result<(f64, f64, Outcome, Problem), RunError> {
     let problem = Problem::new(case)?;
     let outcome = crate::solve::simulate_quiet(&problem)?;
@@ -239,7 +239,7 @@ pub fn steady_errors(case: &Case) -> Result<(f64, f64, Outcome, Problem), RunErr
 }
 
 /// Max-norm distances `(phi, u_hat)` of the state `y` of `problem` from the
-/// exact steady state of MODEL.md §4 at the cell centres.
+/// exact steady state of docs/model.md §4 at the cell centres.
 pub fn steady_distance(problem: &Problem, y: &[f64]) -> (f64, f64) {
     let exact = steady_state(&problem.case);
     let d = &problem.disc;
@@ -295,7 +295,7 @@ pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path) -> Resul
     Ok(rows)
 }
 
-/// `granstokes scales --grid`: the scales of MODEL.md §5 over one or two
+/// `granstokes scales --grid`: the scales of docs/model.md §5 over one or two
 /// case keys (the maps of the paper's figure 7). Writes `scales-map.csv`
 /// and the `sc-map` and `pe_sr-map` charts. A point the case's checks refuse
 /// is an input error naming the key.

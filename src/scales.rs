@@ -1,11 +1,11 @@
-//! Time scales and numbers of MODEL.md §5 (paper 3.5–3.10), with
+//! Time scales and numbers of docs/model.md §5 (paper 3.5–3.10), with
 //! `gammadot = u_w/h`, `dbar = dbar(phibar)` and the paper's
 //! `muhat_w = mu_w (1 - 2.7 (1 - phibar) chi_mu)/(1 - chi_mu phibar)`:
 //! `t_gamma = h/u_w`; `nu_g = muhat_w dbar sqrt(p_w/rho)/I(muhat_w)`,
 //! `t_nu = h^2/nu_g`; `t_f = h/f_sl`; `t_D = h^2/D`;
 //! `Sc = muhat_w/(A I(muhat_w)^2)`; `Pe_sr = h f_sl/nu_g`.
 //! All use the paper's sheared-layer depth h (2.4), not the domain depth.
-//! `Sc` is MODEL.md's `muhat_w/(A I^2)`; it equals `nu_g/D` only when the
+//! `Sc` is docs/model.md §5's `muhat_w/(A I^2)`; it equals `nu_g/D` only when the
 //! shear rate in D is the rheological `I sqrt(p_w/rho)/dbar`, not `u_w/h`.
 
 use serde::Serialize;

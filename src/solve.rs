@@ -42,7 +42,7 @@ impl Problem {
 }
 
 /// The quasi-static model has no velocity at rest: its initial velocity is
-/// the steady one for the initial concentration (MODEL.md §4.2, the
+/// the steady one for the initial concentration (docs/model.md §4.2, the
 /// "rhomboid" for the step profiles), which IDACalcIC then makes consistent
 /// with the discrete equations.
 fn quasi_static_guess(disc: &Discretisation, phi0: &[f64], y0: &mut [f64]) {

@@ -2,10 +2,10 @@
 //! are the axes of a grid ([`GridAxis`]); at each point each method runs the
 //! case once, and the outcome is classified: `ok`; a SUNDIALS failure (too
 //! much work, convergence or error-test failures, other flags); `phi` out
-//! of [0, 1] beyond `10 (rtol + atol_phi)` (MODEL.md §3: the scheme keeps
+//! of [0, 1] beyond `10 (rtol + atol_phi)` (docs/model.md §3: the scheme keeps
 //! `phi` in [0, 1] up to the tolerance); a non-finite state; an invalid
 //! point (the case's own checks refuse it). For points that finish, the
-//! final state's distance from the exact steady state (MODEL.md §4) is
+//! final state's distance from the exact steady state (docs/model.md §4) is
 //! recorded; beyond [`STEADY_BOUND`] the outcome is "ok, not at the steady
 //! state": the run worked, but the last output is not the fully sheared,
 //! segregated state of §4 (not yet there, or a region stopped shearing, where

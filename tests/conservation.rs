@@ -1,5 +1,5 @@
 //! Conservation and bounds: the mean of phi is held to round-off by the
-//! finite-volume sum (MODEL.md §4.4), and phi stays in [0, 1] within the
+//! finite-volume sum (docs/model.md §4.4), and phi stays in [0, 1] within the
 //! solver tolerance, also at a size ratio of 10 where the segregation front
 //! is a few cells wide (the Peclet-blended upwind flux of src/fv.rs).
 

@@ -1,4 +1,4 @@
-//! Initial concentration profiles (MODEL.md §3): cell averages of the step
+//! Initial concentration profiles (docs/model.md §3): cell averages of the step
 //! profiles hold the requested mean exactly, and a profile read from a CSV
 //! file is interpolated onto the cells.
 

@@ -1,7 +1,7 @@
 //! The analytic Jacobian of the finite-volume system equals a central
 //! difference quotient of the right-hand side at random states, including
 //! states near rest (tiny shear rates, in the chord region I < I_min of
-//! MODEL.md §2 and just above it), for every model and wall condition.
+//! docs/model.md §2 and just above it), for every model and wall condition.
 
 use granstokes::case::{parse_set, Case, ModelKind};
 use granstokes::solve::Problem;

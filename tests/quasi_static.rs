@@ -5,7 +5,7 @@
 //!   model within t_nu / t_f (the coupled velocity lags the quasi-static one
 //!   by about t_nu, while the concentration changes on t_f: the lag moves
 //!   both fields by at most t_nu / t_f times their O(1) range);
-//! - its steady state is the exact one of MODEL.md §4.
+//! - its steady state is the exact one of docs/model.md §4.
 
 mod common;
 use common::{case, run};
@@ -33,7 +33,7 @@ fn quasi_static_agrees_with_coupled_after_t_nu_and_is_exact_at_steady_state() {
         }
     }
     // The steady state: the same discrete state as the coupled model, which
-    // tests/steady_state_coupled.rs checks against MODEL.md §4 (here: the
+    // tests/steady_state_coupled.rs checks against docs/model.md §4 (here: the
     // N = 100 errors measured there, 3.1e-5 in phi and 4.3e-6 in u, with a
     // margin of 1.5).
     let exact = steady_state(&c_qs);

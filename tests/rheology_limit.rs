@@ -1,5 +1,5 @@
 //! `rheology.i_min`, the numerical limit that bounds the viscosity of a bed
-//! at rest (MODEL.md §2), does not change the results: with I_min ten times
+//! at rest (docs/model.md §2), does not change the results: with I_min ten times
 //! smaller or larger than the default 1e-8, the profiles at t_hat >= 10
 //! (after the start from rest) differ by less than 10 rtol — the
 //! integrator's own error allowance (BDF's global error on the wrapper's

@@ -1,4 +1,4 @@
-//! `scales` reproduces the paper's numbers (MODEL.md §5) and A_reg (§2).
+//! `scales` reproduces the paper's numbers (docs/model.md §5) and A_reg (§2).
 
 mod common;
 use common::case;

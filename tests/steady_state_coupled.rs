@@ -1,5 +1,5 @@
 //! The full coupled model, from the graded start to steady state, against
-//! MODEL.md §4.1–4.2: the max errors in phi and u_hat fall at second order as
+//! docs/model.md §4.1–4.2: the max errors in phi and u_hat fall at second order as
 //! N goes 50 -> 100 -> 200 -> 400, for E = 0 and E = 2.0957, constant and
 //! lithostatic pressure, both wall conditions and chi_mu in {-0.03, 0, 0.01}.
 //! The E = 0 run is also compared with the paper's logistic (3.3).

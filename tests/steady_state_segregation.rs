@@ -1,4 +1,4 @@
-//! Steady states against MODEL.md §4: the zero-flux concentration (4.1)
+//! Steady states against docs/model.md §4: the zero-flux concentration (4.1)
 //! and the steady velocity (4.2). The discrete steady state must converge
 //! to them at second order as the grid is refined.
 

@@ -1,4 +1,4 @@
-//! The transient state of MODEL.md §4.2 (the paper's figure 6a "rhomboid"):
+//! The transient state of docs/model.md §4.2 (the paper's figure 6a "rhomboid"):
 //! from the graded start, once the momentum transient is over (t_nu is about
 //! 10 in t_hat) and before segregation has moved the grains (t_f is about
 //! 1.5e3), the velocity is the steady velocity for the *initial* phi.

@@ -1,8 +1,8 @@
 """SciPy peer of granstokes for `make bench-peers` (README, "Performance").
 
-The same finite-volume discretisation as src/fv.rs (MODEL.md §3), written a
+The same finite-volume discretisation as src/fv.rs (docs/model.md §3), written a
 second time in NumPy: face stresses with the partially regularised mu(I)
-(smooth joint, MODEL.md §2 / src/rheology.rs), Peclet-blended segregation
+(smooth joint, docs/model.md §2 / src/rheology.rs), Peclet-blended segregation
 fluxes, zero flux on the walls, a moving plate. Supports the velocity wall
 and constant or lithostatic pressure, which covers the benchmark cases.
 

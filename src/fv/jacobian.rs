@@ -1,5 +1,5 @@
 //! The analytic Jacobian of the finite volumes (`df/dy` of the rates in
-//! `fv.rs`, MODEL.md §3): each face's stress and segregation flux
+//! `fv.rs`, docs/model.md §3): each face's stress and segregation flux
 //! differentiated with respect to the unknowns of its two cells, with the
 //! derivatives of mu(I) (`rheology.rs`) and of the segregation flux
 //! (`Discretisation::seg_flux`). Written into any matrix kind entry by

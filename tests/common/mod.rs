@@ -24,7 +24,7 @@ pub fn run(c: &Case) -> (Problem, Outcome) {
     (p, o)
 }
 
-/// Max-norm errors of the final state against MODEL.md §4.1–4.2:
+/// Max-norm errors of the final state against docs/model.md §4.1–4.2:
 /// (phi, u_hat), at the cell centres.
 pub fn steady_errors(c: &Case) -> (f64, f64) {
     let (ep, eu, _, _) = granstokes::run::steady_errors(c).unwrap_or_else(|e| panic!("{}: {e}", c.name));
