@@ -1,4 +1,4 @@
-//! Criterion benchmarks (README, "Performance"): the model's right-hand side
+//! Criterion benchmarks (docs/performance.md): the model's right-hand side
 //! and analytic Jacobian (src/fv.rs; as an entry stream and as CVODE's band
 //! path writes it), and whole solves of `fig3-rd2` with
 //! CVODE BDF + band + analytic Jacobian at rtol 1e-6 (atol 1e-8) for
@@ -18,14 +18,14 @@ fn problem(cells: usize, rtol: f64) -> Problem {
         ("solver.rtol".to_string(), toml::Value::Float(rtol)),
         ("solver.atol".to_string(), toml::Value::Float(1e-2 * rtol)),
     ];
-    Problem::new(&Case::load("fig3-rd2", &sets).expect("the built-in case")).expect("a valid case")
+    Problem::new(&Case::load("fig3-rd2", &sets).expect("the built-in case").scene().expect("a valid case"))
 }
 
 /// A representative state: the solution at t_hat = 100 (sheared, partly segregated).
 fn state(p: &Problem) -> Vec<f64> {
-    let mut c = p.case.clone();
-    c.output.times = vec![100.0];
-    let q = Problem::new(&c).expect("valid");
+    let mut c = p.scene.clone();
+    c.times = vec![100.0];
+    let q = Problem::new(&c);
     simulate_quiet(&q).expect("runs").last().y.clone()
 }
 

@@ -15,7 +15,7 @@ use granstokes::solve::{simulate_quiet, Outcome, Problem};
 fn run(name: &str, sets: &[String]) -> (Problem, Outcome) {
     let sets: Vec<_> = sets.iter().map(|s| parse_set(s).expect("KEY=VALUE")).collect();
     let c = Case::load(name, &sets).unwrap_or_else(|e| panic!("{e}"));
-    let p = Problem::new(&c).unwrap_or_else(|e| panic!("{e}"));
+    let p = Problem::new(&c.scene().unwrap_or_else(|e| panic!("{e}")));
     let o = simulate_quiet(&p).unwrap();
     (p, o)
 }

@@ -17,7 +17,8 @@ use std::time::Instant;
 
 use granstokes::case::Case;
 use granstokes::solve::{simulate_quiet, velocity_atol_cap, Problem};
-use granstokes::sweep::{errors_against, reference, MethodSpec};
+use granstokes::sweep::{errors_against, reference, with_method};
+use sundials_wrap::MethodChoice;
 use serde_json::json;
 
 const ATOL_FACTOR: f64 = 1e-2;
@@ -53,7 +54,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let case = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells as i64))])?;
 
     eprintln!("peers: reference for {name}, N = {cells} (BDF + band at rtol 1e-12, checked with IDA) ...");
-    let (problem, refo, rec) = reference(&case, 1e-12, ATOL_FACTOR)?;
+    let scene = case.scene()?;
+    let (problem, refo, rec) = reference(&scene, 1e-12, ATOL_FACTOR)?;
     eprintln!("peers: reference {} steps, {:.2} s; IDA check differs by {:.1e} (u_hat), {:.1e} (phi)", rec.steps, rec.wall_seconds, rec.difference_u_hat, rec.difference_phi);
     let d = &problem.disc;
     // A check state: the reference at the second output time, and a smooth v.
@@ -63,13 +65,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let v: Vec<f64> = (0..d.len()).map(|k| (0.37 * k as f64).sin()).collect();
     let mut jv = vec![0.0; d.len()];
     d.jacobian_times(&y, &v, &mut jv);
-    let p_face: Vec<f64> = (0..=d.n).map(|k| problem.params.pressure(k as f64 * d.dz)).collect();
+    let p_face: Vec<f64> = (0..=d.n).map(|k| problem.scene.params.pressure(k as f64 * d.dz)).collect();
     let problem_json = json!({
         "case": name,
         "cells": d.n,
         "unknowns": d.len(),
         "layout": "interleaved (u_hat_0, phi_0, u_hat_1, phi_1, ...)",
-        "params": &problem.params,
+        "params": &problem.scene.params,
         "dz": d.dz,
         "p_face": p_face,
         "y0": &problem.y0,
@@ -89,7 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let mut rows = Vec::new();
     for m in ["bdf-band", "bdf-klu", "ida-band", "bdf-band-dq"] {
-        let method = MethodSpec::parse(m)?;
+        let method = MethodChoice::parse(m)?;
         let (mut chosen, mut past) = (None, 0);
         for rtol in ladder() {
             if chosen.is_some() {
@@ -98,12 +100,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 past += 1;
             }
-            let mut c = method.apply(&case)?;
+            let mut c = with_method(&scene, &method)?;
             c.solver.rtol = rtol;
             c.solver.atol = ATOL_FACTOR * rtol;
-            c.solver.atol_phi = Some(phi_af * rtol);
+            c.atol_phi = Some(phi_af * rtol);
             c.solver.max_steps = 200_000;
-            let p = Problem::new(&c)?;
+            let p = Problem::new(&c);
             let t0 = Instant::now();
             let o = simulate_quiet(&p)?;
             let wall = t0.elapsed().as_secs_f64();

@@ -19,7 +19,8 @@ use granstokes::case::Case;
 use granstokes::chart::{save, Axis, LineChart, Panel, Series, Style};
 use granstokes::solve::{simulate_quiet, Problem};
 use granstokes::output::write_rows;
-use granstokes::sweep::MethodSpec;
+use granstokes::sweep::with_method;
+use sundials_wrap::MethodChoice;
 
 const STEPS: i64 = 300;
 /// Dense LU is O(N^3) per factorisation (and Debian's is unoptimised): 200 cells take seconds.
@@ -72,13 +73,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     ("solver.rtol".to_string(), toml::Value::Float(1e-6)),
                     ("solver.atol".to_string(), toml::Value::Float(1e-8)),
                 ];
-                let mut case = MethodSpec::parse(m)?.apply(&Case::load("fig3-rd2", &sets)?)?;
+                let mut scene = with_method(&Case::load("fig3-rd2", &sets)?.scene()?, &MethodChoice::parse(m)?)?;
                 if kind == "steps" {
                     // Stops with TOO_MUCH_WORK after STEPS steps: what is timed is those steps.
-                    case.solver.max_steps = STEPS;
-                    case.output.times = vec![1e5];
+                    scene.solver.max_steps = STEPS;
+                    scene.times = vec![1e5];
                 }
-                let p = Problem::new(&case)?;
+                let p = Problem::new(&scene);
                 let t0 = Instant::now();
                 let o = simulate_quiet(&p)?;
                 let wall = t0.elapsed().as_secs_f64();

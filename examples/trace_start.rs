@@ -23,9 +23,10 @@ fn main() {
     let name = if args.first().is_some_and(|a| !a.contains('=')) { args.remove(0) } else { "fig3-rd2".into() };
     let sets: Vec<_> = args.iter().map(|s| parse_set(s).expect("KEY=VALUE")).collect();
     let case = Case::load(&name, &sets).unwrap_or_else(|e| panic!("{e}"));
-    let p = Problem::new(&case).unwrap();
+    let scene = case.scene().unwrap_or_else(|e| panic!("{e}"));
+    let p = Problem::new(&scene);
     let d = Rc::new(p.disc.clone());
-    let mut cv = build_integrator(d.clone(), &p.y0, &case).unwrap();
+    let mut cv = build_integrator(d.clone(), &p.y0, &scene).unwrap();
     let t_end = std::env::var("TRACE_END").ok().map(|v| v.parse::<f64>().unwrap()).unwrap_or(case.output.times[0]);
     let trace_at: Option<i64> = std::env::var("TRACE_AT").ok().and_then(|v| v.parse().ok());
     let (a, b) = std::env::var("TRACE_CELLS")

@@ -22,18 +22,19 @@
 
 use granstokes::case::{parse_set, Case};
 use granstokes::solve::{simulate_quiet, Problem};
-use granstokes::sweep::{errors_against, reference, MethodSpec};
+use granstokes::sweep::{errors_against, reference, with_method};
+use sundials_wrap::MethodChoice;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = &args[0];
     let cells: i64 = args[1].parse()?;
     let base = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells))])?;
-    let (problem, refo, _) = reference(&base, 1e-12, 1e-2)?;
+    let (problem, refo, _) = reference(&base.scene()?, 1e-12, 1e-2)?;
     let (all, detail) = (std::env::var("TUNE_ALL").is_ok(), std::env::var("TUNE_DETAIL").is_ok());
     for v in &args[2..] {
         let mut parts = v.split(';');
-        let m = MethodSpec::parse(parts.next().unwrap())?;
+        let m = MethodChoice::parse(parts.next().unwrap())?;
         let (mut sets, mut phi_factor, mut u_factor) = (Vec::new(), None, None);
         for s in parts {
             match s.split_once('=') {
@@ -55,8 +56,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if let Some(f) = u_factor {
                 s.push(("solver.atol_u".into(), toml::Value::Float(f * rtol)));
             }
-            let c = m.apply(&Case::load(name, &s)?)?;
-            let p = Problem::new(&c)?;
+            let c = with_method(&Case::load(name, &s)?.scene()?, &m)?;
+            let p = Problem::new(&c);
             simulate_quiet(&p)?; // warm-up
             let (o, o2) = (simulate_quiet(&p)?, simulate_quiet(&p)?);
             let best = o.integrate_seconds.min(o2.integrate_seconds);

@@ -12,8 +12,7 @@
 //!    `m(phi) = 1/(1 - chi_mu phi)` (exact) or the paper's empirical (3.4)
 //!    `(1 - 2.7 (1 - phi) chi_mu)/(1 - chi_mu phi)`.
 
-use crate::case::{PressureProfile, WallCondition};
-use crate::params::Params;
+use crate::params::{Params, PressureProfile, WallCondition};
 
 /// Which friction factor `m(phi)` of §4.3.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,237 +1,45 @@
-//! The case file: every parameter of docs/model.md §1 (defaults from the paper's
-//! tables 1–2), the model, the grid, the solver and the output times. A case
-//! is TOML; `--set key=value` overrides apply to the same tree before it is
-//! read, so a key means the same in a file and on the command line.
+//! The case file, the program's one entry point for input: its schema (the
+//! sections of docs/model.md §1 with the paper's defaults, the model, the
+//! initial state, the grid, the solver and the output times), the `--set`
+//! overrides (applied to the same TOML tree before it is read, so a key
+//! means the same in a file and on the command line), the checks that types
+//! cannot express (each names its key), and the resolution of a validated
+//! case into a typed [`Scene`]. Nothing below this module reads a case.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use sundials_wrap::{OptionError, SolverOptions};
 
 use crate::error::InputError;
+use crate::fv::Model;
+use crate::initial::{read_profile, InitialKind, InitialProfile};
+use crate::params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall};
+use crate::rheology::{Law, RheologyConstants};
+use crate::scene::Scene;
 
-/// Which equations a run solves (docs/model.md §3; "no more than a scene needs").
+/// The `model` key: one of the models of docs/model.md §3, or `auto`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
     /// `coupled` unless the concentration provably never changes (uniform
     /// `phi` of 0 or 1, or `size_ratio = 1` with uniform `phi`): `momentum`.
     Auto,
-    /// Velocity and concentration, 2N unknowns.
     Coupled,
-    /// Velocity alone, `phi` frozen at its initial profile, N unknowns.
     Momentum,
-    /// Concentration alone under the uniform shear rate `u_w / H`, N unknowns.
     Segregation,
-    /// Coupled, without the momentum's inertia: `d sigma/dz = 0` is an
-    /// algebraic equation for `u`, an index-1 DAE solved by IDA. Valid for
-    /// `t >> t_nu` (after the momentum transient).
     QuasiStatic,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Law {
-    /// Barker & Gray's partially regularised mu(I) (paper 2.2).
-    Regularised,
-    /// Jop et al.'s mu(I), with the yield stress mu1 p.
-    Jop,
-}
-
-/// How the law is continued below `rheology.i_min` (docs/model.md §2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Joint {
-    /// `mu(I) = (I/s) mu_law(s)`, `s = sqrt(I^2 + I_min^2)`: the chord's slope
-    /// at rest, the law above I_min, smooth in between (the default).
-    Smooth,
-    /// the chord of docs/model.md §2 `mu(I_min) I / I_min` below I_min, the law above
-    /// (a kink at I_min).
-    Chord,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WallCondition {
-    /// The plate moves at `u_w`: `u(0) = u_w`.
-    Velocity,
-    /// The plate applies the shear stress `mu_w p_w`.
-    Stress,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PressureProfile {
-    Constant,
-    Lithostatic,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum InitialKind {
-    /// Small grains on top (`phi = 1` above `z = phi H`), figure 1a.
-    Graded,
-    /// Uniform `phi`, figure 1b.
-    Mixed,
-    /// Large grains on top (`phi = 1` below `z = (1 - phi) H`).
-    Inverse,
-    /// A profile `z_hat,phi_s` read from a CSV file.
-    File,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Integrator {
-    /// CVODE, backward differentiation formulas (orders 1-5).
-    Bdf,
-    /// CVODE, Adams-Moulton (orders 1-12).
-    Adams,
-    /// IDA on the residual `y' - f(y) = 0` (or the quasi-static DAE).
-    Ida,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum LinearSolverKind {
-    Band,
-    Dense,
-    Klu,
-    Gmres,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum JacobianKind {
-    Analytic,
-    Dq,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum NonlinearKind {
-    Newton,
-    FixedPoint,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum PreconditionerKind {
-    Band,
-    None,
-}
-
-macro_rules! defaults {
-    ($($f:ident: $v:expr),* $(,)?) => {
-        $(fn $f() -> f64 { $v })*
-    };
-}
-defaults! {
-    d_rho: 2500.0, d_phi_solid: 0.6, d_g: 9.81,
-    d_mu1: 0.342, d_mu2: 0.557, d_i0: 0.069, d_mu_inf: 0.05, d_alpha: 1.9, d_i1: 0.005, d_i_min: 1e-8,
-    d_dl: 143e-6, d_rd: 2.0, d_chi: 0.0,
-    d_a: 0.108, d_b: 0.3744, d_e: 2.0957,
-    d_pw: 100.0, d_uw: 0.2, d_muw: 0.5, d_phi0: 0.5,
-    d_rtol: 1e-8, d_atol: 1e-10,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Material {
-    #[serde(default = "d_rho")]
-    pub grain_density: f64,
-    #[serde(default = "d_phi_solid")]
-    pub solid_fraction: f64,
-    #[serde(default = "d_g")]
-    pub gravity: f64,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Rheology {
-    #[serde(default = "d_law")]
-    pub law: Law,
-    #[serde(default = "d_mu1")]
-    pub mu1: f64,
-    #[serde(default = "d_mu2")]
-    pub mu2: f64,
-    #[serde(default = "d_i0")]
-    pub i0: f64,
-    #[serde(default = "d_mu_inf")]
-    pub mu_inf: f64,
-    #[serde(default = "d_alpha")]
-    pub alpha: f64,
-    #[serde(default = "d_i1")]
-    pub i1: f64,
-    /// Overrides the computed continuity constant (the paper prints 1.5647e4).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub a_reg: Option<f64>,
-    /// Below this inertial number the law is continued linearly to 0 (docs/model.md §2).
-    #[serde(default = "d_i_min")]
-    pub i_min: f64,
-    /// How: `smooth` (default) or `chord`.
-    #[serde(default = "d_joint")]
-    pub joint: Joint,
-}
-fn d_law() -> Law {
-    Law::Regularised
-}
-fn d_joint() -> Joint {
-    Joint::Smooth
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Mixture {
-    #[serde(default = "d_dl")]
-    pub d_large: f64,
-    #[serde(default = "d_rd")]
-    pub size_ratio: f64,
-    #[serde(default = "d_chi")]
-    pub chi_mu: f64,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Segregation {
-    #[serde(default = "d_a")]
-    pub diffusion: f64,
-    #[serde(default = "d_b")]
-    pub b: f64,
-    #[serde(default = "d_e")]
-    pub e: f64,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Wall {
-    #[serde(default = "d_wall")]
-    pub condition: WallCondition,
-    #[serde(default = "d_pw")]
-    pub pressure: f64,
-    #[serde(default = "d_uw")]
-    pub velocity: f64,
-    #[serde(default = "d_muw")]
-    pub friction: f64,
-}
-fn d_wall() -> WallCondition {
-    WallCondition::Velocity
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Pressure {
-    #[serde(default = "d_profile")]
-    pub profile: PressureProfile,
-}
-fn d_profile() -> PressureProfile {
-    PressureProfile::Constant
-}
-
-#[derive(Clone, Debug, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Domain {
-    /// Depth H in metres; default the paper's sheared-layer depth h (2.4).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub depth: Option<f64>,
+impl From<Model> for ModelKind {
+    fn from(m: Model) -> Self {
+        match m {
+            Model::Coupled => ModelKind::Coupled,
+            Model::Momentum => ModelKind::Momentum,
+            Model::Segregation => ModelKind::Segregation,
+            Model::QuasiStatic => ModelKind::QuasiStatic,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -248,6 +56,9 @@ pub struct Initial {
 fn d_kind() -> InitialKind {
     InitialKind::Graded
 }
+fn d_phi0() -> f64 {
+    0.5
+}
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -259,92 +70,21 @@ fn d_cells() -> i64 {
     200
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The `[solver]` section: sundials-wrap's [`SolverOptions`] and the two
+/// absolute tolerances per field, which only this program knows.
+/// (De)serialised by [`Case::from_table`] and `Serialize`, so that every
+/// error still names its full key.
+#[derive(Clone, Debug, Default, Serialize)]
 pub struct Solver {
-    #[serde(default = "d_integrator")]
-    pub integrator: Integrator,
-    #[serde(default = "d_ls")]
-    pub linear_solver: LinearSolverKind,
-    #[serde(default = "d_jac")]
-    pub jacobian: JacobianKind,
-    #[serde(default = "d_nonlinear")]
-    pub nonlinear: NonlinearKind,
-    #[serde(default = "d_prec")]
-    pub preconditioner: PreconditionerKind,
-    #[serde(default = "d_rtol")]
-    pub rtol: f64,
-    #[serde(default = "d_atol")]
-    pub atol: f64,
+    #[serde(flatten)]
+    pub options: SolverOptions,
     /// Absolute tolerance of `u_hat` (default: `atol`, capped by the creep
-    /// scale of `rheology.i_min`, see `solve::velocity_atol`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// scale of `rheology.i_min`, see `solve::effective_atol`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub atol_u: Option<f64>,
     /// Absolute tolerance of `phi` (default: `atol`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub atol_phi: Option<f64>,
-    #[serde(default = "d_max_steps")]
-    pub max_steps: i64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_order: Option<i64>,
-    /// First step (in t_hat); default CVODE's own estimate.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub init_step: Option<f64>,
-    /// CVODE: at most this many steps between linear-solver setups
-    /// (CVodeSetLSetupFrequency). Default 5, not SUNDIALS' 20: README,
-    /// "Performance", "Fresh Jacobians".
-    #[serde(default = "d_lsetup_frequency")]
-    pub lsetup_frequency: i64,
-    /// CVODE: at most this many steps between Jacobian evaluations
-    /// (CVodeSetJacEvalFrequency). Default 1 (a fresh Jacobian at every
-    /// setup), not SUNDIALS' 51: cells crossing the branch joint `I_1` of
-    /// mu(I) change the Jacobian within a step.
-    #[serde(default = "d_jac_eval_frequency")]
-    pub jac_eval_frequency: i64,
-    /// CVODE: a linear-solver setup when gamma (the step times the
-    /// method's leading coefficient) has changed by more than this fraction
-    /// since the last one (CVodeSetDeltaGammaMaxLSetup). Default 1.0, not
-    /// SUNDIALS' 0.3: with a fresh Jacobian at every setup, fewer setups
-    /// for step-size changes reached error 1e-6 in fewer steps and less
-    /// time (README, "Performance", item 7).
-    #[serde(default = "d_delta_gamma_max")]
-    pub delta_gamma_max: f64,
-    /// Safety factor of the nonlinear convergence test
-    /// (CVodeSetNonlinConvCoef / IDASetNonlinConvCoef; SUNDIALS' defaults
-    /// 0.1 and 0.33).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub nonlin_conv_coef: Option<f64>,
-    /// GMRES: the linear solve's tolerance as a fraction of the nonlinear
-    /// one (CVodeSetEpsLin / IDASetEpsLin; SUNDIALS' default 0.05).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eps_lin: Option<f64>,
-}
-fn d_lsetup_frequency() -> i64 {
-    5
-}
-fn d_jac_eval_frequency() -> i64 {
-    1
-}
-fn d_delta_gamma_max() -> f64 {
-    1.0
-}
-fn d_integrator() -> Integrator {
-    Integrator::Bdf
-}
-fn d_ls() -> LinearSolverKind {
-    LinearSolverKind::Band
-}
-fn d_jac() -> JacobianKind {
-    JacobianKind::Analytic
-}
-fn d_nonlinear() -> NonlinearKind {
-    NonlinearKind::Newton
-}
-fn d_prec() -> PreconditionerKind {
-    PreconditionerKind::Band
-}
-fn d_max_steps() -> i64 {
-    500_000
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -396,7 +136,7 @@ pub struct Case {
     #[serde(default = "empty")]
     pub material: Material,
     #[serde(default = "empty")]
-    pub rheology: Rheology,
+    pub rheology: RheologyConstants,
     #[serde(default = "empty")]
     pub mixture: Mixture,
     #[serde(default = "empty")]
@@ -411,7 +151,8 @@ pub struct Case {
     pub initial: Initial,
     #[serde(default = "empty")]
     pub grid: Grid,
-    #[serde(default = "empty")]
+    /// Read by [`Case::from_table`] (see [`Solver`]).
+    #[serde(skip_deserializing)]
     pub solver: Solver,
     #[serde(default = "empty")]
     pub output: Output,
@@ -429,8 +170,46 @@ fn empty<T: for<'de> Deserialize<'de>>() -> T {
 
 impl Default for Case {
     fn default() -> Self {
-        empty()
+        Case::from_table(toml::Table::new(), &[], Path::new(".")).expect("the defaults are valid")
     }
+}
+
+/// Deserialises `value` as `T`; an error names the full dotted key below
+/// `prefix` (empty at the top).
+fn deserialize_at<T: for<'de> Deserialize<'de>>(value: toml::Value, prefix: &str) -> Result<T, InputError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        // toml appends "in `section`" on a second line; the key says it.
+        let msg = e.into_inner().to_string();
+        let first = msg.lines().next().unwrap_or_default().to_string();
+        let key = match (prefix, path.as_str()) {
+            ("", ".") => "CASE".to_string(),
+            ("", p) => p.to_string(),
+            (pre, ".") => pre.to_string(),
+            (pre, p) => format!("{pre}.{p}"),
+        };
+        InputError::new(key, first)
+    })
+}
+
+/// Takes the `[solver]` section out of a case's table and reads it.
+fn read_solver(table: &mut toml::Table) -> Result<Solver, InputError> {
+    let mut t = match table.remove("solver") {
+        None => toml::Table::new(),
+        Some(toml::Value::Table(t)) => t,
+        Some(v) => return Err(InputError::new("solver", format!("must be a section, got {v}"))),
+    };
+    let mut field = |k: &str| -> Result<Option<f64>, InputError> {
+        t.remove(k).map(|v| deserialize_at::<f64>(v, &format!("solver.{k}"))).transpose()
+    };
+    let (atol_u, atol_phi) = (field("atol_u")?, field("atol_phi")?);
+    let options = deserialize_at(toml::Value::Table(t), "solver").map_err(|mut e: InputError| {
+        if e.reason.starts_with("unknown field") {
+            e.reason.push_str(", `atol_u`, `atol_phi`");
+        }
+        e
+    })?;
+    Ok(Solver { options, atol_u, atol_phi })
 }
 
 include!(concat!(env!("OUT_DIR"), "/builtin_cases.rs"));
@@ -507,18 +286,15 @@ impl Case {
         Self::from_table(table, sets, Path::new("."))
     }
 
-    /// Builds a case from a TOML table (an empty one gives the defaults).
+    /// Builds a case from a TOML table (an empty one gives the defaults),
+    /// with the overrides applied, and validates it.
     pub fn from_table(mut table: toml::Table, sets: &[(String, toml::Value)], base: &Path) -> Result<Case, InputError> {
         for (k, v) in sets {
             set_path(&mut table, k, v.clone())?;
         }
-        let mut case: Case = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
-            let path = e.path().to_string();
-            // toml appends "in `section`" on a second line; the path says it.
-            let msg = e.into_inner().to_string();
-            let first = msg.lines().next().unwrap_or_default().to_string();
-            InputError::new(if path == "." { "CASE".into() } else { path }, first)
-        })?;
+        let solver = read_solver(&mut table)?;
+        let mut case: Case = deserialize_at(toml::Value::Table(table), "")?;
+        case.solver = solver;
         if let Some(f) = &case.initial.file {
             if f.is_relative() && !f.exists() {
                 case.initial.file = Some(base.join(f));
@@ -607,76 +383,17 @@ impl Case {
         if self.grid.cells < 4 {
             return Err(InputError::new("grid.cells", format!("must be at least 4, got {}", self.grid.cells)));
         }
-        let s = &self.solver;
-        if !(s.rtol > 0.0 && s.rtol < 1.0) {
-            return Err(InputError::new("solver.rtol", format!("must satisfy 0 < rtol < 1, got {}", s.rtol)));
-        }
-        if !(s.atol > 0.0) {
-            return Err(InputError::new("solver.atol", format!("must be > 0, got {}", s.atol)));
-        }
-        for (k, v) in [
-            ("solver.atol_u", s.atol_u),
-            ("solver.atol_phi", s.atol_phi),
-            ("solver.nonlin_conv_coef", s.nonlin_conv_coef),
-            ("solver.eps_lin", s.eps_lin),
-            ("solver.init_step", s.init_step),
-        ] {
+        for (k, v) in [("solver.atol_u", self.solver.atol_u), ("solver.atol_phi", self.solver.atol_phi)] {
             if let Some(v) = v {
                 if !(v > 0.0) {
                     return Err(InputError::new(k, format!("must be > 0, got {v}")));
                 }
             }
         }
-        if s.max_steps < 1 {
-            return Err(InputError::new("solver.max_steps", format!("must be >= 1, got {}", s.max_steps)));
-        }
-        if !(s.delta_gamma_max > 0.0 && s.delta_gamma_max.is_finite()) {
-            return Err(InputError::new(
-                "solver.delta_gamma_max",
-                format!("must be a finite fraction > 0, got {}", s.delta_gamma_max),
-            ));
-        }
-        for (k, v) in [("solver.lsetup_frequency", s.lsetup_frequency), ("solver.jac_eval_frequency", s.jac_eval_frequency)] {
-            if v < 1 {
-                return Err(InputError::new(k, format!("must be >= 1 (steps), got {v}")));
-            }
-        }
-        if let Some(q) = s.max_order {
-            let top = if s.integrator == Integrator::Adams { 12 } else { 5 };
-            if !(1..=top).contains(&q) {
-                return Err(InputError::new("solver.max_order", format!("must be 1..={top} for {:?}, got {q}", s.integrator)));
-            }
-        }
-        if self.model == ModelKind::QuasiStatic && s.integrator != Integrator::Ida {
-            return Err(InputError::new(
-                "solver.integrator",
-                "model = \"quasi-static\" is a differential-algebraic system: it needs solver.integrator = \"ida\"",
-            ));
-        }
-        if s.integrator == Integrator::Ida && s.nonlinear == NonlinearKind::FixedPoint {
-            return Err(InputError::new(
-                "solver.nonlinear",
-                "solver.nonlinear = \"fixed-point\" is a CVODE option; solver.integrator = \"ida\" uses Newton",
-            ));
-        }
-        if s.integrator == Integrator::Ida && s.linear_solver == LinearSolverKind::Gmres && s.preconditioner == PreconditionerKind::Band {
-            return Err(InputError::new(
-                "solver.preconditioner",
-                "the band preconditioner is CVODE's; with solver.integrator = \"ida\" and solver.linear_solver = \"gmres\" use solver.preconditioner = \"none\"",
-            ));
-        }
-        if s.jacobian == JacobianKind::Analytic && s.linear_solver == LinearSolverKind::Gmres && s.nonlinear == NonlinearKind::Newton {
-            return Err(InputError::new(
-                "solver.jacobian",
-                "solver.linear_solver = \"gmres\" is matrix-free (difference-quotient Jacobian-vector products): set solver.jacobian = \"dq\"",
-            ));
-        }
-        if s.jacobian == JacobianKind::Dq && matches!(s.linear_solver, LinearSolverKind::Klu) {
-            return Err(InputError::new(
-                "solver.jacobian",
-                "solver.jacobian = \"dq\" cannot be used with solver.linear_solver = \"klu\" (SUNDIALS has no difference-quotient sparse Jacobian)",
-            ));
-        }
+        self.solver
+            .options
+            .validate(self.resolved_model() == Model::QuasiStatic)
+            .map_err(|e| solver_input_error(&e))?;
         let t = &self.output.times;
         if t.is_empty() {
             return Err(InputError::new("output.times", "needs at least one time"));
@@ -691,18 +408,72 @@ impl Case {
     }
 
     /// The model this case solves, with `auto` resolved.
-    pub fn resolved_model(&self) -> ModelKind {
+    pub fn resolved_model(&self) -> Model {
         match self.model {
             ModelKind::Auto => {
                 let uniform = self.initial.kind == InitialKind::Mixed;
                 let phi = self.initial.phi;
                 if uniform && (phi == 0.0 || phi == 1.0 || self.mixture.size_ratio == 1.0) {
-                    ModelKind::Momentum
+                    Model::Momentum
                 } else {
-                    ModelKind::Coupled
+                    Model::Coupled
                 }
             }
-            m => m,
+            ModelKind::Coupled => Model::Coupled,
+            ModelKind::Momentum => Model::Momentum,
+            ModelKind::Segregation => Model::Segregation,
+            ModelKind::QuasiStatic => Model::QuasiStatic,
         }
     }
+
+    /// The resolved physical parameters.
+    pub fn params(&self) -> Params {
+        Params::new(&Physical {
+            material: &self.material,
+            rheology: &self.rheology,
+            mixture: &self.mixture,
+            segregation: &self.segregation,
+            wall: &self.wall,
+            pressure: &self.pressure,
+            domain: &self.domain,
+        })
+    }
+
+    /// The initial concentration (a file's profile is read here).
+    pub fn initial_profile(&self) -> Result<InitialProfile, InputError> {
+        Ok(match self.initial.kind {
+            InitialKind::File => {
+                let path = self.initial.file.as_ref().ok_or_else(|| InputError::new("initial.file", "missing"))?;
+                let (z_hat, phi) = read_profile(path)?;
+                InitialProfile::Table { z_hat, phi }
+            }
+            kind => InitialProfile::Step { kind, phi: self.initial.phi },
+        })
+    }
+
+    /// This validated case as the typed values the program runs on.
+    pub fn scene(&self) -> Result<Scene, InputError> {
+        Ok(Scene {
+            name: self.name.clone(),
+            params: self.params(),
+            model: self.resolved_model(),
+            initial: self.initial_profile()?,
+            cells: self.grid.cells as usize,
+            solver: self.solver.options.clone(),
+            atol_u: self.solver.atol_u,
+            atol_phi: self.solver.atol_phi,
+            times: self.output.times.clone(),
+        })
+    }
+}
+
+/// A bad solver option as an input error in a case's words: sundials-wrap
+/// names the fields of `[solver]`, which in a case are `solver.*`, and a
+/// differential-algebraic system is the quasi-static model.
+pub fn solver_input_error(e: &OptionError) -> InputError {
+    let r = e.reason.replace("the system is differential-algebraic", "model = \"quasi-static\" is a differential-algebraic system");
+    let reason = ["integrator", "linear_solver", "jacobian", "nonlinear", "preconditioner"]
+        .iter()
+        .fold(r, |r, k| r.replace(&format!("{k} = "), &format!("solver.{k} = ")));
+    InputError::new(format!("solver.{}", e.key), reason)
 }

@@ -30,7 +30,9 @@
 
 mod jacobian;
 
-use crate::case::{ModelKind, WallCondition};
+use serde::{Deserialize, Serialize};
+
+use crate::params::WallCondition;
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::F4;
 use crate::lanes::Real;
@@ -95,6 +97,23 @@ pub struct CellState {
     pub mu_bar: f64,
 }
 
+/// Which equations a run solves (docs/model.md §3: no more than a scene
+/// needs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// Velocity and concentration, 2N unknowns.
+    Coupled,
+    /// Velocity alone, `phi` frozen at its initial profile, N unknowns.
+    Momentum,
+    /// Concentration alone under the uniform shear rate `u_w / H`, N unknowns.
+    Segregation,
+    /// Coupled, without the momentum's inertia: `d sigma/dz = 0` is an
+    /// algebraic equation for `u`, an index-1 DAE solved by IDA. Valid for
+    /// `t >> t_nu` (after the momentum transient).
+    QuasiStatic,
+}
+
 /// The semi-discrete system `y' = f(y)` of one case. The quasi-static
 /// model uses the same unknowns and `f`, but its velocity rows are the
 /// algebraic equations `0 = f_u(y)` (the momentum balance without inertia);
@@ -102,7 +121,7 @@ pub struct CellState {
 #[derive(Clone, Debug)]
 pub struct Discretisation {
     pub p: Params,
-    pub model: ModelKind,
+    pub model: Model,
     pub n: usize,
     /// Cell width (m).
     pub dz: f64,
@@ -120,7 +139,7 @@ pub struct Discretisation {
 
 impl Discretisation {
     /// `phi0` is the initial concentration per cell (frozen for `momentum`).
-    pub fn new(p: Params, model: ModelKind, phi0: &[f64]) -> Self {
+    pub fn new(p: Params, model: Model, phi0: &[f64]) -> Self {
         let n = phi0.len();
         let h = p.depth;
         let dz = h / n as f64;
@@ -145,7 +164,7 @@ impl Discretisation {
     /// Number of unknowns.
     pub fn len(&self) -> usize {
         match self.model {
-            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => 2 * self.n,
+            Model::Coupled | Model::QuasiStatic => 2 * self.n,
             _ => self.n,
         }
     }
@@ -156,7 +175,7 @@ impl Discretisation {
     /// Upper and lower bandwidths of the Jacobian.
     pub fn bandwidths(&self) -> (usize, usize) {
         match self.model {
-            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => (3, 3),
+            Model::Coupled | Model::QuasiStatic => (3, 3),
             _ => (1, 1),
         }
     }
@@ -168,25 +187,25 @@ impl Discretisation {
 
     fn iu(&self, i: usize) -> Option<usize> {
         match self.model {
-            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => Some(2 * i),
-            ModelKind::Momentum => Some(i),
-            ModelKind::Segregation => None,
+            Model::Coupled | Model::QuasiStatic => Some(2 * i),
+            Model::Momentum => Some(i),
+            Model::Segregation => None,
         }
     }
     fn iphi(&self, i: usize) -> Option<usize> {
         match self.model {
-            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => Some(2 * i + 1),
-            ModelKind::Segregation => Some(i),
-            ModelKind::Momentum => None,
+            Model::Coupled | Model::QuasiStatic => Some(2 * i + 1),
+            Model::Segregation => Some(i),
+            Model::Momentum => None,
         }
     }
 
     /// Whether unknown `k` is a velocity (else a concentration).
     pub fn is_velocity(&self, k: usize) -> bool {
         match self.model {
-            ModelKind::Coupled | ModelKind::QuasiStatic | ModelKind::Auto => k % 2 == 0,
-            ModelKind::Momentum => true,
-            ModelKind::Segregation => false,
+            Model::Coupled | Model::QuasiStatic => k % 2 == 0,
+            Model::Momentum => true,
+            Model::Segregation => false,
         }
     }
 
@@ -488,22 +507,30 @@ impl Discretisation {
 
 #[cfg(test)]
 mod tests {
-    use crate::case::{parse_set, Case};
-    use crate::solve::Problem;
+    use super::{Discretisation, Model};
+    use crate::initial::{InitialKind, InitialProfile};
+    use crate::params::Params;
+
+    /// The paper's figure 3 case (R_d = 2, graded) on `cells` cells, at rest.
+    fn fig3(cells: usize) -> (Discretisation, Vec<f64>) {
+        let phi0 = InitialProfile::Step { kind: InitialKind::Graded, phi: 0.5 }.cells(cells);
+        let d = Discretisation::new(Params::paper_defaults(), Model::Coupled, &phi0);
+        let y0 = d.initial_state(&phi0);
+        (d, y0)
+    }
 
     /// States near those of a start from rest: velocities decreasing with
     /// depth (some faces still, below I_min, some in each branch of mu(I)),
     /// concentrations in [0, 1], from a fixed pseudo-random sequence.
-    fn states(p: &Problem) -> Vec<Vec<f64>> {
-        let d = &p.disc;
+    fn states(d: &Discretisation, y0: &[f64]) -> Vec<Vec<f64>> {
         let mut x = 0.5f64;
         let mut next = || {
             x = (x * 3.7 + 0.1).fract();
             x
         };
-        let mut out = vec![p.y0.clone()];
+        let mut out = vec![y0.to_vec()];
         for scale in [1e-9, 1e-3, 0.3] {
-            let mut y = p.y0.clone();
+            let mut y = y0.to_vec();
             for i in 0..d.n {
                 let front = (-(i as f64) / (0.2 * d.n as f64)).exp();
                 y[2 * i] = scale * front * (1.0 + 0.2 * next());
@@ -521,11 +548,9 @@ mod tests {
     #[test]
     fn chunked_face_loops_equal_face_by_face() {
         for cells in [7, 64, 65, 66, 200] {
-            let sets = [parse_set(&format!("grid.cells={cells}")).unwrap()];
-            let p = Problem::new(&Case::load("fig3-rd2", &sets).unwrap()).unwrap();
-            let d = &p.disc;
+            let (d, y0) = fig3(cells);
             assert_eq!(d.len(), 2 * d.n);
-            for y in states(&p) {
+            for y in states(&d, &y0) {
                 let mut fast = vec![0.0; d.len()];
                 d.rhs(&y, &mut fast);
                 let mut plain = vec![0.0; d.len()];

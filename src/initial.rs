@@ -1,10 +1,71 @@
 //! Initial concentration profiles (docs/model.md §3): graded (small grains on
-//! top, figure 1a), mixed (figure 1b), inverse, or read from a CSV file.
-//! Cell values are exact cell averages, so `sum phi_i / N` is exactly the
-//! requested mean.
+//! top, figure 1a), mixed (figure 1b), inverse, or a tabulated profile read
+//! from a CSV file. Cell values of the step profiles are exact cell
+//! averages, so `sum phi_i / N` is exactly the requested mean.
 
-use crate::case::{Case, InitialKind};
+use serde::{Deserialize, Serialize};
+
 use crate::error::InputError;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialKind {
+    /// Small grains on top (`phi = 1` above `z = phi H`), figure 1a.
+    Graded,
+    /// Uniform `phi`, figure 1b.
+    Mixed,
+    /// Large grains on top (`phi = 1` below `z = (1 - phi) H`).
+    Inverse,
+    /// A profile `z_hat,phi_s` read from a CSV file.
+    File,
+}
+
+/// A resolved initial concentration: a step profile with its `phi`, or a
+/// table `(z_hat, phi)` (already read from its file).
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitialProfile {
+    /// `graded`, `mixed` or `inverse` with `phibar` (or `phi0`).
+    Step { kind: InitialKind, phi: f64 },
+    /// Linear interpolation in a table, constant beyond its ends.
+    Table { z_hat: Vec<f64>, phi: Vec<f64> },
+}
+
+impl InitialProfile {
+    /// The initial `phi` of each of `n` cells.
+    pub fn cells(&self, n: usize) -> Vec<f64> {
+        match self {
+            InitialProfile::Step { kind: InitialKind::Graded, phi } => (0..n).map(|i| overlap(i, n, 0.0, *phi)).collect(),
+            InitialProfile::Step { kind: InitialKind::Inverse, phi } => (0..n).map(|i| overlap(i, n, 1.0 - phi, 1.0)).collect(),
+            InitialProfile::Step { phi, .. } => vec![*phi; n],
+            InitialProfile::Table { z_hat, phi } => (0..n).map(|i| interpolate(z_hat, phi, (i as f64 + 0.5) / n as f64)).collect(),
+        }
+    }
+
+    /// Whether `phi` is one value everywhere (`Some(phi)`).
+    pub fn uniform(&self) -> Option<f64> {
+        match self {
+            InitialProfile::Step { kind: InitialKind::Mixed, phi } => Some(*phi),
+            _ => None,
+        }
+    }
+
+    /// `phi` at `zhat` (point values, for the exact solutions).
+    pub fn at(&self, zhat: f64) -> f64 {
+        match self {
+            InitialProfile::Step { kind, phi } => point_phi(*kind, *phi, zhat),
+            InitialProfile::Table { z_hat, phi } => interpolate(z_hat, phi, zhat),
+        }
+    }
+
+    /// The depths (as fractions of H) where a step profile jumps.
+    pub fn breaks(&self) -> Vec<f64> {
+        match self {
+            InitialProfile::Step { kind: InitialKind::Graded, phi } => vec![*phi],
+            InitialProfile::Step { kind: InitialKind::Inverse, phi } => vec![1.0 - phi],
+            _ => vec![],
+        }
+    }
+}
 
 /// Fraction of cell `i` (of `n`) lying in `zhat` in `[a, b]`.
 fn overlap(i: usize, n: usize, a: f64, b: f64) -> f64 {
@@ -19,21 +80,6 @@ pub fn point_phi(kind: InitialKind, phi: f64, zhat: f64) -> f64 {
         InitialKind::Inverse => (zhat > 1.0 - phi) as u8 as f64,
         _ => phi,
     }
-}
-
-/// The initial `phi` of each of `n` cells.
-pub fn initial_phi(case: &Case, n: usize) -> Result<Vec<f64>, InputError> {
-    let phi = case.initial.phi;
-    Ok(match case.initial.kind {
-        InitialKind::Graded => (0..n).map(|i| overlap(i, n, 0.0, phi)).collect(),
-        InitialKind::Inverse => (0..n).map(|i| overlap(i, n, 1.0 - phi, 1.0)).collect(),
-        InitialKind::Mixed => vec![phi; n],
-        InitialKind::File => {
-            let path = case.initial.file.as_ref().ok_or_else(|| InputError::new("initial.file", "missing"))?;
-            let (z, p) = read_profile(path)?;
-            (0..n).map(|i| interpolate(&z, &p, (i as f64 + 0.5) / n as f64)).collect()
-        }
-    })
 }
 
 /// Reads `z_hat,phi_s` columns (header required, z_hat increasing in [0, 1]).

@@ -22,6 +22,7 @@ pub mod rheology;
 pub mod roots;
 pub mod run;
 pub mod scales;
+pub mod scene;
 pub mod solve;
 pub mod stability;
 pub mod sweep;

@@ -13,8 +13,7 @@ use granstokes::case::{builtin_cases, parse_set, Case};
 use granstokes::stability::StabilityOptions;
 use granstokes::sweep::{parse_methods, SweepOptions};
 use granstokes::error::{InputError, RunError};
-use granstokes::params::Params;
-use granstokes::run::{default_out_dir, phibar, run_case, write_steady};
+use granstokes::run::{default_out_dir, run_case, write_steady};
 use granstokes::scales::Scales;
 
 #[derive(Parser)]
@@ -228,8 +227,8 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
             let dir = out.unwrap_or_else(|| default_out_dir(&case));
             eprintln!(
                 "granstokes run {}: {} cells, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
-                case.name, case.grid.cells, case.resolved_model(), case.solver.integrator, case.solver.linear_solver,
-                case.solver.jacobian, case.solver.rtol, case.solver.atol
+                case.name, case.grid.cells, case.resolved_model(), case.solver.options.integrator, case.solver.options.linear_solver,
+                case.solver.options.jacobian, case.solver.options.rtol, case.solver.options.atol
             );
             let result = run_case(&case, &dir);
             match &result {
@@ -244,7 +243,8 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
                 Err(_) => {}
             }
             if plot && matches!(result, Ok(_) | Err(RunError::Solver { .. })) {
-                print_steady(&case, &write_steady(&case, &dir)?);
+                let scene = case.scene()?;
+                print_steady(&scene, &write_steady(&scene, &dir)?);
                 print_written(&granstokes::plot::plot_dir(&dir)?);
             }
             result.map(drop)
@@ -252,7 +252,8 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
         Command::Steady { case, out } => {
             let case = load(&case)?;
             let dir = out.unwrap_or_else(|| default_out_dir(&case));
-            print_steady(&case, &write_steady(&case, &dir)?);
+            let scene = case.scene()?;
+            print_steady(&scene, &write_steady(&scene, &dir)?);
             eprintln!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
             Ok(())
         }
@@ -265,7 +266,8 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
                 eprintln!("{points} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", dir.display());
                 return Ok(());
             }
-            let s = Scales::new(&Params::new(&case), phibar(&case));
+            let scene = case.scene()?;
+            let s = Scales::new(&scene.params, scene.phibar());
             match format {
                 Format::Table => emit(&s.table()),
                 Format::Json => emit(&format!("{}\n", serde_json::to_string_pretty(&s)?)),
@@ -279,7 +281,7 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
                 .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
                 .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
             let dir = out.unwrap_or_else(|| default_out_dir(&case));
-            let rows = granstokes::run::convergence(&case, from, to, &dir)?;
+            let rows = granstokes::run::convergence(&case.scene()?, from, to, &dir)?;
             eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
             for r in &rows {
                 eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
@@ -366,11 +368,11 @@ fn dispatch(cmd: Command) -> Result<(), RunError> {
     }
 }
 
-fn print_steady(case: &Case, s: &granstokes::run::Steady) {
-    let p = Params::new(case);
+fn print_steady(scene: &granstokes::scene::Scene, s: &granstokes::run::Steady) {
+    let p = &scene.params;
     eprintln!(
         "steady state of {}: mubar p / p_w = {:.6}, u_hat(top cell) = {:.6}, phi from {:.6} to {:.6}",
-        case.name,
+        scene.name,
         s.mu_c,
         s.u[0] / p.u_w,
         s.phi.first().unwrap_or(&f64::NAN),

@@ -1,12 +1,136 @@
-//! The resolved physical parameters of a case (docs/model.md §1), with the mixture
-//! relations (§2): `dbar = (1 - chi_d phi) d_l` (paper 2.7),
-//! `mubar = (1 - chi_mu phi) mu(I)` (2.3), the pressure (constant or
-//! lithostatic, §3), the sheared-layer depth h (2.4) and the segregation
-//! coefficients of (2.8).
+//! The physical parameters of docs/model.md §1, as a case file gives them
+//! (the sections `material`, `mixture`, `segregation`, `wall`, `pressure`,
+//! `domain`, with the paper's tables 1–2 as defaults) and resolved
+//! ([`Params`]), with the mixture relations of §2:
+//! `dbar = (1 - chi_d phi) d_l` (paper 2.7), `mubar = (1 - chi_mu phi) mu(I)`
+//! (2.3), the pressure (constant or lithostatic, §3), the sheared-layer
+//! depth h (2.4) and the segregation coefficients of (2.8).
 
-use crate::case::{Case, PressureProfile, WallCondition};
+use serde::{Deserialize, Serialize};
+
 use crate::lanes::Real;
-use crate::rheology::Rheology;
+use crate::rheology::{Rheology, RheologyConstants};
+
+/// The plate's condition (docs/model.md §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallCondition {
+    /// The plate moves at `u_w`: `u(0) = u_w`.
+    Velocity,
+    /// The plate applies the shear stress `mu_w p_w`.
+    Stress,
+}
+
+/// The pressure profile (docs/model.md §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureProfile {
+    Constant,
+    Lithostatic,
+}
+
+macro_rules! defaults {
+    ($($f:ident: $t:ty = $v:expr),* $(,)?) => {
+        $(fn $f() -> $t { $v })*
+    };
+}
+defaults! {
+    d_rho: f64 = 2500.0, d_phi_solid: f64 = 0.6, d_g: f64 = 9.81,
+    d_dl: f64 = 143e-6, d_rd: f64 = 2.0, d_chi: f64 = 0.0,
+    d_a: f64 = 0.108, d_b: f64 = 0.3744, d_e: f64 = 2.0957,
+    d_pw: f64 = 100.0, d_uw: f64 = 0.2, d_muw: f64 = 0.5,
+    d_wall: WallCondition = WallCondition::Velocity,
+    d_profile: PressureProfile = PressureProfile::Constant,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    #[serde(default = "d_rho")]
+    pub grain_density: f64,
+    #[serde(default = "d_phi_solid")]
+    pub solid_fraction: f64,
+    #[serde(default = "d_g")]
+    pub gravity: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mixture {
+    #[serde(default = "d_dl")]
+    pub d_large: f64,
+    #[serde(default = "d_rd")]
+    pub size_ratio: f64,
+    #[serde(default = "d_chi")]
+    pub chi_mu: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Segregation {
+    #[serde(default = "d_a")]
+    pub diffusion: f64,
+    #[serde(default = "d_b")]
+    pub b: f64,
+    #[serde(default = "d_e")]
+    pub e: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    #[serde(default = "d_wall")]
+    pub condition: WallCondition,
+    #[serde(default = "d_pw")]
+    pub pressure: f64,
+    #[serde(default = "d_uw")]
+    pub velocity: f64,
+    #[serde(default = "d_muw")]
+    pub friction: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pressure {
+    #[serde(default = "d_profile")]
+    pub profile: PressureProfile,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Depth H in metres; default the paper's sheared-layer depth h (2.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f64>,
+}
+
+/// The values of an empty section: the paper's defaults.
+fn from_empty<T: for<'de> Deserialize<'de>>() -> T {
+    let empty = serde::de::value::MapDeserializer::<_, serde::de::value::Error>::new(std::iter::empty::<(&str, &str)>());
+    T::deserialize(empty).expect("every field has a default")
+}
+
+macro_rules! default_from_empty {
+    ($($t:ty),*) => {
+        $(impl Default for $t {
+            fn default() -> Self {
+                from_empty()
+            }
+        })*
+    };
+}
+default_from_empty!(Material, Mixture, Segregation, Wall, Pressure);
+
+/// The sections of a case that [`Params`] is resolved from.
+pub struct Physical<'a> {
+    pub material: &'a Material,
+    pub rheology: &'a RheologyConstants,
+    pub mixture: &'a Mixture,
+    pub segregation: &'a Segregation,
+    pub wall: &'a Wall,
+    pub pressure: &'a Pressure,
+    pub domain: &'a Domain,
+}
 
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Params {
@@ -34,11 +158,11 @@ pub struct Params {
 }
 
 impl Params {
-    pub fn new(c: &Case) -> Self {
+    pub fn new(c: &Physical) -> Self {
         let rho = c.material.grain_density;
         let phi_solid = c.material.solid_fraction;
         let g = c.material.gravity;
-        let rheology = Rheology::new(&c.rheology);
+        let rheology = Rheology::new(c.rheology);
         let h = (c.wall.friction / c.rheology.mu1 - 1.0) * c.wall.pressure / (rho * g * phi_solid);
         let r_d = c.mixture.size_ratio;
         Params {
@@ -61,6 +185,19 @@ impl Params {
             h,
             depth: c.domain.depth.unwrap_or(h),
         }
+    }
+
+    /// The paper's defaults (tables 1–2; the geometry of its figure 3).
+    pub fn paper_defaults() -> Self {
+        Params::new(&Physical {
+            material: &Material::default(),
+            rheology: &RheologyConstants::default(),
+            mixture: &Mixture::default(),
+            segregation: &Segregation::default(),
+            wall: &Wall::default(),
+            pressure: &Pressure::default(),
+            domain: &Domain::default(),
+        })
     }
 
     /// Pressure at depth z (docs/model.md §3).

@@ -14,16 +14,113 @@
 //!     `s = sqrt(I^2 + I_min^2)`. At rest its slope is the chord's,
 //!     `mu_law(I_min)/I_min`; above I_min it is the law to a relative
 //!     `O((I_min/I)^2)`; and `sign(g) mu(|g|)` is smooth through `g = 0`.
-//!   - `joint = "chord"`: the chord of docs/model.md §2 `mu(I_min) I / I_min` below
+//!   - `joint = "chord"`: the chord `mu(I_min) I / I_min` of docs/model.md §2 below
 //!     I_min and the law above, with a kink at I_min where the slope drops
 //!     by a factor `2 ln(A_reg / I_min)` (about 56 at 1e-8).
 //!   The chord makes the start from rest very slow, and the lithostatic
 //!   cases fail: the bed below the moving front carries the front's stress,
-//!   so whole regions sit at the kink and cross it back and forth (README,
-//!   "Status"). The smooth joint removes the kink.
+//!   so whole regions sit at the kink and cross it back and forth
+//!   (docs/numerics.md). The smooth joint removes the kink.
 
-use crate::case::{Joint, Law, Rheology as RheologyCase};
+use serde::{Deserialize, Serialize};
+
 use crate::lanes::Real;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Law {
+    /// Barker & Gray's partially regularised mu(I) (paper 2.2).
+    Regularised,
+    /// Jop et al.'s mu(I), with the yield stress mu1 p.
+    Jop,
+}
+
+/// How the law is continued below `rheology.i_min` (docs/model.md §2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Joint {
+    /// `mu(I) = (I/s) mu_law(s)`, `s = sqrt(I^2 + I_min^2)`: the chord's slope
+    /// at rest, the law above I_min, smooth in between (the default).
+    Smooth,
+    /// The chord `mu(I_min) I / I_min` below I_min, the law above (a kink
+    /// at I_min).
+    Chord,
+}
+
+fn d_law() -> Law {
+    Law::Regularised
+}
+fn d_joint() -> Joint {
+    Joint::Smooth
+}
+fn d_mu1() -> f64 {
+    0.342
+}
+fn d_mu2() -> f64 {
+    0.557
+}
+fn d_i0() -> f64 {
+    0.069
+}
+fn d_mu_inf() -> f64 {
+    0.05
+}
+fn d_alpha() -> f64 {
+    1.9
+}
+fn d_i1() -> f64 {
+    0.005
+}
+fn d_i_min() -> f64 {
+    1e-8
+}
+
+/// The constants of the law as a case's `[rheology]` section gives them
+/// (defaults: the paper's table 1).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RheologyConstants {
+    #[serde(default = "d_law")]
+    pub law: Law,
+    #[serde(default = "d_mu1")]
+    pub mu1: f64,
+    #[serde(default = "d_mu2")]
+    pub mu2: f64,
+    #[serde(default = "d_i0")]
+    pub i0: f64,
+    #[serde(default = "d_mu_inf")]
+    pub mu_inf: f64,
+    #[serde(default = "d_alpha")]
+    pub alpha: f64,
+    #[serde(default = "d_i1")]
+    pub i1: f64,
+    /// Overrides the computed continuity constant (the paper prints 1.5647e4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub a_reg: Option<f64>,
+    /// Below this inertial number the law is continued to 0 (docs/model.md §2).
+    #[serde(default = "d_i_min")]
+    pub i_min: f64,
+    /// How: `smooth` (default) or `chord`.
+    #[serde(default = "d_joint")]
+    pub joint: Joint,
+}
+
+impl Default for RheologyConstants {
+    fn default() -> Self {
+        RheologyConstants {
+            law: d_law(),
+            mu1: d_mu1(),
+            mu2: d_mu2(),
+            i0: d_i0(),
+            mu_inf: d_mu_inf(),
+            alpha: d_alpha(),
+            i1: d_i1(),
+            a_reg: None,
+            i_min: d_i_min(),
+            joint: d_joint(),
+        }
+    }
+}
 
 /// `ln x` for a positive normal `x`, to 1 ulp, with no branch and no call
 /// (libm's `log` is a call), so that it runs on four faces at once
@@ -74,7 +171,7 @@ pub struct Rheology {
 }
 
 impl Rheology {
-    pub fn new(c: &RheologyCase) -> Self {
+    pub fn new(c: &RheologyConstants) -> Self {
         let mu_inf = if c.law == Law::Jop { 0.0 } else { c.mu_inf };
         let mut r = Rheology {
             law: c.law,
@@ -368,7 +465,6 @@ impl Rheology {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::case::Case;
 
     /// Our branch-free ln against libm's (itself within an ulp): within 2
     /// ulp from 1e-300 to 1e300, and at the powers of two.
@@ -391,14 +487,14 @@ mod tests {
 
     #[test]
     fn a_reg_is_continuous_value() {
-        let r = Rheology::new(&Case::default().rheology);
+        let r = Rheology::new(&RheologyConstants::default());
         assert!((r.a_reg - 15487.2).abs() < 0.05, "{}", r.a_reg);
         let jump = r.mu_law(r.i1 * (1.0 + 1e-12)) - r.mu_law(r.i1);
         assert!(jump.abs() < 1e-10);
     }
 
     fn both() -> [Rheology; 2] {
-        let mut c = Case::default().rheology;
+        let mut c = RheologyConstants::default();
         let smooth = Rheology::new(&c);
         c.joint = Joint::Chord;
         [smooth, Rheology::new(&c)]

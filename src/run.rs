@@ -8,12 +8,13 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::analytic::{steady_velocity, FrictionForm, SteadyConcentration};
-use crate::case::{Case, InitialKind, ModelKind};
+use crate::case::Case;
 use crate::error::RunError;
-use crate::initial::point_phi;
+use crate::fv::Model;
+use crate::initial::{InitialKind, InitialProfile};
 use crate::output::{write_columns, write_json, HistoryWriter, ProfileWriter, Summary};
-use crate::params::Params;
 use crate::scales::Scales;
+use crate::scene::Scene;
 use crate::solve::{simulate, Outcome, Problem};
 
 /// Default output directory of a case: `out/<name>`.
@@ -24,7 +25,7 @@ pub fn default_out_dir(case: &Case) -> PathBuf {
 #[derive(Serialize)]
 struct SolverRecord<'a> {
     options: &'a crate::case::Solver,
-    model: ModelKind,
+    model: Model,
     unknowns: usize,
     bandwidths: (usize, usize),
     /// The absolute tolerances used for u_hat and phi (see solve::effective_atol).
@@ -83,7 +84,7 @@ pub struct RunReport {
 /// it (and `status = "failed"` in run.json) before returning the error.
 pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
     let started = Instant::now();
-    let problem = Problem::new(case)?;
+    let problem = Problem::new(&case.scene()?);
     std::fs::create_dir_all(out_dir)?;
     let mut profiles = ProfileWriter::create(out_dir)?;
     let mut history = HistoryWriter::create(out_dir)?;
@@ -96,7 +97,7 @@ pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
         Ok(())
     })?;
     let mut resolved = case.clone();
-    resolved.model = problem.model;
+    resolved.model = problem.scene.model.into();
     let failure = outcome.error.as_ref().map(|e| FailureRecord {
         function: match e {
             sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. } => func.to_string(),
@@ -106,14 +107,14 @@ pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
         flag_name: e.flag_name().map(str::to_string),
         message: e.to_string(),
     });
-    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, case);
+    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, &problem.scene);
     let record = RunRecord {
         granstokes_version: env!("CARGO_PKG_VERSION"),
         case: &resolved,
-        derived: Derived { h: problem.params.h, depth: problem.params.depth, a_reg: problem.params.rheology.a_reg, cells: problem.disc.n },
+        derived: Derived { h: problem.disc.p.h, depth: problem.disc.p.depth, a_reg: problem.disc.p.rheology.a_reg, cells: problem.disc.n },
         solver: SolverRecord {
             options: &case.solver,
-            model: problem.model,
+            model: problem.scene.model,
             unknowns: problem.disc.len(),
             bandwidths: problem.disc.bandwidths(),
             atol_u,
@@ -149,62 +150,45 @@ pub struct Steady {
     pub mu_c: f64,
 }
 
-/// Mean of the initial concentration (the conserved `phibar`).
-pub fn phibar(case: &Case) -> f64 {
-    let n = case.grid.cells.max(1) as usize;
-    crate::initial::initial_phi(case, n).map(|v| v.iter().sum::<f64>() / n as f64).unwrap_or(case.initial.phi)
-}
-
-/// docs/model.md §4.1–4.2 at the centres of `case.grid.cells` cells.
-pub fn steady_state(case: &Case) -> Steady {
-    let p = Params::new(case);
-    let n = case.grid.cells as usize;
+/// docs/model.md §4.1–4.2 at the centres of the scene's cells.
+pub fn steady_state(scene: &Scene) -> Steady {
+    let p = &scene.params;
+    let n = scene.cells;
     let z: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * p.depth / n as f64).collect();
-    let frozen = case.resolved_model() == ModelKind::Momentum;
-    let sc = SteadyConcentration::new(&p, phibar(case));
-    let init = case.clone();
+    let frozen = scene.model == Model::Momentum;
+    let sc = SteadyConcentration::new(p, scene.phibar());
     let depth = p.depth;
-    let phi_fn = move |zz: f64| {
-        if frozen {
-            point_phi(init.initial.kind, init.initial.phi, zz / depth)
-        } else {
-            sc.phi(zz)
-        }
-    };
-    let breaks = if frozen { step_breaks(case.initial.kind, case.initial.phi, depth) } else { vec![] };
+    let phi_fn = |zz: f64| if frozen { scene.initial.at(zz / depth) } else { sc.phi(zz) };
+    let breaks: Vec<f64> = if frozen { scene.initial.breaks().iter().map(|b| b * depth).collect() } else { vec![] };
     let phi: Vec<f64> = z.iter().map(|&zz| phi_fn(zz)).collect();
-    let exact = steady_velocity(&p, &phi_fn, FrictionForm::Exact, &z, &breaks);
-    let paper = steady_velocity(&p, &phi_fn, FrictionForm::Paper34, &z, &breaks);
+    let exact = steady_velocity(p, &phi_fn, FrictionForm::Exact, &z, &breaks);
+    let paper = steady_velocity(p, &phi_fn, FrictionForm::Paper34, &z, &breaks);
     Steady { z, phi, u: exact.u, u_paper34: paper.u, mu_c: exact.mu_c }
 }
 
-/// Depths where a step profile of `kind` with mean `phi` jumps.
-fn step_breaks(kind: InitialKind, phi: f64, depth: f64) -> Vec<f64> {
-    match kind {
-        InitialKind::Graded => vec![phi * depth],
-        InitialKind::Inverse => vec![(1.0 - phi) * depth],
-        _ => vec![],
-    }
-}
-
 /// The transient ("rhomboid") velocity of figure 6a: §4.2 with the graded
-/// and the inverse step profiles of mean `initial.phi`, at depths `z`.
-pub fn rhomboid(case: &Case, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let p = Params::new(case);
-    let phibar = case.initial.phi;
+/// and the inverse step profiles of the scene's mean, at depths `z`.
+pub fn rhomboid(scene: &Scene, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let p = &scene.params;
+    let phibar = match scene.initial {
+        InitialProfile::Step { phi, .. } => phi,
+        InitialProfile::Table { .. } => scene.phibar(),
+    };
     let depth = p.depth;
     let one = |kind: InitialKind| {
-        let f = move |zz: f64| point_phi(kind, phibar, zz / depth);
-        steady_velocity(&p, &f, FrictionForm::Exact, z, &step_breaks(kind, phibar, depth)).u
+        let step = InitialProfile::Step { kind, phi: phibar };
+        let f = |zz: f64| step.at(zz / depth);
+        let breaks: Vec<f64> = step.breaks().iter().map(|b| b * depth).collect();
+        steady_velocity(p, &f, FrictionForm::Exact, z, &breaks).u
     };
     (one(InitialKind::Graded), one(InitialKind::Inverse))
 }
 
-/// `granstokes steady`: writes steady.csv and rhomboid.csv.
-pub fn write_steady(case: &Case, out_dir: &Path) -> Result<Steady, RunError> {
+/// `granstokes steady`: writes steady.csv, rhomboid.csv and scales.json.
+pub fn write_steady(scene: &Scene, out_dir: &Path) -> Result<Steady, RunError> {
     std::fs::create_dir_all(out_dir)?;
-    let p = Params::new(case);
-    let s = steady_state(case);
+    let p = &scene.params;
+    let s = steady_state(scene);
     let zh: Vec<f64> = s.z.iter().map(|z| z / p.depth).collect();
     let uh: Vec<f64> = s.u.iter().map(|u| u / p.u_w).collect();
     let uh34: Vec<f64> = s.u_paper34.iter().map(|u| u / p.u_w).collect();
@@ -214,7 +198,7 @@ pub fn write_steady(case: &Case, out_dir: &Path) -> Result<Steady, RunError> {
         &["z_hat", "z", "phi_s", "u_hat", "u", "u_hat_paper34", "u_paper34"],
         &[&zh, &s.z, &s.phi, &uh, &s.u, &uh34, &u34],
     )?;
-    let (g, inv) = rhomboid(case, &s.z);
+    let (g, inv) = rhomboid(scene, &s.z);
     let gh: Vec<f64> = g.iter().map(|u| u / p.u_w).collect();
     let ih: Vec<f64> = inv.iter().map(|u| u / p.u_w).collect();
     write_columns(
@@ -222,14 +206,14 @@ pub fn write_steady(case: &Case, out_dir: &Path) -> Result<Steady, RunError> {
         &["z_hat", "z", "u_hat_graded", "u_hat_inverse", "u_hat_steady"],
         &[&zh, &s.z, &gh, &ih, &uh],
     )?;
-    write_json(&out_dir.join("scales.json"), &Scales::new(&p, phibar(case)))?;
+    write_json(&out_dir.join("scales.json"), &Scales::new(p, scene.phibar()))?;
     Ok(s)
 }
 
 /// Max-norm errors `(phi, u_hat)` of the final state of a run against the
 /// exact steady state of docs/model.md §4 at the cell centres.
-pub fn steady_errors(case: &Case) -> Result<(f64, f64, Outcome, Problem), RunError> {
-    let problem = Problem::new(case)?;
+pub fn steady_errors(scene: &Scene) -> Result<(f64, f64, Outcome, Problem), RunError> {
+    let problem = Problem::new(scene);
     let outcome = crate::solve::simulate_quiet(&problem)?;
     if let Some(e) = &outcome.error {
         return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
@@ -241,12 +225,12 @@ pub fn steady_errors(case: &Case) -> Result<(f64, f64, Outcome, Problem), RunErr
 /// Max-norm distances `(phi, u_hat)` of the state `y` of `problem` from the
 /// exact steady state of docs/model.md §4 at the cell centres.
 pub fn steady_distance(problem: &Problem, y: &[f64]) -> (f64, f64) {
-    let exact = steady_state(&problem.case);
+    let exact = steady_state(&problem.scene);
     let d = &problem.disc;
     let (mut ep, mut eu) = (0.0f64, 0.0f64);
     for i in 0..d.n {
         ep = ep.max((d.phi(y, i) - exact.phi[i]).abs());
-        eu = eu.max((d.u(y, i) - exact.u[i] / problem.params.u_w).abs());
+        eu = eu.max((d.u(y, i) - exact.u[i] / d.p.u_w).abs());
     }
     (ep, eu)
 }
@@ -268,19 +252,17 @@ pub struct ConvergenceRow {
 /// the grid doubles from `from` to `to` cells, with the observed orders.
 /// Each run goes to `t_hat = max(last output time, 20 t_D)`, long after the
 /// slowest time scale. Writes `convergence.csv`.
-pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path) -> Result<Vec<ConvergenceRow>, RunError> {
+pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path) -> Result<Vec<ConvergenceRow>, RunError> {
     if from < 4 || to < from {
         return Err(crate::error::InputError::new("--cells", format!("needs 4 <= FROM <= TO, got {from}..{to}")).into());
     }
-    let p = Params::new(case);
-    let t_d_hat = Scales::new(&p, phibar(case)).t_d * p.u_w / p.depth;
-    let t_end = case.output.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
+    let p = &scene.params;
+    let t_d_hat = Scales::new(p, scene.phibar()).t_d * p.u_w / p.depth;
+    let t_end = scene.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
     let mut rows: Vec<ConvergenceRow> = Vec::new();
     let mut n = from;
     while n <= to {
-        let mut c = case.clone();
-        c.grid.cells = n as i64;
-        c.output.times = vec![t_end];
+        let c = Scene { cells: n, times: vec![t_end], ..scene.clone() };
         let (ep, eu, o, _) = steady_errors(&c)?;
         let (op, ou) = match rows.last() {
             Some(prev) => ((prev.error_phi / ep).log2(), (prev.error_u_hat / eu).log2()),
@@ -316,7 +298,8 @@ pub fn scales_map(case: &Case, axes: &[crate::batch::GridAxis], out_dir: &Path) 
             }
             let c = case.with_sets(&sets)?;
             // The columns are the fields of `Scales` (as in scales.json), after the point.
-            let value = serde_json::to_value(Scales::new(&Params::new(&c), phibar(&c)))?;
+            let c = c.scene()?;
+            let value = serde_json::to_value(Scales::new(&c.params, c.phibar()))?;
             let fields = value.as_object().expect("Scales serialises as an object");
             if points == 0 {
                 w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned()))?;

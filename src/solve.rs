@@ -1,43 +1,38 @@
-//! Problem assembly and time integration: a validated case becomes a
-//! [`Problem`] (parameters, discretisation, initial state), which is handed
-//! to a sundials-wrap integrator chosen by the `solver.*` options. Physics
-//! code never names SUNDIALS; this is the one place where the two meet.
+//! Problem assembly and time integration: a [`Scene`] becomes a [`Problem`]
+//! (discretisation and initial state), which is handed to the sundials-wrap
+//! integrator its [`SolverOptions`] describe. Physics code never names
+//! SUNDIALS; this is the one place where the two meet.
 
 use std::rc::Rc;
 use std::time::Instant;
 
-use sundials_wrap::{CallbackError, Cvode, Ida, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Stats, Tolerance};
+use sundials_wrap::{
+    CallbackError, Cvode, Ida, Integrator, JacobianKind, LinearSolver, LinearSolverKind, Method, Nonlinear, NonlinearKind,
+    Preconditioner, PreconditionerKind, SolverOptions, SparsePattern, Stats, Tolerance,
+};
 
-use crate::case::{Case, Integrator, JacobianKind, LinearSolverKind, ModelKind, NonlinearKind, PreconditionerKind};
-use crate::error::{InputError, RunError};
-use crate::fv::Discretisation;
-use crate::initial::initial_phi;
-use crate::params::Params;
+use crate::error::RunError;
+use crate::fv::{Discretisation, Model};
+use crate::scene::Scene;
 
-/// A case made ready to integrate.
+/// A scene made ready to integrate.
 #[derive(Clone, Debug)]
 pub struct Problem {
-    pub case: Case,
-    pub params: Params,
-    pub model: ModelKind,
+    pub scene: Scene,
     pub disc: Discretisation,
     pub phi0: Vec<f64>,
     pub y0: Vec<f64>,
 }
 
 impl Problem {
-    pub fn new(case: &Case) -> Result<Problem, InputError> {
-        case.validate()?;
-        let params = Params::new(case);
-        let n = case.grid.cells as usize;
-        let phi0 = initial_phi(case, n)?;
-        let model = case.resolved_model();
-        let disc = Discretisation::new(params.clone(), model, &phi0);
+    pub fn new(scene: &Scene) -> Problem {
+        let phi0 = scene.phi0();
+        let disc = Discretisation::new(scene.params.clone(), scene.model, &phi0);
         let mut y0 = disc.initial_state(&phi0);
-        if model == ModelKind::QuasiStatic {
+        if scene.model == Model::QuasiStatic {
             quasi_static_guess(&disc, &phi0, &mut y0);
         }
-        Ok(Problem { case: case.clone(), params, model, disc, phi0, y0 })
+        Problem { scene: scene.clone(), disc, phi0, y0 }
     }
 }
 
@@ -97,7 +92,7 @@ pub fn creep_velocity_scale(disc: &Discretisation) -> f64 {
 }
 
 /// The default cap of the velocity's absolute tolerance, as a fraction of
-/// the creep scale (README, "The start from rest").
+/// the creep scale (docs/numerics.md, "The start from rest").
 pub const CREEP_MARGIN: f64 = 0.1;
 
 /// The default cap of `u_hat`'s absolute tolerance:
@@ -117,15 +112,15 @@ pub fn velocity_atol_cap(disc: &Discretisation) -> f64 {
 /// to the graded interface can chatter (a sawtooth of amplitude atol_u whose
 /// strain rates straddle I_min) and stall the step size for a thousand
 /// steps; a tenth of it keeps that sawtooth below I_min.
-pub fn effective_atol(disc: &Discretisation, case: &Case) -> (f64, f64) {
-    let s = &case.solver;
-    let u = s.atol_u.unwrap_or_else(|| s.atol.min(velocity_atol_cap(disc)));
-    (u, s.atol_phi.unwrap_or(s.atol))
+pub fn effective_atol(disc: &Discretisation, scene: &Scene) -> (f64, f64) {
+    let atol = scene.solver.atol;
+    let u = scene.atol_u.unwrap_or_else(|| atol.min(velocity_atol_cap(disc)));
+    (u, scene.atol_phi.unwrap_or(atol))
 }
 
 /// The per-component absolute tolerances of [`effective_atol`].
-fn atol_vector(disc: &Discretisation, case: &Case) -> Tolerance {
-    let (u, phi) = effective_atol(disc, case);
+fn atol_vector(disc: &Discretisation, scene: &Scene) -> Tolerance {
+    let (u, phi) = effective_atol(disc, scene);
     Tolerance::Vector((0..disc.len()).map(|k| if disc.is_velocity(k) { u } else { phi }).collect())
 }
 
@@ -141,9 +136,9 @@ fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
     }
 }
 
-/// Builds the CVODE integrator the `solver.*` options describe.
-pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Cvode, sundials_wrap::Error> {
-    let s = &case.solver;
+/// Builds the CVODE integrator the scene's solver options describe.
+pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<Cvode, sundials_wrap::Error> {
+    let s = &scene.solver;
     let method = match s.integrator {
         Integrator::Adams => Method::Adams,
         _ => Method::Bdf,
@@ -153,7 +148,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
         d.rhs(y, ydot);
         finite(ydot)
     })?;
-    cv.set_tolerances(s.rtol, &atol_vector(&disc, case))?;
+    cv.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     cv.set_max_steps(s.max_steps)?;
     if let Some(q) = s.max_order {
         cv.set_max_order(q as i32)?;
@@ -165,7 +160,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
         cv.set_nonlinear(Nonlinear::FixedPoint { acceleration: 0 })?;
         return Ok(cv);
     }
-    let ls = linear_solver(&disc, case)?;
+    let ls = linear_solver(&disc, s)?;
     let has_matrix = ls.has_matrix();
     cv.set_linear_solver(ls)?;
     cv.set_lsetup_frequency(s.lsetup_frequency)?;
@@ -189,9 +184,8 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Re
     Ok(cv)
 }
 
-/// The linear solver the `solver.*` options describe, for this system.
-fn linear_solver(disc: &Discretisation, case: &Case) -> Result<LinearSolver, sundials_wrap::Error> {
-    let s = &case.solver;
+/// The linear solver the options describe, for this system.
+fn linear_solver(disc: &Discretisation, s: &SolverOptions) -> Result<LinearSolver, sundials_wrap::Error> {
     let (upper, lower) = disc.bandwidths();
     Ok(match s.linear_solver {
         LinearSolverKind::Band => LinearSolver::Band { upper, lower },
@@ -213,10 +207,10 @@ fn linear_solver(disc: &Discretisation, case: &Case) -> Result<LinearSolver, sun
 /// balance is then the algebraic `0 = f_u(y)`. The iteration matrix is
 /// `cj M - J`, from the same analytic Jacobian. For the quasi-static model,
 /// IDACalcIC makes the initial velocity consistent.
-pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Ida, sundials_wrap::Error> {
-    let s = &case.solver;
+pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<Ida, sundials_wrap::Error> {
+    let s = &scene.solver;
     let n = disc.len();
-    let quasi = disc.model == ModelKind::QuasiStatic;
+    let quasi = disc.model == Model::QuasiStatic;
     let id: Vec<f64> = (0..n).map(|k| if quasi && disc.is_velocity(k) { 0.0 } else { 1.0 }).collect();
     let mut yp0 = vec![0.0; n];
     disc.rhs(y0, &mut yp0);
@@ -231,7 +225,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Id
         }
         finite(r)
     })?;
-    ida.set_tolerances(s.rtol, &atol_vector(&disc, case))?;
+    ida.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     ida.set_max_steps(s.max_steps)?;
     if let Some(q) = s.max_order {
         ida.set_max_order(q as i32)?;
@@ -240,7 +234,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Id
         ida.set_init_step(h)?;
     }
     ida.set_id(&id)?;
-    let ls = linear_solver(&disc, case)?;
+    let ls = linear_solver(&disc, s)?;
     let has_matrix = ls.has_matrix();
     ida.set_linear_solver(ls)?;
     if let Some(c) = s.nonlin_conv_coef {
@@ -263,7 +257,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], case: &Case) -> Result<Id
         })?;
     }
     if quasi {
-        ida.calc_ic(case.output.times[0])?;
+        ida.calc_ic(scene.times[0])?;
     }
     Ok(ida)
 }
@@ -307,10 +301,10 @@ impl Stepper {
 pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
     let start = Instant::now();
     let disc = Rc::new(problem.disc.clone());
-    let built = if problem.case.solver.integrator == Integrator::Ida {
-        build_ida(disc, &problem.y0, &problem.case).map(Stepper::Ida)
+    let built = if problem.scene.solver.integrator == Integrator::Ida {
+        build_ida(disc, &problem.y0, &problem.scene).map(Stepper::Ida)
     } else {
-        build_integrator(disc, &problem.y0, &problem.case).map(Stepper::Cvode)
+        build_integrator(disc, &problem.y0, &problem.scene).map(Stepper::Cvode)
     };
     let mut cv = built.map_err(|e| RunError::Solver { t_hat: 0.0, source: e })?;
     let setup_seconds = start.elapsed().as_secs_f64();
@@ -320,7 +314,7 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
     let mut snapshots = vec![first];
     let mut error = None;
     let t0 = Instant::now();
-    for &t in &problem.case.output.times {
+    for &t in &problem.scene.times {
         match cv.solve(t) {
             Ok(_) => {
                 let snap = Snapshot { t_hat: t, y: cv.y().to_vec(), steps: cv.stats().steps };

@@ -22,7 +22,8 @@ use crate::error::{InputError, RunError};
 use crate::output::write_rows;
 use crate::run::steady_distance;
 use crate::solve::{simulate_quiet, Problem};
-use crate::sweep::MethodSpec;
+use crate::sweep::with_method;
+use sundials_wrap::MethodChoice;
 
 /// The outcome categories, in the order of the charts' legends.
 pub const OUTCOMES: [&str; 9] = [
@@ -69,7 +70,7 @@ pub struct StabilityRow {
 #[derive(Clone, Debug)]
 pub struct StabilityOptions {
     pub axes: Vec<GridAxis>,
-    pub methods: Vec<MethodSpec>,
+    pub methods: Vec<MethodChoice>,
     pub max_steps: i64,
     pub jobs: Option<usize>,
     pub shard: Shard,
@@ -88,7 +89,7 @@ fn classify_flag(flag: &str) -> &'static str {
 }
 
 /// Runs one point of the map with one method.
-fn point(base: &Case, method: &MethodSpec, axes: &[GridAxis], at: (f64, f64), max_steps: i64) -> StabilityRow {
+fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), max_steps: i64) -> StabilityRow {
     let mut row = StabilityRow {
         method: method.name(),
         key_x: axes[0].key.clone(),
@@ -110,23 +111,17 @@ fn point(base: &Case, method: &MethodSpec, axes: &[GridAxis], at: (f64, f64), ma
     if let Some(a) = axes.get(1) {
         sets.push(a.set(at.1));
     }
-    let case = match base.with_sets(&sets).and_then(|c| method.apply(&c)).map(|mut c| {
-        c.solver.max_steps = max_steps;
-        c
-    }) {
-        Ok(c) => c,
+    let scene = match base.with_sets(&sets).and_then(|c| c.scene()).and_then(|s| with_method(&s, method)) {
+        Ok(mut s) => {
+            s.solver.max_steps = max_steps;
+            s
+        }
         Err(e) => {
             row.flag = e.to_string();
             return row;
         }
     };
-    let problem = match Problem::new(&case) {
-        Ok(p) => p,
-        Err(e) => {
-            row.flag = e.to_string();
-            return row;
-        }
-    };
+    let problem = Problem::new(&scene);
     let t0 = Instant::now();
     let o = match simulate_quiet(&problem) {
         Ok(o) => o,
@@ -151,8 +146,8 @@ fn point(base: &Case, method: &MethodSpec, axes: &[GridAxis], at: (f64, f64), ma
     }
     row.phi_min = lo;
     row.phi_max = hi;
-    let (_, atol_phi) = crate::solve::effective_atol(d, &case);
-    let bound = 10.0 * (case.solver.rtol + atol_phi);
+    let (_, atol_phi) = crate::solve::effective_atol(d, &scene);
+    let bound = 10.0 * (scene.solver.rtol + atol_phi);
     if let Some(e) = &o.error {
         let flag = e.flag_name().map(str::to_string).unwrap_or_else(|| e.to_string());
         row.outcome = classify_flag(&flag).into();
@@ -174,7 +169,7 @@ fn point(base: &Case, method: &MethodSpec, axes: &[GridAxis], at: (f64, f64), ma
 }
 
 /// The points of the map in order: methods outermost, then `y`, then `x`.
-fn points(opts: &StabilityOptions) -> Vec<(MethodSpec, (f64, f64))> {
+fn points(opts: &StabilityOptions) -> Vec<(MethodChoice, (f64, f64))> {
     let ys: Vec<f64> = opts.axes.get(1).map(|a| a.values.clone()).unwrap_or_else(|| vec![f64::NAN]);
     let mut out = Vec::new();
     for m in &opts.methods {

@@ -1,5 +1,5 @@
 //! `granstokes sweep`: work against precision. For each method (integrator
-//! × linear solver × Jacobian, [`MethodSpec`]) and each tolerance, the
+//! × linear solver × Jacobian, [`MethodChoice`]) and each tolerance, the
 //! error against a tight reference on the same grid and the cost.
 //!
 //! The reference is CVODE BDF + band + analytic Jacobian at
@@ -14,133 +14,29 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use sundials_wrap::{parse_method_list, MethodChoice};
+
 use crate::batch::{run_all, Shard};
-use crate::case::{Case, Integrator, JacobianKind, LinearSolverKind, NonlinearKind, PreconditionerKind};
+use crate::case::Case;
 use crate::error::{InputError, RunError};
 use crate::output::{write_json, write_rows};
+use crate::scene::Scene;
 use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
 
-/// One method: the `solver.*` choices a sweep varies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct MethodSpec {
-    pub integrator: Integrator,
-    pub nonlinear: NonlinearKind,
-    pub linear_solver: LinearSolverKind,
-    pub jacobian: JacobianKind,
-    pub preconditioner: PreconditionerKind,
+/// `--methods`: a comma-separated list of method names, or `default`.
+pub fn parse_methods(list: &str) -> Result<Vec<MethodChoice>, InputError> {
+    parse_method_list(list).map_err(|why| InputError::new("--methods", why))
 }
 
-/// The methods of `--methods default`.
-pub const DEFAULT_METHODS: &str = "bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band";
-
-impl MethodSpec {
-    /// Parses a name made of `-`-separated words, in any order: an
-    /// integrator `bdf | adams | ida`; a linear solver `band | dense | klu |
-    /// gmres` (default band) or `fixedpoint` (no linear solver, CVODE only);
-    /// `dq` for difference-quotient Jacobians (GMRES always uses them);
-    /// `noprec` for GMRES without the band preconditioner.
-    /// Examples: `bdf-band`, `bdf-band-dq`, `ida-klu`, `bdf-gmres-noprec`,
-    /// `adams-fixedpoint`.
-    pub fn parse(name: &str) -> Result<MethodSpec, InputError> {
-        let bad = |why: String| InputError::new("--methods", format!("`{name}`: {why}"));
-        let mut m = MethodSpec {
-            integrator: Integrator::Bdf,
-            nonlinear: NonlinearKind::Newton,
-            linear_solver: LinearSolverKind::Band,
-            jacobian: JacobianKind::Analytic,
-            preconditioner: PreconditionerKind::Band,
-        };
-        let mut seen_integrator = false;
-        for w in name.trim().split('-') {
-            match w {
-                "bdf" | "adams" | "ida" => {
-                    if seen_integrator {
-                        return Err(bad("names two integrators".into()));
-                    }
-                    seen_integrator = true;
-                    m.integrator = match w {
-                        "bdf" => Integrator::Bdf,
-                        "adams" => Integrator::Adams,
-                        _ => Integrator::Ida,
-                    };
-                }
-                "band" => m.linear_solver = LinearSolverKind::Band,
-                "dense" => m.linear_solver = LinearSolverKind::Dense,
-                "klu" => m.linear_solver = LinearSolverKind::Klu,
-                "gmres" => m.linear_solver = LinearSolverKind::Gmres,
-                "fixedpoint" => m.nonlinear = NonlinearKind::FixedPoint,
-                "dq" => m.jacobian = JacobianKind::Dq,
-                "analytic" => m.jacobian = JacobianKind::Analytic,
-                "noprec" => m.preconditioner = PreconditionerKind::None,
-                o => {
-                    return Err(bad(format!(
-                        "unknown word `{o}` (integrator bdf|adams|ida; band|dense|klu|gmres|fixedpoint; dq; noprec)"
-                    )))
-                }
-            }
-        }
-        if !seen_integrator {
-            return Err(bad("names no integrator (bdf, adams or ida)".into()));
-        }
-        if m.linear_solver == LinearSolverKind::Gmres {
-            m.jacobian = JacobianKind::Dq;
-        }
-        if m.integrator == Integrator::Ida && m.linear_solver == LinearSolverKind::Gmres {
-            m.preconditioner = PreconditionerKind::None;
-        }
-        Ok(m)
-    }
-
-    /// The canonical name (what `parse` reads back).
-    pub fn name(&self) -> String {
-        let i = match self.integrator {
-            Integrator::Bdf => "bdf",
-            Integrator::Adams => "adams",
-            Integrator::Ida => "ida",
-        };
-        if self.nonlinear == NonlinearKind::FixedPoint {
-            return format!("{i}-fixedpoint");
-        }
-        let ls = match self.linear_solver {
-            LinearSolverKind::Band => "band",
-            LinearSolverKind::Dense => "dense",
-            LinearSolverKind::Klu => "klu",
-            LinearSolverKind::Gmres => "gmres",
-        };
-        let mut s = format!("{i}-{ls}");
-        if self.jacobian == JacobianKind::Dq && self.linear_solver != LinearSolverKind::Gmres {
-            s.push_str("-dq");
-        }
-        if self.linear_solver == LinearSolverKind::Gmres
-            && self.preconditioner == PreconditionerKind::None
-            && self.integrator != Integrator::Ida
-        {
-            s.push_str("-noprec");
-        }
-        s
-    }
-
-    /// Writes the method into a case's `solver.*` and checks the pairing.
-    pub fn apply(&self, case: &Case) -> Result<Case, InputError> {
-        let mut c = case.clone();
-        c.solver.integrator = self.integrator;
-        c.solver.nonlinear = self.nonlinear;
-        c.solver.linear_solver = self.linear_solver;
-        c.solver.jacobian = self.jacobian;
-        c.solver.preconditioner = self.preconditioner;
-        c.validate().map_err(|e| InputError::new("--methods", format!("{}: {e}", self.name())))?;
-        Ok(c)
-    }
-}
-
-/// `--methods`: a comma-separated list, or `default`.
-pub fn parse_methods(list: &str) -> Result<Vec<MethodSpec>, InputError> {
-    let list = if list.trim() == "default" { DEFAULT_METHODS } else { list };
-    let methods = list.split(',').filter(|s| !s.trim().is_empty()).map(MethodSpec::parse).collect::<Result<Vec<_>, _>>()?;
-    if methods.is_empty() {
-        return Err(InputError::new("--methods", "no method given"));
-    }
-    Ok(methods)
+/// The scene with method `m`, checked against its model; an invalid pairing
+/// is an input error naming `--methods`.
+pub fn with_method(scene: &Scene, m: &MethodChoice) -> Result<Scene, InputError> {
+    let solver = scene.solver.with_method(m);
+    solver.validate(scene.is_dae()).map_err(|e| {
+        let e = crate::case::solver_input_error(&e);
+        InputError::new("--methods", format!("{}: `{}`: {}", m.name(), e.key, e.reason))
+    })?;
+    Ok(Scene { solver, ..scene.clone() })
 }
 
 /// Max-norm differences `(u_hat, phi)` of two states on the same grid.
@@ -213,7 +109,7 @@ impl SweepRow {
 /// The options of a sweep besides the case.
 #[derive(Clone, Debug)]
 pub struct SweepOptions {
-    pub methods: Vec<MethodSpec>,
+    pub methods: Vec<MethodChoice>,
     pub rtols: Vec<f64>,
     /// `solver.atol = atol_factor × rtol` at each tolerance.
     pub atol_factor: f64,
@@ -253,16 +149,16 @@ struct SweepRecord<'a> {
     jobs: usize,
 }
 
-fn with_tolerance(case: &Case, rtol: f64, atol: f64, max_steps: i64) -> Case {
-    let mut c = case.clone();
+fn with_tolerance(scene: &Scene, rtol: f64, atol: f64, max_steps: i64) -> Scene {
+    let mut c = scene.clone();
     c.solver.rtol = rtol;
     c.solver.atol = atol;
     c.solver.max_steps = max_steps;
     c
 }
 
-fn complete(case: &Case, what: &str) -> Result<(Problem, Outcome), RunError> {
-    let p = Problem::new(case)?;
+fn complete(scene: &Scene, what: &str) -> Result<(Problem, Outcome), RunError> {
+    let p = Problem::new(scene);
     let o = simulate_quiet(&p)?;
     match &o.error {
         Some(e) => {
@@ -273,15 +169,16 @@ fn complete(case: &Case, what: &str) -> Result<(Problem, Outcome), RunError> {
     }
 }
 
-/// Computes the reference (and its check) for `case`.
-pub fn reference(case: &Case, rtol: f64, atol_factor: f64) -> Result<(Problem, Outcome, ReferenceRecord), RunError> {
+/// Computes the reference (and its check) for `scene`.
+pub fn reference(scene: &Scene, rtol: f64, atol_factor: f64) -> Result<(Problem, Outcome, ReferenceRecord), RunError> {
     let atol = atol_factor * rtol;
     // The quasi-static model is a DAE: IDA only (band, checked with KLU).
-    let quasi = case.resolved_model() == crate::case::ModelKind::QuasiStatic;
-    let refm = MethodSpec::parse(if quasi { "ida-band" } else { "bdf-band" })?;
-    let chkm = MethodSpec::parse(if quasi { "ida-klu" } else { "ida-band" })?;
-    let rc = with_tolerance(&refm.apply(case)?, rtol, atol, case.solver.max_steps.max(2_000_000));
-    let cc = with_tolerance(&chkm.apply(case)?, rtol, atol, case.solver.max_steps.max(2_000_000));
+    let quasi = scene.is_dae();
+    let refm = MethodChoice::parse(if quasi { "ida-band" } else { "bdf-band" }).expect("a valid name");
+    let chkm = MethodChoice::parse(if quasi { "ida-klu" } else { "ida-band" }).expect("a valid name");
+    let steps = scene.solver.max_steps.max(2_000_000);
+    let rc = with_tolerance(&with_method(scene, &refm)?, rtol, atol, steps);
+    let cc = with_tolerance(&with_method(scene, &chkm)?, rtol, atol, steps);
     let (p, o) = complete(&rc, "reference (bdf-band)")?;
     let (_, oc) = complete(&cc, "reference check (ida-band)")?;
     let (du, dp, _, _) = errors_against(&p, &oc.snapshots, &o.snapshots);
@@ -300,19 +197,12 @@ pub fn reference(case: &Case, rtol: f64, atol_factor: f64) -> Result<(Problem, O
 }
 
 /// Runs one method at one tolerance: a warm-up, then `repeats` timed runs.
-fn measure(case: &Case, reference: &[Snapshot], repeats: usize) -> SweepRow {
-    let method = MethodSpec {
-        integrator: case.solver.integrator,
-        nonlinear: case.solver.nonlinear,
-        linear_solver: case.solver.linear_solver,
-        jacobian: case.solver.jacobian,
-        preconditioner: case.solver.preconditioner,
-    };
+fn measure(scene: &Scene, reference: &[Snapshot], repeats: usize) -> SweepRow {
     let mut row = SweepRow {
-        method: method.name(),
-        rtol: case.solver.rtol,
-        atol: case.solver.atol,
-        cells: case.grid.cells as usize,
+        method: scene.solver.method().name(),
+        rtol: scene.solver.rtol,
+        atol: scene.solver.atol,
+        cells: scene.cells,
         status: "failed".into(),
         flag: String::new(),
         t_hat_reached: 0.0,
@@ -330,13 +220,7 @@ fn measure(case: &Case, reference: &[Snapshot], repeats: usize) -> SweepRow {
         nonlin_iters: 0,
         err_test_fails: 0,
     };
-    let p = match Problem::new(case) {
-        Ok(p) => p,
-        Err(e) => {
-            row.flag = format!("invalid: {e}");
-            return row;
-        }
-    };
+    let p = Problem::new(scene);
     let mut best = f64::INFINITY;
     let mut last = None;
     for k in 0..=repeats {
@@ -392,22 +276,23 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     if !(opts.atol_factor > 0.0 && opts.atol_factor.is_finite()) {
         return Err(InputError::new("--atol-factor", "must be positive").into());
     }
+    let scene = case.scene()?;
     let mut points = Vec::new();
     for m in &opts.methods {
-        let mc = m.apply(case)?;
+        let mc = with_method(&scene, m)?;
         for &r in &opts.rtols {
             points.push(with_tolerance(&mc, r, opts.atol_factor * r, opts.max_steps));
         }
     }
     let range = opts.shard.range(points.len());
-    let (_, refo, rec) = reference(case, opts.reference_rtol, opts.atol_factor)?;
+    let (_, refo, rec) = reference(&scene, opts.reference_rtol, opts.atol_factor)?;
     let rows = run_all(&points[range], opts.jobs, "sweep", |c| measure(c, &refo.snapshots, opts.repeats));
     std::fs::create_dir_all(out_dir)?;
     write_rows(&out_dir.join("sweep.csv"), &rows, opts.shard.writes_header())?;
     let record = SweepRecord {
         case,
         reference: &rec,
-        methods: opts.methods.iter().map(MethodSpec::name).collect(),
+        methods: opts.methods.iter().map(MethodChoice::name).collect(),
         rtols: &opts.rtols,
         atol_factor: opts.atol_factor,
         repeats: opts.repeats,
@@ -425,21 +310,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn method_names_round_trip() {
-        for n in ["bdf-band", "bdf-band-dq", "bdf-klu", "bdf-dense", "bdf-gmres", "bdf-gmres-noprec", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-dense-dq", "ida-gmres"] {
-            assert_eq!(MethodSpec::parse(n).unwrap().name(), n);
-        }
-        assert_eq!(MethodSpec::parse("band-bdf").unwrap().name(), "bdf-band");
-        assert!(MethodSpec::parse("rk4").is_err());
-        assert!(MethodSpec::parse("band").is_err());
-        assert!(MethodSpec::parse("bdf-ida").is_err());
-        assert_eq!(parse_methods("default").unwrap().len(), 6);
-    }
-
-    #[test]
     fn invalid_pairings_are_refused_naming_the_flag() {
-        let e = MethodSpec::parse("bdf-klu-dq").unwrap().apply(&Case::default()).unwrap_err();
+        let scene = Case::default().scene().unwrap();
+        let e = with_method(&scene, &MethodChoice::parse("bdf-klu-dq").unwrap()).unwrap_err();
         assert_eq!(e.key, "--methods");
-        assert!(MethodSpec::parse("ida-fixedpoint").unwrap().apply(&Case::default()).is_err());
+        assert!(e.reason.contains("bdf-klu-dq") && e.reason.contains("`solver.jacobian`"), "{}", e.reason);
+        assert!(with_method(&scene, &MethodChoice::parse("ida-fixedpoint").unwrap()).is_err());
+        assert_eq!(parse_methods("rk4").unwrap_err().key, "--methods");
     }
 }

@@ -18,7 +18,7 @@ fn every_case_file_runs_at_every_tolerance() {
     for name in &names {
         for rtol in [1e-4, 1e-6, 1e-9] {
             let c = case(name, &["grid.cells=50", &format!("solver.rtol={rtol:e}"), &format!("solver.atol={:e}", rtol * 1e-2)]);
-            let p = Problem::new(&c).unwrap();
+            let p = Problem::new(&c.scene().unwrap());
             let o = simulate_quiet(&p).unwrap();
             assert!(o.ok(), "{name} at rtol {rtol:e}: {:?}", o.error);
             assert_eq!(o.last().t_hat, 1e5, "{name}");

@@ -23,9 +23,9 @@ fn fast_newton_takes_sundials_newtons_steps() {
             sets.extend(["solver.lsetup_frequency=20", "solver.jac_eval_frequency=51", "solver.delta_gamma_max=0.3"]);
         }
         let c = common::case("fig3-rd2", &sets);
-        let p = granstokes::solve::Problem::new(&c).unwrap();
+        let p = granstokes::solve::Problem::new(&c.scene().unwrap());
         let run = |sundials: bool| {
-            let mut cv = granstokes::solve::build_integrator(Rc::new(p.disc.clone()), &p.y0, &c).unwrap();
+            let mut cv = granstokes::solve::build_integrator(Rc::new(p.disc.clone()), &p.y0, &p.scene).unwrap();
             assert!(cv.fast_newton(), "{cells}: the shim's Newton is installed for BDF + band");
             if sundials {
                 cv.use_sundials_newton().unwrap();

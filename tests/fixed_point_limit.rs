@@ -14,7 +14,7 @@ fn steps(n: usize, extra: &[&str]) -> i64 {
     let cells = format!("grid.cells={n}");
     let mut sets = vec![cells.as_str(), "output.times=[0.01]", "solver.rtol=1e-6", "solver.atol=1e-8", "solver.max_steps=2000000"];
     sets.extend_from_slice(extra);
-    let o = simulate_quiet(&Problem::new(&case("fig3-rd2", &sets)).unwrap()).unwrap();
+    let o = simulate_quiet(&Problem::new(&case("fig3-rd2", &sets).scene().unwrap())).unwrap();
     assert!(o.ok(), "N = {n} {extra:?}: {:?}", o.error);
     o.stats.steps
 }
@@ -38,7 +38,7 @@ fn fixed_point_steps_grow_like_n_squared() {
 #[test]
 fn fixed_point_fails_over_the_whole_run_with_a_named_flag() {
     let c = case("fig3-rd2", &["grid.cells=40", "solver.integrator=adams", "solver.nonlinear=fixed-point", "solver.max_steps=20000"]);
-    let o = simulate_quiet(&Problem::new(&c).unwrap()).unwrap();
+    let o = simulate_quiet(&Problem::new(&c.scene().unwrap())).unwrap();
     let e = o.error.expect("fixed-point iteration should not get through t_hat = 1e5");
     assert_eq!(e.flag_name(), Some("CV_TOO_MUCH_WORK"), "{e}");
     assert!(o.t_hat_reached < 1e5);

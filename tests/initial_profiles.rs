@@ -4,13 +4,12 @@
 
 mod common;
 use common::case;
-use granstokes::initial::initial_phi;
 
 #[test]
 fn step_profiles_are_exact_cell_averages() {
     for (kind, phi) in [("graded", 0.5), ("graded", 0.3), ("inverse", 0.25), ("mixed", 0.75)] {
         let c = case("", &[&format!("initial.kind={kind}"), &format!("initial.phi={phi}"), "grid.cells=7"]);
-        let v = initial_phi(&c, 7).unwrap();
+        let v = c.initial_profile().unwrap().cells(7);
         let mean = v.iter().sum::<f64>() / 7.0;
         assert!((mean - phi).abs() < 1e-15, "{kind} {phi}: mean {mean}");
         if kind == "graded" {
@@ -29,7 +28,7 @@ fn profile_from_file_is_interpolated() {
     let path = std::env::temp_dir().join(format!("granstokes-phi-{}.csv", std::process::id()));
     std::fs::write(&path, "z_hat,phi_s\n0.0,0.2\n1.0,0.8\n").unwrap();
     let c = case("", &["initial.kind=file", &format!("initial.file=\"{}\"", path.display()), "grid.cells=4"]);
-    let v = initial_phi(&c, 4).unwrap();
+    let v = c.initial_profile().unwrap().cells(4);
     for (i, x) in v.iter().enumerate() {
         let expect = 0.2 + 0.6 * (i as f64 + 0.5) / 4.0;
         assert!((x - expect).abs() < 1e-15, "cell {i}: {x} vs {expect}");
@@ -37,7 +36,7 @@ fn profile_from_file_is_interpolated() {
     std::fs::write(&path, "z_hat,phi_s\n0.0,0.2\n1.0,1.8\n").unwrap();
     let sets = [granstokes::case::parse_set("initial.kind=file").unwrap(), granstokes::case::parse_set(&format!("initial.file=\"{}\"", path.display())).unwrap()];
     let c = granstokes::case::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap();
-    let e = initial_phi(&c, 4).unwrap_err();
+    let e = c.scene().unwrap_err();
     assert_eq!(e.key, "initial.file");
     assert!(e.reason.contains("outside [0, 1]"), "{}", e.reason);
     let _ = std::fs::remove_file(&path);

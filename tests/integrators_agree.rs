@@ -25,7 +25,7 @@ fn run(sets: &[&str]) -> (Problem, Outcome) {
     let mut all = vec!["grid.cells=100"];
     all.extend_from_slice(sets);
     let c = case("fig3-rd2", &all);
-    let p = Problem::new(&c).unwrap();
+    let p = Problem::new(&c.scene().unwrap());
     let o = simulate_quiet(&p).unwrap();
     (p, o)
 }

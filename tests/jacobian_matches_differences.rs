@@ -26,7 +26,7 @@ fn case(sets: &[&str]) -> Case {
 /// Max over entries of |analytic - FD| / (|row scale| + tiny), where the row
 /// scale is the largest analytic entry in that row.
 fn compare(c: &Case, scale_u: f64, rng: &mut Lcg) -> f64 {
-    let p = Problem::new(c).unwrap();
+    let p = Problem::new(&c.scene().unwrap());
     let d = &p.disc;
     let n = d.len();
     let mut y = p.y0.clone();
@@ -121,7 +121,7 @@ fn band_jacobian_equals_dense_jacobian() {
     for v in variants.iter().map(|v| v.iter().map(String::as_str).collect::<Vec<_>>()) {
         let v = &v[..];
         let c = case(v);
-        let p = Problem::new(&c).unwrap();
+        let p = Problem::new(&c.scene().unwrap());
         let d = &p.disc;
         let n = d.len();
         let mut y = p.y0.clone();

@@ -9,8 +9,7 @@
 
 mod common;
 use common::{case, run};
-use granstokes::params::Params;
-use granstokes::run::{phibar, steady_state};
+use granstokes::run::steady_state;
 use granstokes::scales::Scales;
 
 #[test]
@@ -20,7 +19,7 @@ fn quasi_static_agrees_with_coupled_after_t_nu_and_is_exact_at_steady_state() {
     let c_qs = case("fig3-rd2", &["grid.cells=100", "model=quasi-static", "solver.integrator=ida"]);
     let (pf, of) = run(&c_full);
     let (pq, oq) = run(&c_qs);
-    let sc = Scales::new(&Params::new(&c_full), phibar(&c_full));
+    let sc = Scales::new(&c_full.params(), c_full.scene().unwrap().phibar());
     let bound = sc.t_nu / sc.t_f;
     let d = &pf.disc;
     for (a, b) in of.snapshots.iter().zip(&oq.snapshots) {
@@ -36,11 +35,11 @@ fn quasi_static_agrees_with_coupled_after_t_nu_and_is_exact_at_steady_state() {
     // tests/steady_state_coupled.rs checks against docs/model.md §4 (here: the
     // N = 100 errors measured there, 3.1e-5 in phi and 4.3e-6 in u, with a
     // margin of 1.5).
-    let exact = steady_state(&c_qs);
+    let exact = steady_state(&c_qs.scene().unwrap());
     let y = &oq.last().y;
     let dq = &pq.disc;
     let ep = (0..dq.n).map(|i| (dq.phi(y, i) - exact.phi[i]).abs()).fold(0.0, f64::max);
-    let eu = (0..dq.n).map(|i| (dq.u(y, i) - exact.u[i] / pq.params.u_w).abs()).fold(0.0, f64::max);
+    let eu = (0..dq.n).map(|i| (dq.u(y, i) - exact.u[i] / pq.scene.params.u_w).abs()).fold(0.0, f64::max);
     eprintln!("quasi-static steady state: phi error {ep:.2e}, u error {eu:.2e}");
     assert!(ep < 1.5 * 3.1e-5 && eu < 1.5 * 4.3e-6, "phi {ep:e}, u {eu:e}");
     // IDACalcIC started from the rhomboid and made it consistent: the

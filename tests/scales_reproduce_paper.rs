@@ -2,13 +2,11 @@
 
 mod common;
 use common::case;
-use granstokes::params::Params;
-use granstokes::run::phibar;
 use granstokes::scales::Scales;
 
 fn scales(name: &str, sets: &[&str]) -> Scales {
     let c = case(name, sets);
-    Scales::new(&Params::new(&c), phibar(&c))
+    Scales::new(&c.params(), c.scene().unwrap().phibar())
 }
 
 /// The paper gives these as "≈" values to one or two significant figures;

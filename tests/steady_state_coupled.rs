@@ -78,7 +78,7 @@ fn e_zero_matches_the_papers_logistic() {
     let (p, o) = run(&c);
     let y = &o.last().y;
     let err = (0..p.disc.n)
-        .map(|i| (p.disc.phi(y, i) - paper_logistic(&p.params, p.disc.z(i), -0.5)).abs())
+        .map(|i| (p.disc.phi(y, i) - paper_logistic(&p.scene.params, p.disc.z(i), -0.5)).abs())
         .fold(0.0, f64::max);
     // At N = 200 the discretisation error of phi is about 1e-6 (measured in
     // the convergence test above); 1e-5 fails for any other profile.

@@ -5,12 +5,11 @@
 mod common;
 use common::{case, orders, steady_errors};
 use granstokes::analytic::{g_inverse, g_of_phi, paper_logistic, SteadyConcentration};
-use granstokes::params::Params;
 
 #[test]
 fn exact_profile_is_the_papers_logistic_for_e_zero() {
     let c = case("fig3-rd2", &["segregation.e=0"]);
-    let p = Params::new(&c);
+    let p = c.params();
     let sc = SteadyConcentration::new(&p, 0.5);
     for k in 0..=20 {
         let z = p.depth * k as f64 / 20.0;
@@ -24,7 +23,7 @@ fn exact_profile_is_the_papers_logistic_for_e_zero() {
 fn exact_profile_has_zero_flux_and_the_right_mean() {
     for sets in [&["pressure.profile=constant"][..], &["pressure.profile=lithostatic"][..]] {
         let c = case("fig3-rd3.33", sets);
-        let p = Params::new(&c);
+        let p = c.params();
         let sc = SteadyConcentration::new(&p, 0.5);
         let eps = p.eps();
         let mean = granstokes::analytic::integrate(&|z| sc.phi(z), 0.0, p.depth, 2000) / p.depth;

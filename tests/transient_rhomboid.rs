@@ -5,7 +5,6 @@
 
 mod common;
 use common::{case, run};
-use granstokes::params::Params;
 use granstokes::run::{rhomboid, steady_state};
 use granstokes::scales::Scales;
 
@@ -14,15 +13,15 @@ fn velocity_after_the_momentum_transient_is_the_rhomboid() {
     let c = case("fig3-rd2", &["grid.cells=200", "output.times=[10.0,30.0]"]);
     let (p, o) = run(&c);
     let d = &p.disc;
-    let uw = p.params.u_w;
-    let h = p.params.depth;
+    let uw = p.scene.params.u_w;
+    let h = p.scene.params.depth;
     let z: Vec<f64> = (0..d.n).map(|i| d.z(i)).collect();
-    let (graded, _) = rhomboid(&c, &z);
-    let steady = steady_state(&c);
+    let (graded, _) = rhomboid(&c.scene().unwrap(), &z);
+    let steady = steady_state(&c.scene().unwrap());
     // The rhomboid's shear rate jumps at the interface (dbar halves there).
     let k = d.n / 2;
     let jump = ((graded[k - 2] - graded[k - 1]) - (graded[k] - graded[k + 1])).abs() / (h / d.n as f64);
-    let t_d_hat = Scales::new(&Params::new(&c), 0.5).t_d * uw / h;
+    let t_d_hat = Scales::new(&c.params(), 0.5).t_d * uw / h;
     for snap in &o.snapshots[1..] {
         let y = &snap.y;
         let e_rh = (0..d.n).map(|i| (d.u(y, i) - graded[i] / uw).abs()).fold(0.0, f64::max);

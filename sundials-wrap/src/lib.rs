@@ -34,6 +34,7 @@ pub mod ida;
 pub mod matrix;
 mod nvector;
 pub mod options;
+pub mod solver_options;
 pub mod stats;
 pub mod testproblems;
 
@@ -43,6 +44,10 @@ pub use error::Error;
 pub use ida::Ida;
 pub use matrix::{BandAdder, JacMatrix, SparsePattern};
 pub use options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
+pub use solver_options::{
+    parse_method_list, Integrator, JacobianKind, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
+    SolverOptions,
+};
 pub use stats::Stats;
 
 // sundials-sys builds a vendored SUNDIALS 7 when bindgen cannot read the

@@ -1,0 +1,49 @@
+//! A scene: everything one run needs, resolved and typed — the physical
+//! parameters (docs/model.md §1), the equations solved (the model, §3), the
+//! initial concentration, the grid, the solver options and the output
+//! times. A case file becomes a scene once (`Case::scene`); the physics, the
+//! discretisation and the integration layer take scenes and their parts,
+//! never the case file.
+
+use sundials_wrap::SolverOptions;
+
+use crate::fv::Model;
+use crate::initial::InitialProfile;
+use crate::params::Params;
+
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub name: String,
+    pub params: Params,
+    /// The equations solved (`auto` already resolved).
+    pub model: Model,
+    pub initial: InitialProfile,
+    /// Number of finite-volume cells (at least 4).
+    pub cells: usize,
+    pub solver: SolverOptions,
+    /// The absolute tolerance of `u_hat`, when given (otherwise
+    /// `solve::effective_atol`'s default).
+    pub atol_u: Option<f64>,
+    /// The absolute tolerance of `phi`, when given (otherwise `solver.atol`).
+    pub atol_phi: Option<f64>,
+    /// Output times in `t_hat`, increasing.
+    pub times: Vec<f64>,
+}
+
+impl Scene {
+    /// The initial concentration of each cell.
+    pub fn phi0(&self) -> Vec<f64> {
+        self.initial.cells(self.cells)
+    }
+
+    /// The mean of the initial concentration (the conserved `phibar`).
+    pub fn phibar(&self) -> f64 {
+        let v = self.phi0();
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+
+    /// Whether the system has algebraic equations (needs IDA).
+    pub fn is_dae(&self) -> bool {
+        self.model == Model::QuasiStatic
+    }
+}

@@ -1,0 +1,439 @@
+//! The one vocabulary of integration methods: which SUNDIALS integrator,
+//! nonlinear solver, linear solver, Jacobian and preconditioner, with the
+//! tolerances and step controls. Serde-able (a case file's `[solver]` keys
+//! are these fields), nameable (`bdf-band`, `ida-klu`, `bdf-gmres-noprec`,
+//! …, for `--methods`), and validated here, once, with every pairing rule.
+//! It names no physics: the caller says only whether its system is
+//! differential-algebraic.
+
+use serde::{Deserialize, Serialize};
+
+/// The integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Integrator {
+    /// CVODE, backward differentiation formulas (orders 1-5).
+    Bdf,
+    /// CVODE, Adams-Moulton (orders 1-12).
+    Adams,
+    /// IDA on the residual `M y' - f(y) = 0`.
+    Ida,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolverKind {
+    Band,
+    Dense,
+    Klu,
+    Gmres,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum JacobianKind {
+    /// The caller's Jacobian.
+    Analytic,
+    /// SUNDIALS' difference quotients.
+    Dq,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NonlinearKind {
+    Newton,
+    FixedPoint,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PreconditionerKind {
+    /// CVODE's banded difference-quotient preconditioner (GMRES only).
+    Band,
+    None,
+}
+
+/// A bad option: the field (as in a case's `[solver]` section) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{key}`: {reason}")]
+pub struct OptionError {
+    pub key: String,
+    pub reason: String,
+}
+
+impl OptionError {
+    fn new(key: &str, reason: impl Into<String>) -> Self {
+        OptionError { key: key.to_string(), reason: reason.into() }
+    }
+}
+
+/// The five choices a method name spells: `bdf-band`, `ida-klu-dq`, …
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MethodChoice {
+    pub integrator: Integrator,
+    pub nonlinear: NonlinearKind,
+    pub linear_solver: LinearSolverKind,
+    pub jacobian: JacobianKind,
+    pub preconditioner: PreconditionerKind,
+}
+
+/// The methods of `--methods default`.
+pub const DEFAULT_METHODS: &str = "bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band";
+
+impl MethodChoice {
+    /// Parses a name made of `-`-separated words, in any order: an
+    /// integrator `bdf | adams | ida`; a linear solver `band | dense | klu |
+    /// gmres` (default band) or `fixedpoint` (no linear solver, CVODE only);
+    /// `dq` for difference-quotient Jacobians (GMRES always uses them);
+    /// `noprec` for GMRES without the band preconditioner.
+    pub fn parse(name: &str) -> Result<MethodChoice, String> {
+        let mut m = SolverOptions::default().method();
+        let mut seen_integrator = false;
+        for w in name.trim().split('-') {
+            match w {
+                "bdf" | "adams" | "ida" => {
+                    if seen_integrator {
+                        return Err("names two integrators".into());
+                    }
+                    seen_integrator = true;
+                    m.integrator = match w {
+                        "bdf" => Integrator::Bdf,
+                        "adams" => Integrator::Adams,
+                        _ => Integrator::Ida,
+                    };
+                }
+                "band" => m.linear_solver = LinearSolverKind::Band,
+                "dense" => m.linear_solver = LinearSolverKind::Dense,
+                "klu" => m.linear_solver = LinearSolverKind::Klu,
+                "gmres" => m.linear_solver = LinearSolverKind::Gmres,
+                "fixedpoint" => m.nonlinear = NonlinearKind::FixedPoint,
+                "dq" => m.jacobian = JacobianKind::Dq,
+                "analytic" => m.jacobian = JacobianKind::Analytic,
+                "noprec" => m.preconditioner = PreconditionerKind::None,
+                o => {
+                    return Err(format!(
+                        "unknown word `{o}` (integrator bdf|adams|ida; band|dense|klu|gmres|fixedpoint; dq; noprec)"
+                    ))
+                }
+            }
+        }
+        if !seen_integrator {
+            return Err("names no integrator (bdf, adams or ida)".into());
+        }
+        // GMRES here is matrix-free; IDA has no band preconditioner.
+        if m.linear_solver == LinearSolverKind::Gmres {
+            m.jacobian = JacobianKind::Dq;
+        }
+        if m.integrator == Integrator::Ida && m.linear_solver == LinearSolverKind::Gmres {
+            m.preconditioner = PreconditionerKind::None;
+        }
+        Ok(m)
+    }
+
+    /// The canonical name (what `parse` reads back).
+    pub fn name(&self) -> String {
+        let i = match self.integrator {
+            Integrator::Bdf => "bdf",
+            Integrator::Adams => "adams",
+            Integrator::Ida => "ida",
+        };
+        if self.nonlinear == NonlinearKind::FixedPoint {
+            return format!("{i}-fixedpoint");
+        }
+        let ls = match self.linear_solver {
+            LinearSolverKind::Band => "band",
+            LinearSolverKind::Dense => "dense",
+            LinearSolverKind::Klu => "klu",
+            LinearSolverKind::Gmres => "gmres",
+        };
+        let mut s = format!("{i}-{ls}");
+        if self.jacobian == JacobianKind::Dq && self.linear_solver != LinearSolverKind::Gmres {
+            s.push_str("-dq");
+        }
+        if self.linear_solver == LinearSolverKind::Gmres
+            && self.preconditioner == PreconditionerKind::None
+            && self.integrator != Integrator::Ida
+        {
+            s.push_str("-noprec");
+        }
+        s
+    }
+}
+
+/// A comma-separated list of method names, or `default`.
+pub fn parse_method_list(list: &str) -> Result<Vec<MethodChoice>, String> {
+    let list = if list.trim() == "default" { DEFAULT_METHODS } else { list };
+    let methods = list
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|n| MethodChoice::parse(n).map_err(|why| format!("`{}`: {why}", n.trim())))
+        .collect::<Result<Vec<_>, _>>()?;
+    if methods.is_empty() {
+        return Err("no method given".into());
+    }
+    Ok(methods)
+}
+
+fn d_rtol() -> f64 {
+    1e-8
+}
+fn d_atol() -> f64 {
+    1e-10
+}
+fn d_max_steps() -> i64 {
+    500_000
+}
+fn d_lsetup_frequency() -> i64 {
+    5
+}
+fn d_jac_eval_frequency() -> i64 {
+    1
+}
+fn d_delta_gamma_max() -> f64 {
+    1.0
+}
+fn d_integrator() -> Integrator {
+    Integrator::Bdf
+}
+fn d_ls() -> LinearSolverKind {
+    LinearSolverKind::Band
+}
+fn d_jac() -> JacobianKind {
+    JacobianKind::Analytic
+}
+fn d_nonlinear() -> NonlinearKind {
+    NonlinearKind::Newton
+}
+fn d_prec() -> PreconditionerKind {
+    PreconditionerKind::Band
+}
+
+/// Everything that says how a system is integrated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverOptions {
+    #[serde(default = "d_integrator")]
+    pub integrator: Integrator,
+    #[serde(default = "d_ls")]
+    pub linear_solver: LinearSolverKind,
+    #[serde(default = "d_jac")]
+    pub jacobian: JacobianKind,
+    #[serde(default = "d_nonlinear")]
+    pub nonlinear: NonlinearKind,
+    #[serde(default = "d_prec")]
+    pub preconditioner: PreconditionerKind,
+    #[serde(default = "d_rtol")]
+    pub rtol: f64,
+    /// The absolute tolerance (a caller may refine it per component).
+    #[serde(default = "d_atol")]
+    pub atol: f64,
+    /// Steps per output interval before `TOO_MUCH_WORK`.
+    #[serde(default = "d_max_steps")]
+    pub max_steps: i64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_order: Option<i64>,
+    /// The first step; default the integrator's own estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_step: Option<f64>,
+    /// CVODE: at most this many steps between linear-solver setups
+    /// (CVodeSetLSetupFrequency). Default 5, not SUNDIALS' 20: a problem
+    /// whose Jacobian changes within a few steps (granstokes' start from
+    /// rest, docs/numerics.md) spends fewer steps with fresher matrices.
+    #[serde(default = "d_lsetup_frequency")]
+    pub lsetup_frequency: i64,
+    /// CVODE: at most this many steps between Jacobian evaluations
+    /// (CVodeSetJacEvalFrequency). Default 1 (a fresh Jacobian at every
+    /// setup), not SUNDIALS' 51.
+    #[serde(default = "d_jac_eval_frequency")]
+    pub jac_eval_frequency: i64,
+    /// CVODE: a linear-solver setup when gamma (the step times the
+    /// method's leading coefficient) has changed by more than this fraction
+    /// since the last one (CVodeSetDeltaGammaMaxLSetup). Default 1.0, not
+    /// SUNDIALS' 0.3: with a fresh Jacobian at every setup, fewer setups
+    /// for step-size changes cost less at the same error
+    /// (docs/performance.md).
+    #[serde(default = "d_delta_gamma_max")]
+    pub delta_gamma_max: f64,
+    /// Safety factor of the nonlinear convergence test
+    /// (CVodeSetNonlinConvCoef / IDASetNonlinConvCoef; SUNDIALS' defaults
+    /// 0.1 and 0.33).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nonlin_conv_coef: Option<f64>,
+    /// GMRES: the linear solve's tolerance as a fraction of the nonlinear
+    /// one (CVodeSetEpsLin / IDASetEpsLin; SUNDIALS' default 0.05).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eps_lin: Option<f64>,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            integrator: d_integrator(),
+            linear_solver: d_ls(),
+            jacobian: d_jac(),
+            nonlinear: d_nonlinear(),
+            preconditioner: d_prec(),
+            rtol: d_rtol(),
+            atol: d_atol(),
+            max_steps: d_max_steps(),
+            max_order: None,
+            init_step: None,
+            lsetup_frequency: d_lsetup_frequency(),
+            jac_eval_frequency: d_jac_eval_frequency(),
+            delta_gamma_max: d_delta_gamma_max(),
+            nonlin_conv_coef: None,
+            eps_lin: None,
+        }
+    }
+}
+
+impl SolverOptions {
+    /// The five method choices.
+    pub fn method(&self) -> MethodChoice {
+        MethodChoice {
+            integrator: self.integrator,
+            nonlinear: self.nonlinear,
+            linear_solver: self.linear_solver,
+            jacobian: self.jacobian,
+            preconditioner: self.preconditioner,
+        }
+    }
+
+    /// These options with the method `m`.
+    pub fn with_method(&self, m: &MethodChoice) -> SolverOptions {
+        SolverOptions {
+            integrator: m.integrator,
+            nonlinear: m.nonlinear,
+            linear_solver: m.linear_solver,
+            jacobian: m.jacobian,
+            preconditioner: m.preconditioner,
+            ..self.clone()
+        }
+    }
+
+    /// Whether the options use a matrix that a user Jacobian can fill.
+    pub fn has_matrix(&self) -> bool {
+        self.nonlinear == NonlinearKind::Newton && self.linear_solver != LinearSolverKind::Gmres
+    }
+
+    /// Every check of values and pairings. `dae`: the system has algebraic
+    /// equations (only IDA takes it). Keys are the field names.
+    pub fn validate(&self, dae: bool) -> Result<(), OptionError> {
+        if !(self.rtol > 0.0 && self.rtol < 1.0) {
+            return Err(OptionError::new("rtol", format!("must satisfy 0 < rtol < 1, got {}", self.rtol)));
+        }
+        if !(self.atol > 0.0) {
+            return Err(OptionError::new("atol", format!("must be > 0, got {}", self.atol)));
+        }
+        for (k, v) in [("nonlin_conv_coef", self.nonlin_conv_coef), ("eps_lin", self.eps_lin), ("init_step", self.init_step)] {
+            if let Some(v) = v {
+                if !(v > 0.0) {
+                    return Err(OptionError::new(k, format!("must be > 0, got {v}")));
+                }
+            }
+        }
+        if self.max_steps < 1 {
+            return Err(OptionError::new("max_steps", format!("must be >= 1, got {}", self.max_steps)));
+        }
+        if !(self.delta_gamma_max > 0.0 && self.delta_gamma_max.is_finite()) {
+            return Err(OptionError::new("delta_gamma_max", format!("must be a finite fraction > 0, got {}", self.delta_gamma_max)));
+        }
+        for (k, v) in [("lsetup_frequency", self.lsetup_frequency), ("jac_eval_frequency", self.jac_eval_frequency)] {
+            if v < 1 {
+                return Err(OptionError::new(k, format!("must be >= 1 (steps), got {v}")));
+            }
+        }
+        if let Some(q) = self.max_order {
+            let top = if self.integrator == Integrator::Adams { 12 } else { 5 };
+            if !(1..=top).contains(&q) {
+                return Err(OptionError::new("max_order", format!("must be 1..={top} for {:?}, got {q}", self.integrator)));
+            }
+        }
+        self.method().validate(dae)
+    }
+}
+
+impl MethodChoice {
+    /// The pairing rules.
+    pub fn validate(&self, dae: bool) -> Result<(), OptionError> {
+        if dae && self.integrator != Integrator::Ida {
+            return Err(OptionError::new("integrator", "the system is differential-algebraic: it needs integrator = \"ida\""));
+        }
+        if self.integrator == Integrator::Ida && self.nonlinear == NonlinearKind::FixedPoint {
+            return Err(OptionError::new("nonlinear", "nonlinear = \"fixed-point\" is a CVODE option; integrator = \"ida\" uses Newton"));
+        }
+        if self.integrator == Integrator::Ida
+            && self.linear_solver == LinearSolverKind::Gmres
+            && self.preconditioner == PreconditionerKind::Band
+        {
+            return Err(OptionError::new(
+                "preconditioner",
+                "the band preconditioner is CVODE's; with integrator = \"ida\" and linear_solver = \"gmres\" use preconditioner = \"none\"",
+            ));
+        }
+        if self.jacobian == JacobianKind::Analytic && self.linear_solver == LinearSolverKind::Gmres && self.nonlinear == NonlinearKind::Newton {
+            return Err(OptionError::new(
+                "jacobian",
+                "linear_solver = \"gmres\" is matrix-free (difference-quotient Jacobian-vector products): set jacobian = \"dq\"",
+            ));
+        }
+        if self.jacobian == JacobianKind::Dq && self.linear_solver == LinearSolverKind::Klu {
+            return Err(OptionError::new(
+                "jacobian",
+                "jacobian = \"dq\" cannot be used with linear_solver = \"klu\" (SUNDIALS has no difference-quotient sparse Jacobian)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip() {
+        for n in [
+            "bdf-band", "bdf-band-dq", "bdf-klu", "bdf-dense", "bdf-gmres", "bdf-gmres-noprec", "adams-band",
+            "adams-fixedpoint", "ida-band", "ida-klu", "ida-dense-dq", "ida-gmres",
+        ] {
+            assert_eq!(MethodChoice::parse(n).unwrap().name(), n);
+        }
+        assert_eq!(MethodChoice::parse("band-bdf").unwrap().name(), "bdf-band");
+        assert!(MethodChoice::parse("rk4").is_err());
+        assert!(MethodChoice::parse("band").is_err());
+        assert!(MethodChoice::parse("bdf-ida").is_err());
+        assert_eq!(parse_method_list("default").unwrap().len(), 6);
+        assert!(parse_method_list(" , ").is_err());
+    }
+
+    #[test]
+    fn every_pairing_rule_names_its_field() {
+        let bad = |name: &str, dae: bool| MethodChoice::parse(name).unwrap().validate(dae).unwrap_err().key;
+        assert_eq!(bad("bdf-klu-dq", false), "jacobian");
+        assert_eq!(bad("ida-fixedpoint", false), "nonlinear");
+        assert_eq!(bad("bdf-band", true), "integrator");
+        let mut gmres_analytic = MethodChoice::parse("bdf-gmres").unwrap();
+        gmres_analytic.jacobian = JacobianKind::Analytic;
+        assert_eq!(gmres_analytic.validate(false).unwrap_err().key, "jacobian");
+        let mut ida_prec = MethodChoice::parse("ida-gmres").unwrap();
+        ida_prec.preconditioner = PreconditionerKind::Band;
+        assert_eq!(ida_prec.validate(false).unwrap_err().key, "preconditioner");
+        for ok in ["bdf-band", "ida-band", "ida-klu", "bdf-gmres", "adams-fixedpoint"] {
+            MethodChoice::parse(ok).unwrap().validate(ok.starts_with("ida")).unwrap();
+        }
+    }
+
+    #[test]
+    fn defaults_are_those_of_an_empty_section() {
+        let empty: SolverOptions = serde::Deserialize::deserialize(serde::de::value::MapDeserializer::<
+            std::iter::Empty<(String, String)>,
+            serde::de::value::Error,
+        >::new(std::iter::empty()))
+        .unwrap();
+        assert_eq!(empty, SolverOptions::default());
+        SolverOptions::default().validate(false).unwrap();
+        let o = SolverOptions { max_order: Some(7), ..Default::default() };
+        assert_eq!(o.validate(false).unwrap_err().key, "max_order");
+    }
+}
