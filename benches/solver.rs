@@ -53,7 +53,7 @@ fn model(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("jacobian-band", cells), &cells, |b, _| {
             b.iter(|| {
                 let mut m = sundials_wrap::JacMatrix::Band { data: &mut saved, n: y.len(), ldim: w, smu: u, upper: u, lower: l };
-                p.disc.jacobian(black_box(&y), &mut m);
+                granstokes::solve::fill_jacobian(&p.disc, black_box(&y), &mut m);
             })
         });
     }

@@ -30,6 +30,8 @@
 
 mod jacobian;
 
+pub use jacobian::JacobianSink;
+
 use serde::{Deserialize, Serialize};
 
 use crate::params::WallCondition;

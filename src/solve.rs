@@ -7,12 +7,12 @@ use std::rc::Rc;
 use std::time::Instant;
 
 use sundials_wrap::{
-    CallbackError, Cvode, Ida, Integrator, JacobianKind, LinearSolver, LinearSolverKind, Method, Nonlinear, NonlinearKind,
+    BandAdder, CallbackError, Cvode, Ida, Integrator, JacMatrix, JacobianKind, LinearSolver, LinearSolverKind, Method, Nonlinear, NonlinearKind,
     Preconditioner, PreconditionerKind, SolverOptions, SparsePattern, Stats, Tolerance,
 };
 
 use crate::error::RunError;
-use crate::fv::{Discretisation, Model};
+use crate::fv::{Discretisation, JacobianSink, Model};
 use crate::scene::Scene;
 
 /// A scene made ready to integrate.
@@ -136,6 +136,44 @@ fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
     }
 }
 
+/// SUNDIALS' band storage as the discretisation's [`JacobianSink`]: entries
+/// through the band's bounds-checked index, whole columns where the model
+/// writes them.
+struct BandSink<'a, 'b>(&'a mut BandAdder<'b>);
+
+impl JacobianSink for BandSink<'_, '_> {
+    #[inline]
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        self.0.add(row, col, v)
+    }
+    fn band_widths(&self) -> Option<(usize, usize)> {
+        Some(self.0.bandwidths())
+    }
+    #[inline(always)]
+    fn column(&mut self, j: usize) -> &mut [f64] {
+        self.0.column(j)
+    }
+}
+
+/// A dense or sparse SUNDIALS matrix as a [`JacobianSink`], entry by entry.
+struct MatrixSink<'a, 'b>(&'a mut JacMatrix<'b>);
+
+impl JacobianSink for MatrixSink<'_, '_> {
+    #[inline]
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        self.0.add(row, col, v)
+    }
+}
+
+/// The discretisation's analytic Jacobian into whichever SUNDIALS matrix a
+/// linear solver attached (dense, band or sparse).
+pub fn fill_jacobian(disc: &Discretisation, y: &[f64], jac: &mut JacMatrix) {
+    match jac.band_adder() {
+        Some(mut band) => disc.jacobian(y, &mut BandSink(&mut band)),
+        None => disc.jacobian(y, &mut MatrixSink(jac)),
+    }
+}
+
 /// Builds the CVODE integrator the scene's solver options describe.
 pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<Cvode, sundials_wrap::Error> {
     let s = &scene.solver;
@@ -177,7 +215,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
         cv.set_jacobian_fills_band(s.linear_solver == LinearSolverKind::Band && disc.jacobian_fills_band());
         let d = disc;
         cv.set_jacobian(move |_t, y, _fy, jac| {
-            d.jacobian(y, jac);
+            fill_jacobian(&d, y, jac);
             Ok(())
         })?;
     }
@@ -246,7 +284,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let (d, mask) = (disc.clone(), id);
         ida.set_jacobian(move |_t, cj, y, _yp, _r, jac| {
-            d.jacobian(y, jac);
+            fill_jacobian(&d, y, jac);
             jac.scale(-1.0);
             for (k, m) in mask.iter().enumerate() {
                 if *m != 0.0 {

@@ -46,7 +46,7 @@ fn compare(c: &Case, scale_u: f64, rng: &mut Lcg) -> f64 {
     let mut data = vec![0.0; n * n];
     {
         let mut jm = JacMatrix::Dense { data: &mut data, n };
-        d.jacobian(&y, &mut jm);
+        granstokes::solve::fill_jacobian(d, &y, &mut jm);
     }
     let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
     let mut worst: f64 = 0.0;
@@ -130,12 +130,12 @@ fn band_jacobian_equals_dense_jacobian() {
             y[2 * i + 1] = rng.next();
         }
         let mut dense = vec![0.0; n * n];
-        d.jacobian(&y, &mut JacMatrix::Dense { data: &mut dense, n });
+        granstokes::solve::fill_jacobian(d, &y, &mut JacMatrix::Dense { data: &mut dense, n });
         let (upper, lower) = d.bandwidths();
         let (smu, ldim) = (upper + lower, upper + 2 * lower + 1);
         // Where it assigns every band entry, it must not read what the matrix held.
         let mut band = vec![if d.jacobian_fills_band() { f64::NAN } else { 0.0 }; n * ldim];
-        d.jacobian(&y, &mut JacMatrix::Band { data: &mut band, n, ldim, smu, upper, lower });
+        granstokes::solve::fill_jacobian(d, &y, &mut JacMatrix::Band { data: &mut band, n, ldim, smu, upper, lower });
         for j in 0..n {
             for i in 0..n {
                 let b = if i + upper >= j && i <= j + lower { band[j * ldim + smu + i - j] } else { 0.0 };

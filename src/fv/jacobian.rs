@@ -3,22 +3,25 @@
 //! differentiated with respect to the unknowns of its two cells, with the
 //! derivatives of mu(I) (`rheology.rs`) and of the segregation flux
 //! (`Discretisation::seg_flux`). Written into any matrix kind entry by
-//! entry, or, for CVODE's band matrix, each cell's two columns at once;
-//! also as an entry stream (for Jacobian-vector products and tests) and as
-//! the sparsity pattern of the stencil.
-
-use sundials_wrap::{BandAdder, JacMatrix};
+//! entry, or, into a column-major band store, each cell's two columns at
+//! once; also as an entry stream (for Jacobian-vector products and tests)
+//! and as the sparsity pattern of the stencil. The matrix is any
+//! [`JacobianSink`]: the discretisation knows no solver's storage (the
+//! integration layer adapts SUNDIALS' matrices, `solve::fill_jacobian`).
 
 use crate::lanes::Real;
 
 use super::{Discretisation, Face, FaceInputs, FACE_CHUNK};
 
-/// Where Jacobian contributions go, entry by entry (an interior face's 4x4
-/// block column by column). CVODE's band matrix of the two-field models
-/// does not come through here: [`Discretisation::band_entries`] writes its
-/// columns directly.
-trait Sink {
+/// Where Jacobian contributions go: `J[row][col] += v` entry by entry (an
+/// interior face's 4x4 block column by column). A column-major band store
+/// may also offer its columns, which the two-field models then write whole
+/// ([`Discretisation::band_entries`]).
+pub trait JacobianSink {
+    /// `J[row][col] += v`.
     fn add(&mut self, row: usize, col: usize, v: f64);
+
+    /// `J[r0 + r][c0 + c] += block[c][r]`.
     fn add_block(&mut self, r0: usize, c0: usize, block: &[[f64; 4]; 4]) {
         for (c, col) in block.iter().enumerate() {
             for (r, &v) in col.iter().enumerate() {
@@ -26,32 +29,41 @@ trait Sink {
             }
         }
     }
+
+    /// `Some((upper, lower))` when the sink is a band store whose columns
+    /// [`JacobianSink::column`] gives.
+    fn band_widths(&self) -> Option<(usize, usize)> {
+        None
+    }
+
+    /// Rows `j - upper ..= j + lower` of column `j` of a band store, in
+    /// order, to be assigned at once (near the first and last columns the
+    /// window includes storage outside the matrix, which nothing reads).
+    /// Called only where [`JacobianSink::band_widths`] is `Some`.
+    fn column(&mut self, _j: usize) -> &mut [f64] {
+        unreachable!("column() of a sink that is not a band store")
+    }
 }
 
-/// A [`Sink`] that passes each entry to a closure.
+/// A [`JacobianSink`] that passes each entry to a closure.
 struct Each<F>(F);
 
-impl<F: FnMut(usize, usize, f64)> Sink for Each<F> {
+impl<F: FnMut(usize, usize, f64)> JacobianSink for Each<F> {
     fn add(&mut self, row: usize, col: usize, v: f64) {
         (self.0)(row, col, v)
     }
 }
 
-impl Sink for BandAdder<'_> {
-    fn add(&mut self, row: usize, col: usize, v: f64) {
-        BandAdder::add(self, row, col, v)
-    }
-}
-
 impl Discretisation {
-    /// The analytic Jacobian `df/dy`, written into any matrix kind (which
-    /// arrives zeroed, except a band matrix where
-    /// [`Discretisation::jacobian_fills_band`]).
-    pub fn jacobian(&self, y: &[f64], jac: &mut JacMatrix) {
-        match jac.band_adder() {
-            Some(mut band) if self.jacobian_fills_band() && band.bandwidths() == (3, 3) => self.band_entries_fast(y, &mut band),
-            Some(mut band) => self.entries_fast(y, &mut band),
-            None => self.entries_fast(y, &mut Each(|row, col, v| jac.add(row, col, v))),
+    /// The analytic Jacobian `df/dy`, added into `sink` (which arrives
+    /// zeroed, except a band store where
+    /// [`Discretisation::jacobian_fills_band`]: then every band entry is
+    /// assigned).
+    pub fn jacobian(&self, y: &[f64], sink: &mut impl JacobianSink) {
+        if self.jacobian_fills_band() && sink.band_widths() == Some((3, 3)) {
+            self.band_entries_fast(y, sink)
+        } else {
+            self.entries_fast(y, sink)
         }
     }
 
@@ -98,7 +110,7 @@ impl Discretisation {
     }
 
     /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
-    fn entries_fast(&self, y: &[f64], sink: &mut impl Sink) {
+    fn entries_fast(&self, y: &[f64], sink: &mut impl JacobianSink) {
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
@@ -110,7 +122,7 @@ impl Discretisation {
     /// [`Discretisation::entries`] compiled for AVX2 (as `rhs_avx2`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl Sink) {
+    unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl JacobianSink) {
         self.entries::<true>(y, sink)
     }
 
@@ -140,7 +152,7 @@ impl Discretisation {
     /// interior faces as 4x4 blocks, the wall faces (and the one-field
     /// models' faces) entry by entry.
     #[inline(always)]
-    fn entries<const V: bool>(&self, y: &[f64], sink: &mut impl Sink) {
+    fn entries<const V: bool>(&self, y: &[f64], sink: &mut impl JacobianSink) {
         if self.len() == 2 * self.n {
             for f in [0, self.n] {
                 self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
@@ -166,7 +178,7 @@ impl Discretisation {
     }
 
     /// [`Discretisation::band_entries`], compiled for AVX2 where the CPU has it.
-    fn band_entries_fast(&self, y: &[f64], band: &mut BandAdder) {
+    fn band_entries_fast(&self, y: &[f64], band: &mut impl JacobianSink) {
         #[cfg(target_arch = "x86_64")]
         if crate::lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
@@ -178,7 +190,7 @@ impl Discretisation {
     /// [`Discretisation::band_entries`] compiled for AVX2 (as `rhs_avx2`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn band_entries_avx2(&self, y: &[f64], band: &mut BandAdder) {
+    unsafe fn band_entries_avx2(&self, y: &[f64], band: &mut impl JacobianSink) {
         self.band_entries::<true>(y, band)
     }
 
@@ -192,7 +204,7 @@ impl Discretisation {
     /// (one interior face's and a wall's, or two interior faces'), so the
     /// order does not change it.
     #[inline(always)]
-    fn band_entries<const V: bool>(&self, y: &[f64], band: &mut BandAdder) {
+    fn band_entries<const V: bool>(&self, y: &[f64], band: &mut impl JacobianSink) {
         let n = self.n;
         // Slot 0: the face above the chunk (face 0, a wall, to start with: zeros).
         let mut d = [[0.0; FACE_CHUNK + 1]; 5];
@@ -217,7 +229,7 @@ impl Discretisation {
     /// slot past the last face is the bottom wall when `last`). A method,
     /// not a closure, so that it is inlined into the AVX2 build.
     #[inline(always)]
-    fn band_columns(band: &mut BandAdder, i0: usize, m: usize, d: &[[f64; FACE_CHUNK + 1]; 5], last: bool) {
+    fn band_columns(band: &mut impl JacobianSink, i0: usize, m: usize, d: &[[f64; FACE_CHUNK + 1]; 5], last: bool) {
         for j in 0..m {
             let below = |k: usize| if last && j + 1 == m { 0.0 } else { d[k][j + 1] };
             let (pa, qa, ua, fra) = (d[0][j], d[1][j], d[2][j], d[4][j]);
