@@ -17,7 +17,8 @@ use std::time::Instant;
 
 use granstokes::case::Case;
 use granstokes::solve::{simulate_quiet, velocity_atol_cap, Problem};
-use granstokes::sweep::{errors_against, reference, with_method};
+use granstokes::commands::sweep::reference;
+use granstokes::oracle::errors_against;
 use sundials_wrap::MethodChoice;
 use serde_json::json;
 
@@ -100,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 past += 1;
             }
-            let mut c = with_method(&scene, &method)?;
+            let mut c = scene.with_method(&method)?;
             c.solver.rtol = rtol;
             c.solver.atol = ATOL_FACTOR * rtol;
             c.atol_phi = Some(phi_af * rtol);

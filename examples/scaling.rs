@@ -19,7 +19,6 @@ use granstokes::case::Case;
 use granstokes::chart::{save, Axis, LineChart, Panel, Series, Style};
 use granstokes::solve::{simulate_quiet, Problem};
 use granstokes::output::write_rows;
-use granstokes::sweep::with_method;
 use sundials_wrap::MethodChoice;
 
 const STEPS: i64 = 300;
@@ -73,7 +72,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     ("solver.rtol".to_string(), toml::Value::Float(1e-6)),
                     ("solver.atol".to_string(), toml::Value::Float(1e-8)),
                 ];
-                let mut scene = with_method(&Case::load("fig3-rd2", &sets)?.scene()?, &MethodChoice::parse(m)?)?;
+                let mut scene = Case::load("fig3-rd2", &sets)?.scene()?.with_method(&MethodChoice::parse(m)?)?;
                 if kind == "steps" {
                     // Stops with TOO_MUCH_WORK after STEPS steps: what is timed is those steps.
                     scene.solver.max_steps = STEPS;

@@ -22,7 +22,8 @@
 
 use granstokes::case::{parse_set, Case};
 use granstokes::solve::{simulate_quiet, Problem};
-use granstokes::sweep::{errors_against, reference, with_method};
+use granstokes::commands::sweep::reference;
+use granstokes::oracle::errors_against;
 use sundials_wrap::MethodChoice;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -56,7 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if let Some(f) = u_factor {
                 s.push(("solver.atol_u".into(), toml::Value::Float(f * rtol)));
             }
-            let c = with_method(&Case::load(name, &s)?.scene()?, &m)?;
+            let c = Case::load(name, &s)?.scene()?.with_method(&m)?;
             let p = Problem::new(&c);
             simulate_quiet(&p)?; // warm-up
             let (o, o2) = (simulate_quiet(&p)?, simulate_quiet(&p)?);
@@ -75,7 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if landed || all {
                 if detail {
                     for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
-                        let (du, dp) = granstokes::sweep::state_difference(&problem, &a.y, &b.y);
+                        let (du, dp) = granstokes::oracle::state_difference(&problem, &a.y, &b.y);
                         let d = &problem.disc;
                         let worst = |f: &dyn Fn(&[f64], usize) -> f64| (0..d.n).max_by(|&i, &j| (f(&a.y, i) - f(&b.y, i)).abs().total_cmp(&(f(&a.y, j) - f(&b.y, j)).abs())).unwrap();
                         let (wu, wp) = (worst(&|y, i| d.u(y, i)), worst(&|y, i| d.phi(y, i)));

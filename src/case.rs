@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sundials_wrap::{OptionError, SolverOptions};
+use sundials_wrap::SolverOptions;
 
 use crate::error::InputError;
 use crate::fv::Model;
@@ -393,7 +393,7 @@ impl Case {
         self.solver
             .options
             .validate(self.resolved_model() == Model::QuasiStatic)
-            .map_err(|e| solver_input_error(&e))?;
+            .map_err(|e| InputError::from_solver_option(&e))?;
         let t = &self.output.times;
         if t.is_empty() {
             return Err(InputError::new("output.times", "needs at least one time"));
@@ -465,15 +465,4 @@ impl Case {
             times: self.output.times.clone(),
         })
     }
-}
-
-/// A bad solver option as an input error in a case's words: sundials-wrap
-/// names the fields of `[solver]`, which in a case are `solver.*`, and a
-/// differential-algebraic system is the quasi-static model.
-pub fn solver_input_error(e: &OptionError) -> InputError {
-    let r = e.reason.replace("the system is differential-algebraic", "model = \"quasi-static\" is a differential-algebraic system");
-    let reason = ["integrator", "linear_solver", "jacobian", "nonlinear", "preconditioner"]
-        .iter()
-        .fold(r, |r, k| r.replace(&format!("{k} = "), &format!("solver.{k} = ")));
-    InputError::new(format!("solver.{}", e.key), reason)
 }

@@ -30,6 +30,41 @@ pub struct ChartError {
     pub reason: String,
 }
 
+impl From<ChartError> for crate::error::RunError {
+    fn from(e: ChartError) -> Self {
+        crate::error::RunError::Chart(e.to_string())
+    }
+}
+
+/// The size of one panel, in pixels.
+pub const W: u32 = 640;
+pub const H: u32 = 520;
+
+/// The distinct values of `v` (NaN once), sorted.
+pub fn uniq(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for x in v {
+        if !out.iter().any(|y| y == &x || (x.is_nan() && y.is_nan())) {
+            out.push(x);
+        }
+    }
+    out.sort_by(|a, b| a.total_cmp(b));
+    out
+}
+
+/// A log axis for positive, geometrically spaced values spanning a factor 4 or more.
+pub fn axis_for(key: &str, values: &[f64]) -> Axis {
+    let geometric = values.len() > 2
+        && values.iter().all(|v| *v > 0.0)
+        && values[values.len() - 1] / values[0] >= 4.0
+        && values.windows(3).all(|w| ((w[1] / w[0]).ln() - (w[2] / w[1]).ln()).abs() < 1e-6 * (w[1] / w[0]).ln().abs().max(1.0));
+    if geometric {
+        Axis::log(key)
+    } else {
+        Axis::lin(key)
+    }
+}
+
 fn font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {

@@ -13,6 +13,17 @@ impl InputError {
     pub fn new(key: impl Into<String>, reason: impl Into<String>) -> Self {
         InputError { key: key.into(), reason: reason.into() }
     }
+
+    /// A bad solver option in a case's words: sundials-wrap names the
+    /// fields of `[solver]`, which in a case are `solver.*`, and a
+    /// differential-algebraic system is the quasi-static model.
+    pub fn from_solver_option(e: &sundials_wrap::OptionError) -> Self {
+        let r = e.reason.replace("the system is differential-algebraic", "model = \"quasi-static\" is a differential-algebraic system");
+        let reason = ["integrator", "linear_solver", "jacobian", "nonlinear", "preconditioner"]
+            .iter()
+            .fold(r, |r, k| r.replace(&format!("{k} = "), &format!("solver.{k} = ")));
+        InputError::new(format!("solver.{}", e.key), reason)
+    }
 }
 
 /// Any failure of a run.
@@ -33,8 +44,9 @@ pub enum RunError {
     Csv(#[from] csv::Error),
     #[error("output: {0}")]
     Json(#[from] serde_json::Error),
-    #[error(transparent)]
-    Chart(#[from] crate::chart::ChartError),
+    /// A chart could not be drawn (the data files are written).
+    #[error("{0}")]
+    Chart(String),
 }
 
 impl RunError {

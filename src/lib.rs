@@ -11,21 +11,19 @@ pub mod analytic;
 pub mod batch;
 pub mod case;
 pub mod chart;
+pub mod commands;
 pub mod error;
 pub mod fv;
 pub mod initial;
 pub mod lanes;
+pub mod oracle;
 pub mod output;
 pub mod params;
-pub mod plot;
 pub mod rheology;
 pub mod roots;
-pub mod run;
 pub mod scales;
 pub mod scene;
 pub mod solve;
-pub mod stability;
-pub mod sweep;
 
 /// Version of the SUNDIALS headers the main crate was built against.
 pub const SUNDIALS_HEADERS: &str = env!("GRANSTOKES_SUNDIALS_HEADERS");

@@ -132,3 +132,24 @@ pub fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>, Ru
     let rows = r.deserialize().collect::<Result<Vec<T>, _>>()?;
     Ok(rows)
 }
+
+/// Reads the named columns of a CSV file.
+pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, RunError> {
+    let mut r = csv::Reader::from_path(path)?;
+    let header = r.headers()?.clone();
+    let idx: Vec<usize> = names
+        .iter()
+        .map(|n| {
+            header.iter().position(|h| h == *n).ok_or_else(|| crate::error::InputError::new(path.display().to_string(), format!("no column `{n}`")))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut cols = vec![Vec::new(); names.len()];
+    for rec in r.records() {
+        let rec = rec?;
+        for (c, &i) in cols.iter_mut().zip(&idx) {
+            let v = rec.get(i).unwrap_or("").trim();
+            c.push(v.parse::<f64>().unwrap_or(f64::NAN));
+        }
+    }
+    Ok(cols)
+}

@@ -5,8 +5,9 @@
 //! discretisation and the integration layer take scenes and their parts,
 //! never the case file.
 
-use sundials_wrap::SolverOptions;
+use sundials_wrap::{MethodChoice, SolverOptions};
 
+use crate::error::InputError;
 use crate::fv::Model;
 use crate::initial::InitialProfile;
 use crate::params::Params;
@@ -45,5 +46,16 @@ impl Scene {
     /// Whether the system has algebraic equations (needs IDA).
     pub fn is_dae(&self) -> bool {
         self.model == Model::QuasiStatic
+    }
+
+    /// This scene with method `m`, checked against its model; an invalid
+    /// pairing is an input error naming `--methods`.
+    pub fn with_method(&self, m: &MethodChoice) -> Result<Scene, InputError> {
+        let solver = self.solver.with_method(m);
+        solver.validate(self.is_dae()).map_err(|e| {
+            let e = InputError::from_solver_option(&e);
+            InputError::new("--methods", format!("{}: `{}`: {}", m.name(), e.key, e.reason))
+        })?;
+        Ok(Scene { solver, ..self.clone() })
     }
 }

@@ -9,7 +9,7 @@
 
 mod common;
 use common::{case, run};
-use granstokes::run::steady_state;
+use granstokes::oracle::steady_state;
 use granstokes::scales::Scales;
 
 #[test]

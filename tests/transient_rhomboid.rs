@@ -5,7 +5,7 @@
 
 mod common;
 use common::{case, run};
-use granstokes::run::{rhomboid, steady_state};
+use granstokes::oracle::{rhomboid, steady_state};
 use granstokes::scales::Scales;
 
 #[test]

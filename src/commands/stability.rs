@@ -11,19 +11,70 @@
 //! segregated state of §4 (not yet there, or a region stopped shearing, where
 //! segregation and diffusion stop with the shear rate).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
+use sundials_wrap::MethodChoice;
 
+use super::{default_out_dir, parse_methods, print_written, BatchArgs, CaseArgs};
 use crate::batch::{run_all, GridAxis, Shard};
 use crate::case::Case;
+use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
+use crate::oracle::steady_distance;
 use crate::output::write_rows;
-use crate::run::steady_distance;
 use crate::solve::{simulate_quiet, Problem};
-use crate::sweep::with_method;
-use sundials_wrap::MethodChoice;
+
+/// `granstokes stability`'s options.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// An axis KEY=FROM..TO:COUNT[:log], e.g. mixture.chi_mu=-0.1..0.1:11 (one or two).
+    #[arg(long = "grid", value_name = "KEY=FROM..TO:COUNT", required = true)]
+    pub grids: Vec<String>,
+    /// Comma-separated methods (see `sweep --help`).
+    #[arg(long, default_value = "bdf-band")]
+    pub methods: String,
+    #[command(flatten)]
+    pub batch: BatchArgs,
+    /// Output directory (default out/<case name>/stability).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs the command: the count of each outcome goes to stderr.
+pub fn execute(args: &Args) -> Result<(), RunError> {
+    let case = args.case.load()?;
+    args.batch.check()?;
+    let axes = args.grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
+    let opts = StabilityOptions {
+        axes,
+        methods: parse_methods(&args.methods)?,
+        max_steps: args.batch.max_steps,
+        jobs: args.batch.jobs,
+        shard: args.batch.shard()?,
+    };
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("stability"));
+    let rows = stability(&case, &opts, &dir)?;
+    let mut counts: Vec<(String, usize)> = Vec::new();
+    for r in &rows {
+        let key = format!("{}: {}", r.method, r.outcome);
+        match counts.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, n)) => *n += 1,
+            None => counts.push((key, 1)),
+        }
+    }
+    for (k, n) in &counts {
+        eprintln!("  {k:<40} {n:>5}");
+    }
+    if opts.shard.is_whole() {
+        print_written(&charts(&dir, &rows)?);
+    }
+    eprintln!("{} runs; wrote {}/stability.csv", rows.len(), dir.display());
+    Ok(())
+}
 
 /// The outcome categories, in the order of the charts' legends.
 pub const OUTCOMES: [&str; 9] = [
@@ -111,7 +162,7 @@ fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), 
     if let Some(a) = axes.get(1) {
         sets.push(a.set(at.1));
     }
-    let scene = match base.with_sets(&sets).and_then(|c| c.scene()).and_then(|s| with_method(&s, method)) {
+    let scene = match base.with_sets(&sets).and_then(|c| c.scene()).and_then(|s| s.with_method(method)) {
         Ok(mut s) => {
             s.solver.max_steps = max_steps;
             s
@@ -204,6 +255,91 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
     std::fs::create_dir_all(out_dir)?;
     write_rows(&out_dir.join("stability.csv"), &rows, opts.shard.writes_header())?;
     Ok(rows)
+}
+
+/// The paper's interval of `chi_mu` at `R_d = 2` (the paper, figures 5 and 6; docs/model.md §6).
+const PAPER_CHI: (f64, f64) = (-0.033, 0.013);
+
+fn paper_overlay(kx: &str, ky: &str, xs: &[f64], ys: &[f64]) -> Vec<Series> {
+    let name = "paper: χ_μ -0.033..0.013";
+    let span = |v: &[f64]| (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+    let (a, b) = PAPER_CHI;
+    match (kx, ky) {
+        ("mixture.chi_mu", "mixture.size_ratio") => vec![Series::new(name, vec![(a, 2.0), (b, 2.0)], Style::Line, None).width(4)],
+        ("mixture.size_ratio", "mixture.chi_mu") => vec![Series::new(name, vec![(2.0, a), (2.0, b)], Style::Line, None).width(4)],
+        ("mixture.chi_mu", _) => {
+            let (lo, hi) = span(ys);
+            vec![
+                Series::new(name, vec![(a, lo), (a, hi)], Style::Dashed, None).width(3),
+                Series::new("", vec![(b, lo), (b, hi)], Style::Dashed, None).width(3),
+            ]
+        }
+        (_, "mixture.chi_mu") => {
+            let (lo, hi) = span(xs);
+            vec![
+                Series::new(name, vec![(lo, a), (hi, a)], Style::Dashed, None).width(3),
+                Series::new("", vec![(lo, b), (hi, b)], Style::Dashed, None).width(3),
+            ]
+        }
+        _ => vec![],
+    }
+}
+
+/// Stability charts: with two keys one grid per method
+/// (`stability-<method>`); with one key a single grid with a row per method.
+pub fn charts(dir: &Path, rows: &[StabilityRow]) -> Result<Vec<PathBuf>, RunError> {
+    let Some(first) = rows.first() else { return Ok(vec![]) };
+    let names: Vec<String> = OUTCOMES.iter().map(|s| s.to_string()).collect();
+    let cat = |o: &str| OUTCOMES.iter().position(|x| *x == o).unwrap_or(OUTCOMES.len() - 2);
+    let mut methods: Vec<String> = Vec::new();
+    for r in rows {
+        if !methods.contains(&r.method) {
+            methods.push(r.method.clone());
+        }
+    }
+    let xs = uniq(rows.iter().map(|r| r.x));
+    let find = |x: f64| xs.iter().position(|v| *v == x).expect("listed");
+    let mut out = Vec::new();
+    if first.key_y.is_empty() {
+        let ys: Vec<f64> = (0..methods.len()).map(|k| k as f64).collect();
+        let mut index = vec![cat("invalid input"); xs.len() * ys.len()];
+        for r in rows {
+            let j = methods.iter().position(|m| m == &r.method).expect("listed");
+            index[j * xs.len() + find(r.x)] = cat(&r.outcome);
+        }
+        let mut y = Axis::lin(&format!("method (0 = {})", methods.join(", ")));
+        y.range = None;
+        let g = GridChart {
+            title: format!("outcome over {}", first.key_x),
+            x: axis_for(&first.key_x, &xs),
+            y,
+            overlays: paper_overlay(&first.key_x, "", &xs, &[-0.5, ys.len() as f64 - 0.5]),
+            xs,
+            ys,
+            fill: Fill::Categories { names, index },
+        };
+        out.extend(save(&dir.join("stability"), &[Panel::Grid(g)], W + 200, H)?);
+        return Ok(out);
+    }
+    let ys = uniq(rows.iter().map(|r| r.y));
+    let findy = |y: f64| ys.iter().position(|v| *v == y).expect("listed");
+    for m in &methods {
+        let mut index = vec![cat("invalid input"); xs.len() * ys.len()];
+        for r in rows.iter().filter(|r| &r.method == m) {
+            index[findy(r.y) * xs.len() + find(r.x)] = cat(&r.outcome);
+        }
+        let g = GridChart {
+            title: format!("{m}: outcome over {} × {}", first.key_x, first.key_y),
+            x: axis_for(&first.key_x, &xs),
+            y: axis_for(&first.key_y, &ys),
+            overlays: paper_overlay(&first.key_x, &first.key_y, &xs, &ys),
+            xs: xs.clone(),
+            ys: ys.clone(),
+            fill: Fill::Categories { names: names.clone(), index },
+        };
+        out.extend(save(&dir.join(format!("stability-{m}")), &[Panel::Grid(g)], W + 200, H)?);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! `granstokes sweep`: work against precision. For each method (integrator
-//! × linear solver × Jacobian, [`MethodChoice`]) and each tolerance, the
+//! × linear solver × Jacobian, `--methods`) and each tolerance, the
 //! error against a tight reference on the same grid and the cost.
 //!
 //! The reference is CVODE BDF + band + analytic Jacobian at
@@ -9,63 +9,103 @@
 //! at every output time (their maximum) and at the final time. Cost is the
 //! minimum wall time of `k` runs after one warm-up, and the counters.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
+use sundials_wrap::MethodChoice;
 
-use sundials_wrap::{parse_method_list, MethodChoice};
-
-use crate::batch::{run_all, Shard};
+use super::{default_out_dir, parse_methods, print_written, BatchArgs, CaseArgs};
+use crate::batch::{parse_tolerances, run_all, Shard};
 use crate::case::Case;
+use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
+use crate::oracle::errors_against;
 use crate::output::{write_json, write_rows};
 use crate::scene::Scene;
 use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
 
-/// `--methods`: a comma-separated list of method names, or `default`.
-pub fn parse_methods(list: &str) -> Result<Vec<MethodChoice>, InputError> {
-    parse_method_list(list).map_err(|why| InputError::new("--methods", why))
+/// `granstokes sweep`'s options.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Comma-separated methods: words bdf|adams|ida, band|dense|klu|gmres|fixedpoint,
+    /// dq, noprec (e.g. bdf-band,bdf-klu,ida-band,bdf-gmres-noprec), or `default`
+    /// (bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band).
+    #[arg(long, default_value = "default")]
+    pub methods: String,
+    /// Relative tolerances FROM..TO (one per decade) or FROM..TO:COUNT.
+    #[arg(long, default_value = "1e-3..1e-10", allow_hyphen_values = true)]
+    pub rtol: String,
+    /// solver.atol = FACTOR × rtol at each tolerance.
+    #[arg(long, default_value = "1e-2")]
+    pub atol_factor: f64,
+    /// Tolerance of the reference (BDF + band), checked against IDA + band.
+    #[arg(long, default_value = "1e-12")]
+    pub reference_rtol: f64,
+    /// Timed runs per point after one warm-up; the minimum is reported.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+    #[command(flatten)]
+    pub batch: BatchArgs,
+    /// Output directory (default out/<case name>/sweep).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
-/// The scene with method `m`, checked against its model; an invalid pairing
-/// is an input error naming `--methods`.
-pub fn with_method(scene: &Scene, m: &MethodChoice) -> Result<Scene, InputError> {
-    let solver = scene.solver.with_method(m);
-    solver.validate(scene.is_dae()).map_err(|e| {
-        let e = crate::case::solver_input_error(&e);
-        InputError::new("--methods", format!("{}: `{}`: {}", m.name(), e.key, e.reason))
-    })?;
-    Ok(Scene { solver, ..scene.clone() })
-}
-
-/// Max-norm differences `(u_hat, phi)` of two states on the same grid.
-pub fn state_difference(p: &Problem, a: &[f64], b: &[f64]) -> (f64, f64) {
-    let d = &p.disc;
-    let (mut eu, mut ep) = (0.0f64, 0.0f64);
-    for i in 0..d.n {
-        eu = eu.max((d.u(a, i) - d.u(b, i)).abs());
-        ep = ep.max((d.phi(a, i) - d.phi(b, i)).abs());
+/// Runs the command: the reference and a table of the rows go to stderr.
+pub fn execute(args: &Args) -> Result<(), RunError> {
+    let case = args.case.load()?;
+    args.batch.check()?;
+    if !(args.reference_rtol > 0.0 && args.reference_rtol < 1.0) {
+        return Err(InputError::new("--reference-rtol", "must lie in (0, 1)").into());
     }
-    (eu, ep)
-}
-
-/// Errors of `snaps` against `reference` at the output times both reached:
-/// `(max u_hat, max phi, final u_hat, final phi)`; the final ones are NaN
-/// when `snaps` stopped early. The initial state (index 0) is not compared.
-pub fn errors_against(p: &Problem, snaps: &[Snapshot], reference: &[Snapshot]) -> (f64, f64, f64, f64) {
-    let (mut mu, mut mp) = (f64::NAN, f64::NAN);
-    for (s, r) in snaps.iter().zip(reference).skip(1) {
-        let (eu, ep) = state_difference(p, &s.y, &r.y);
-        mu = if mu.is_nan() { eu } else { mu.max(eu) };
-        mp = if mp.is_nan() { ep } else { mp.max(ep) };
+    let opts = SweepOptions {
+        methods: parse_methods(&args.methods)?,
+        rtols: parse_tolerances(&args.rtol)?,
+        atol_factor: args.atol_factor,
+        reference_rtol: args.reference_rtol,
+        repeats: args.repeat,
+        max_steps: args.batch.max_steps,
+        jobs: args.batch.jobs,
+        shard: args.batch.shard()?,
+    };
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("sweep"));
+    eprintln!(
+        "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
+        case.name,
+        case.grid.cells,
+        opts.methods.len(),
+        opts.rtols.len(),
+        opts.shard.index,
+        opts.shard.count,
+        opts.reference_rtol
+    );
+    let (rows, rec) = sweep(&case, &opts, &dir)?;
+    eprintln!(
+        "reference {} ({} steps, {:.3} s) vs {}: max difference u_hat {:.2e}, phi {:.2e}",
+        rec.method, rec.steps, rec.wall_seconds, rec.check_method, rec.difference_u_hat, rec.difference_phi
+    );
+    eprintln!("{:<18} {:>8} {:>11} {:>11} {:>10} {:>8} {:>8}  status", "method", "rtol", "err u_hat", "err phi", "wall (s)", "steps", "rhs");
+    for r in &rows {
+        eprintln!(
+            "{:<18} {:>8.1e} {:>11.3e} {:>11.3e} {:>10.4} {:>8} {:>8}  {}",
+            r.method,
+            r.rtol,
+            r.error_u_hat_max,
+            r.error_phi_max,
+            r.wall_seconds,
+            r.steps,
+            r.rhs_evals + r.rhs_evals_jac,
+            if r.ok() { "ok".to_string() } else { format!("failed at t_hat {:.3e}: {}", r.t_hat_reached, r.flag) }
+        );
     }
-    if snaps.len() == reference.len() && snaps.len() > 1 {
-        let (fu, fp) = state_difference(p, &snaps[snaps.len() - 1].y, &reference[reference.len() - 1].y);
-        (mu, mp, fu, fp)
-    } else {
-        (mu, mp, f64::NAN, f64::NAN)
+    if opts.shard.is_whole() {
+        print_written(&chart(&dir, &rows)?);
     }
+    eprintln!("wrote {}/sweep.csv", dir.display());
+    Ok(())
 }
 
 /// One row of `sweep.csv`.
@@ -177,8 +217,8 @@ pub fn reference(scene: &Scene, rtol: f64, atol_factor: f64) -> Result<(Problem,
     let refm = MethodChoice::parse(if quasi { "ida-band" } else { "bdf-band" }).expect("a valid name");
     let chkm = MethodChoice::parse(if quasi { "ida-klu" } else { "ida-band" }).expect("a valid name");
     let steps = scene.solver.max_steps.max(2_000_000);
-    let rc = with_tolerance(&with_method(scene, &refm)?, rtol, atol, steps);
-    let cc = with_tolerance(&with_method(scene, &chkm)?, rtol, atol, steps);
+    let rc = with_tolerance(&scene.with_method(&refm)?, rtol, atol, steps);
+    let cc = with_tolerance(&scene.with_method(&chkm)?, rtol, atol, steps);
     let (p, o) = complete(&rc, "reference (bdf-band)")?;
     let (_, oc) = complete(&cc, "reference check (ida-band)")?;
     let (du, dp, _, _) = errors_against(&p, &oc.snapshots, &o.snapshots);
@@ -279,7 +319,7 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     let scene = case.scene()?;
     let mut points = Vec::new();
     for m in &opts.methods {
-        let mc = with_method(&scene, m)?;
+        let mc = scene.with_method(m)?;
         for &r in &opts.rtols {
             points.push(with_tolerance(&mc, r, opts.atol_factor * r, opts.max_steps));
         }
@@ -305,6 +345,44 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     Ok((rows, rec))
 }
 
+/// The work–precision chart: one panel per error measure, wall time
+/// against error, one line per method, failed runs as crosses.
+pub fn chart(dir: &Path, rows: &[SweepRow]) -> Result<Vec<PathBuf>, RunError> {
+    let mut methods: Vec<String> = Vec::new();
+    for r in rows {
+        if !methods.contains(&r.method) {
+            methods.push(r.method.clone());
+        }
+    }
+    let panel = |title: &str, xlabel: &str, err: &dyn Fn(&SweepRow) -> f64| {
+        let right = rows.iter().map(err).filter(|e| e.is_finite() && *e > 0.0).fold(f64::NAN, f64::max);
+        let mut series = Vec::new();
+        for (k, m) in methods.iter().enumerate() {
+            let mut ok: Vec<&SweepRow> = rows.iter().filter(|r| &r.method == m && r.ok()).collect();
+            ok.sort_by(|a, b| b.rtol.total_cmp(&a.rtol));
+            series.push(Series::new(m, ok.iter().map(|r| (err(r).max(1e-300), r.wall_seconds)).collect(), Style::LineMarkers, Some(k)));
+            let failed: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| &r.method == m && !r.ok())
+                .map(|r| {
+                    let e = err(r);
+                    (if e.is_finite() && e > 0.0 { e } else { right }, r.wall_seconds)
+                })
+                .collect();
+            if !failed.is_empty() {
+                series.push(Series::new(&format!("{m}: failed ({})", failed.len()), failed, Style::Crosses, Some(k)));
+            }
+        }
+        Panel::Line(LineChart::new(title, Axis::log(xlabel), Axis::log("wall time (s)"), series))
+    };
+    let cells = rows.first().map_or(0, |r| r.cells);
+    let panels = [
+        panel(&format!("work–precision, û (N = {cells})"), "max error in û over the output times", &|r| r.error_u_hat_max),
+        panel(&format!("work–precision, φ_s (N = {cells})"), "max error in φ_s over the output times", &|r| r.error_phi_max),
+    ];
+    Ok(save(&dir.join("work-precision"), &panels, W + 80, H)?)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,10 +390,10 @@ mod tests {
     #[test]
     fn invalid_pairings_are_refused_naming_the_flag() {
         let scene = Case::default().scene().unwrap();
-        let e = with_method(&scene, &MethodChoice::parse("bdf-klu-dq").unwrap()).unwrap_err();
+        let e = scene.with_method(&MethodChoice::parse("bdf-klu-dq").unwrap()).unwrap_err();
         assert_eq!(e.key, "--methods");
         assert!(e.reason.contains("bdf-klu-dq") && e.reason.contains("`solver.jacobian`"), "{}", e.reason);
-        assert!(with_method(&scene, &MethodChoice::parse("ida-fixedpoint").unwrap()).is_err());
+        assert!(scene.with_method(&MethodChoice::parse("ida-fixedpoint").unwrap()).is_err());
         assert_eq!(parse_methods("rk4").unwrap_err().key, "--methods");
     }
 }

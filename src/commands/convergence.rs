@@ -1,0 +1,106 @@
+//! `granstokes convergence`: the error of the time-stepped steady state
+//! against the exact one (docs/model.md §4) as the grid doubles, with the
+//! observed orders (second order expected). Writes `convergence.csv` and the
+//! log–log chart `convergence`.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::{default_out_dir, CaseArgs};
+use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
+use crate::error::{InputError, RunError};
+use crate::oracle::steady_errors;
+use crate::output::write_rows;
+use crate::scales::Scales;
+use crate::scene::Scene;
+
+/// `granstokes convergence`'s options.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Grid sizes FROM..TO, doubling (e.g. 25..800).
+    #[arg(long, default_value = "25..400", value_name = "FROM..TO")]
+    pub cells: String,
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs the command: the table of errors and orders goes to stderr.
+pub fn execute(args: &Args) -> Result<(), RunError> {
+    let case = args.case.load()?;
+    let cells = &args.cells;
+    let (from, to) = cells
+        .split_once("..")
+        .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
+        .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
+    let rows = convergence(&case.scene()?, from, to, &dir)?;
+    eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
+    for r in &rows {
+        eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+    }
+    eprintln!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
+    Ok(())
+}
+
+/// One row of `granstokes convergence`.
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
+pub struct ConvergenceRow {
+    pub cells: usize,
+    pub error_phi: f64,
+    pub error_u_hat: f64,
+    /// Observed orders against the previous (coarser) grid; NaN on the first.
+    pub order_phi: f64,
+    pub order_u_hat: f64,
+    pub steps: i64,
+    pub wall_seconds: f64,
+}
+
+/// `granstokes convergence`: the error against the exact steady state as
+/// the grid doubles from `from` to `to` cells, with the observed orders.
+/// Each run goes to `t_hat = max(last output time, 20 t_D)`, long after the
+/// slowest time scale. Writes `convergence.csv`.
+pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path) -> Result<Vec<ConvergenceRow>, RunError> {
+    if from < 4 || to < from {
+        return Err(InputError::new("--cells", format!("needs 4 <= FROM <= TO, got {from}..{to}")).into());
+    }
+    let p = &scene.params;
+    let t_d_hat = Scales::new(p, scene.phibar()).t_d * p.u_w / p.depth;
+    let t_end = scene.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
+    let mut rows: Vec<ConvergenceRow> = Vec::new();
+    let mut n = from;
+    while n <= to {
+        let c = Scene { cells: n, times: vec![t_end], ..scene.clone() };
+        let (ep, eu, o, _) = steady_errors(&c)?;
+        let (op, ou) = match rows.last() {
+            Some(prev) => ((prev.error_phi / ep).log2(), (prev.error_u_hat / eu).log2()),
+            None => (f64::NAN, f64::NAN),
+        };
+        rows.push(ConvergenceRow { cells: n, error_phi: ep, error_u_hat: eu, order_phi: op, order_u_hat: ou, steps: o.stats.steps, wall_seconds: o.integrate_seconds });
+        n *= 2;
+    }
+    std::fs::create_dir_all(out_dir)?;
+    write_rows(&out_dir.join("convergence.csv"), &rows, true)?;
+    chart(out_dir, &rows)?;
+    Ok(rows)
+}
+
+/// The convergence chart: error against N, log–log, with a slope-2 line.
+pub fn chart(dir: &Path, rows: &[ConvergenceRow]) -> Result<Vec<PathBuf>, RunError> {
+    let pu: Vec<(f64, f64)> = rows.iter().map(|r| (r.cells as f64, r.error_u_hat)).collect();
+    let pp: Vec<(f64, f64)> = rows.iter().map(|r| (r.cells as f64, r.error_phi)).collect();
+    let mut series = vec![
+        Series::new("max |û - û_exact|", pu.clone(), Style::LineMarkers, Some(0)),
+        Series::new("max |φ - φ_exact|", pp.clone(), Style::LineMarkers, Some(1)),
+    ];
+    if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
+        let top = first.error_u_hat.max(first.error_phi);
+        let n0 = first.cells as f64;
+        let slope = |n: f64| top * 1.5 * (n0 / n).powi(2);
+        series.push(Series::new("slope -2 (second order)", vec![(n0, slope(n0)), (last.cells as f64, slope(last.cells as f64))], Style::Dashed, None));
+    }
+    let c = LineChart::new("error against the exact steady state", Axis::log("cells N"), Axis::log("max-norm error"), series);
+    Ok(save(&dir.join("convergence"), &[Panel::Line(c)], W, H)?)
+}

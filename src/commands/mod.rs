@@ -1,0 +1,110 @@
+//! The commands of the `granstokes` program, one module each. A command
+//! owns its options (clap arguments) and their checks, its work, the rows
+//! and files it writes and its charts; `main.rs` only parses and dispatches.
+//! Progress and summaries go to stderr, data to files (or stdout for
+//! `scales` and `cases`). This module holds what several commands share: the
+//! case arguments, the many-run arguments, the default output directory and
+//! the writing of data to stdout.
+
+use std::path::PathBuf;
+
+use sundials_wrap::{parse_method_list, MethodChoice};
+
+use crate::batch::Shard;
+use crate::case::{parse_set, Case};
+use crate::error::InputError;
+
+pub mod cases;
+pub mod convergence;
+pub mod plot;
+pub mod run;
+pub mod scales;
+pub mod stability;
+pub mod steady;
+pub mod sweep;
+
+/// The case of a command and its `--set` overrides.
+#[derive(clap::Args, Debug)]
+pub struct CaseArgs {
+    /// A case file (TOML) or the name of a built-in case (see `granstokes cases`).
+    pub case: String,
+    /// Override a case key: a dotted key and a TOML value, e.g.
+    /// `--set wall.pressure=300`, `--set output.times=[1.0,10.0]`,
+    /// `--set wall.condition=stress` (a bare word is a string). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl CaseArgs {
+    /// The validated case.
+    pub fn load(&self) -> Result<Case, InputError> {
+        let sets = self.sets.iter().map(|s| parse_set(s)).collect::<Result<Vec<_>, _>>()?;
+        Case::load(&self.case, &sets)
+    }
+}
+
+/// What the many-run commands (`sweep`, `stability`) take besides their own.
+#[derive(clap::Args, Debug)]
+pub struct BatchArgs {
+    /// solver.max_steps of each run (CVODE/IDA steps per output interval):
+    /// a run that needs more reports TOO_MUCH_WORK instead of running on.
+    #[arg(long, default_value_t = 50_000)]
+    pub max_steps: i64,
+    /// Parallel runs (default: all cores). Timings are cleanest with 1.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only part i of n (e.g. 2/8) of the list of runs; the parts' CSV
+    /// files, concatenated in order, are the whole (only part 1 has the header).
+    #[arg(long, value_name = "i/n")]
+    pub shard: Option<String>,
+}
+
+impl BatchArgs {
+    /// The checked `--shard` (the whole list when absent).
+    pub fn shard(&self) -> Result<Shard, InputError> {
+        self.shard.as_deref().map(Shard::parse).transpose().map(|s| s.unwrap_or(Shard::WHOLE))
+    }
+
+    /// The checks of `--max-steps` and `--jobs`.
+    pub fn check(&self) -> Result<(), InputError> {
+        if self.max_steps < 1 {
+            return Err(InputError::new("--max-steps", "must be at least 1"));
+        }
+        if self.jobs == Some(0) {
+            return Err(InputError::new("--jobs", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// `--methods`: a comma-separated list of method names, or `default`.
+pub fn parse_methods(list: &str) -> Result<Vec<MethodChoice>, InputError> {
+    parse_method_list(list).map_err(|why| InputError::new("--methods", why))
+}
+
+/// Default output directory of a case: `out/<name>`.
+pub fn default_out_dir(case: &Case) -> PathBuf {
+    PathBuf::from("out").join(&case.name)
+}
+
+/// Names the chart files written, on stderr.
+pub fn print_written(files: &[PathBuf]) {
+    if !files.is_empty() {
+        let names: Vec<String> = files.iter().filter_map(|f| f.file_name()).map(|f| f.to_string_lossy().into_owned()).collect();
+        eprintln!("charts: {}", names.join(", "));
+    }
+}
+
+/// Writes data to stdout; a closed pipe (`granstokes cases | head`) ends the
+/// program quietly instead of panicking.
+pub fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("granstokes: error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}

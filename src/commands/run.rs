@@ -1,0 +1,356 @@
+//! `granstokes run`: integrates a case in time, writing `profiles.csv`,
+//! `history.csv` (both grow at each output time) and `run.json`, the record
+//! of the resolved case, the solver options, the statistics and the
+//! outcome; with `--plot` also the exact steady state (as `steady`) and the
+//! charts of the run: `profiles` (phi and u_hat against depth at the output
+//! times, the exact steady state dashed — the paper's figure 3 d–i),
+//! `spacetime` (phi(z_hat, t_hat), figure 3 a–c) and, with `rhomboid.csv`,
+//! `rhomboid` (u_hat against the transient and steady solutions of
+//! docs/model.md §4.2, figure 6c).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::{default_out_dir, print_written, steady, CaseArgs};
+use crate::case::Case;
+use crate::chart::{save, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
+use crate::error::RunError;
+use crate::fv::Model;
+use crate::output::{read_columns, write_json, HistoryWriter, ProfileWriter, Summary};
+use crate::solve::{simulate, Outcome, Problem};
+
+/// `granstokes run`'s options.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Output directory (default out/<case name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write the exact steady state and draw the charts (as `plot`).
+    #[arg(long)]
+    pub plot: bool,
+}
+
+/// Runs the command: the summary and the statistics go to stderr.
+pub fn execute(args: &Args) -> Result<(), RunError> {
+    let case = args.case.load()?;
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
+    eprintln!(
+        "granstokes run {}: {} cells, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
+        case.name,
+        case.grid.cells,
+        case.resolved_model(),
+        case.solver.options.integrator,
+        case.solver.options.linear_solver,
+        case.solver.options.jacobian,
+        case.solver.options.rtol,
+        case.solver.options.atol
+    );
+    let result = run_case(&case, &dir);
+    match &result {
+        Ok(rep) => {
+            print_history(&rep.history);
+            print_stats(&rep.outcome.stats, rep.outcome.setup_seconds, rep.outcome.integrate_seconds);
+            eprintln!("wrote {}/{{profiles.csv,history.csv,run.json}}", dir.display());
+        }
+        Err(RunError::Solver { .. }) => {
+            eprintln!("kept the output written so far in {} (run.json has status \"failed\")", dir.display());
+        }
+        Err(_) => {}
+    }
+    if args.plot && matches!(result, Ok(_) | Err(RunError::Solver { .. })) {
+        let scene = case.scene()?;
+        steady::print_steady(&scene, &steady::write_steady(&scene, &dir)?);
+        print_written(&charts(&dir)?);
+    }
+    result.map(drop)
+}
+
+#[derive(Serialize)]
+struct SolverRecord<'a> {
+    options: &'a crate::case::Solver,
+    model: Model,
+    unknowns: usize,
+    bandwidths: (usize, usize),
+    /// The absolute tolerances used for u_hat and phi (see solve::effective_atol).
+    atol_u: f64,
+    atol_phi: f64,
+    sundials_version: String,
+}
+
+#[derive(Serialize)]
+struct FailureRecord {
+    function: String,
+    flag: Option<i32>,
+    flag_name: Option<String>,
+    message: String,
+}
+
+#[derive(Serialize)]
+struct WallTime {
+    setup: f64,
+    integration: f64,
+    total: f64,
+}
+
+#[derive(Serialize)]
+struct RunRecord<'a> {
+    granstokes_version: &'static str,
+    case: &'a Case,
+    derived: Derived,
+    solver: SolverRecord<'a>,
+    status: &'static str,
+    t_hat_reached: f64,
+    failure: Option<FailureRecord>,
+    stats: &'a sundials_wrap::Stats,
+    wall_time_s: WallTime,
+    history: Vec<Summary>,
+}
+
+#[derive(Serialize)]
+struct Derived {
+    h: f64,
+    depth: f64,
+    a_reg: f64,
+    cells: usize,
+}
+
+/// What `run` reports back.
+pub struct RunReport {
+    pub outcome: Outcome,
+    pub problem: Problem,
+    pub out_dir: PathBuf,
+    pub history: Vec<Summary>,
+}
+
+/// Integrates a case, writing `profiles.csv`, `history.csv` and `run.json`
+/// into `out_dir`. A solver failure still writes everything computed up to
+/// it (and `status = "failed"` in run.json) before returning the error.
+pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let problem = Problem::new(&case.scene()?);
+    std::fs::create_dir_all(out_dir)?;
+    let mut profiles = ProfileWriter::create(out_dir)?;
+    let mut history = HistoryWriter::create(out_dir)?;
+    let mut summaries = Vec::new();
+    let outcome = simulate(&problem, &mut |s| {
+        profiles.write(&problem.disc, s)?;
+        let sum = Summary::of(&problem.disc, s);
+        history.write(&sum)?;
+        summaries.push(sum);
+        Ok(())
+    })?;
+    let mut resolved = case.clone();
+    resolved.model = problem.scene.model.into();
+    let failure = outcome.error.as_ref().map(|e| FailureRecord {
+        function: match e {
+            sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. } => func.to_string(),
+            _ => String::new(),
+        },
+        flag: e.flag(),
+        flag_name: e.flag_name().map(str::to_string),
+        message: e.to_string(),
+    });
+    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, &problem.scene);
+    let record = RunRecord {
+        granstokes_version: env!("CARGO_PKG_VERSION"),
+        case: &resolved,
+        derived: Derived { h: problem.disc.p.h, depth: problem.disc.p.depth, a_reg: problem.disc.p.rheology.a_reg, cells: problem.disc.n },
+        solver: SolverRecord {
+            options: &case.solver,
+            model: problem.scene.model,
+            unknowns: problem.disc.len(),
+            bandwidths: problem.disc.bandwidths(),
+            atol_u,
+            atol_phi,
+            sundials_version: sundials_wrap::library_version(),
+        },
+        status: if outcome.ok() { "ok" } else { "failed" },
+        t_hat_reached: outcome.t_hat_reached,
+        failure,
+        stats: &outcome.stats,
+        wall_time_s: WallTime {
+            setup: outcome.setup_seconds,
+            integration: outcome.integrate_seconds,
+            total: started.elapsed().as_secs_f64(),
+        },
+        history: summaries.clone(),
+    };
+    write_json(&out_dir.join("run.json"), &record)?;
+    if let Some(e) = &outcome.error {
+        return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
+    }
+    Ok(RunReport { outcome, problem, out_dir: out_dir.to_path_buf(), history: summaries })
+}
+
+/// The history table; with many output times, only the decades and the last.
+fn print_history(h: &[Summary]) {
+    let decade = |t: f64| t > 0.0 && (t.log10() - t.log10().round()).abs() < 1e-9;
+    let rows: Vec<&Summary> =
+        h.iter().enumerate().filter(|(k, s)| h.len() <= 12 || decade(s.t_hat) || *k + 1 == h.len()).map(|(_, s)| s).collect();
+    eprintln!("{:>10} {:>12} {:>14} {:>12} {:>12} {:>12} {:>9}", "t_hat", "t (s)", "u_hat(cell 0)", "mean phi", "phi com", "phi min", "steps");
+    for s in rows {
+        eprintln!(
+            "{:>10.3e} {:>12.4e} {:>14.6} {:>12.9} {:>12.6} {:>12.3e} {:>9}",
+            s.t_hat, s.t, s.u_hat_wall_cell, s.phi_mean, s.phi_com_z_hat, s.phi_min, s.steps
+        );
+    }
+}
+
+fn print_stats(s: &sundials_wrap::Stats, setup: f64, integ: f64) {
+    let rows: [(&str, String); 12] = [
+        ("steps", s.steps.to_string()),
+        ("rhs evaluations", s.rhs_evals.to_string()),
+        ("  + for DQ Jacobians", s.rhs_evals_jac.to_string()),
+        ("  + for the band preconditioner", s.rhs_evals_precond.to_string()),
+        ("Jacobian evaluations", s.jac_evals.to_string()),
+        ("linear-solver setups", s.lin_setups.to_string()),
+        ("linear iterations (fails)", format!("{} ({})", s.lin_iters, s.lin_conv_fails)),
+        ("nonlinear iterations (fails)", format!("{} ({})", s.nonlin_iters, s.nonlin_conv_fails)),
+        ("error-test failures", s.err_test_fails.to_string()),
+        ("last step, order", format!("{:.3e}, {}", s.last_step, s.last_order)),
+        ("wall time set-up (s)", format!("{setup:.3}")),
+        ("wall time integration (s)", format!("{integ:.3}")),
+    ];
+    for (k, v) in rows {
+        eprintln!("  {k:<32} {v:>14}");
+    }
+}
+
+/// The charts of a run directory (`profiles.csv`, and `steady.csv` and
+/// `rhomboid.csv` where present); returns the files written.
+pub fn charts(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
+    let name = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut written = Vec::new();
+    draw(dir, &name, &mut written)?;
+    Ok(written)
+}
+
+/// Profiles grouped by output time: `(t_hat, [(z_hat, u_hat, phi)])`.
+fn profiles(dir: &Path) -> Result<Vec<(f64, Vec<(f64, f64, f64)>)>, RunError> {
+    let c = read_columns(&dir.join("profiles.csv"), &["t_hat", "z_hat", "u_hat", "phi_s"])?;
+    let mut out: Vec<(f64, Vec<(f64, f64, f64)>)> = Vec::new();
+    for k in 0..c[0].len() {
+        let t = c[0][k];
+        if out.last().is_none_or(|(tl, _)| *tl != t) {
+            out.push((t, Vec::new()));
+        }
+        out.last_mut().expect("pushed").1.push((c[1][k], c[2][k], c[3][k]));
+    }
+    Ok(out)
+}
+
+/// At most `max` of the times, evenly in log t (always the first and last).
+fn pick(times: &[f64], max: usize) -> Vec<usize> {
+    let n = times.len();
+    if n <= max {
+        return (0..n).collect();
+    }
+    let mut out: Vec<usize> = (0..max).map(|k| (k * (n - 1) + (max - 1) / 2) / (max - 1)).collect();
+    out.dedup();
+    out
+}
+
+fn label_t(t: f64) -> String {
+    if t == 0.0 {
+        "t_hat = 0".into()
+    } else {
+        format!("t_hat = {t:.3e}").replace(".000e", "e")
+    }
+}
+
+/// Charts of a run's profiles (and of its steady state and rhomboid when present).
+fn draw(dir: &Path, name: &str, written: &mut Vec<PathBuf>) -> Result<(), RunError> {
+    let prof = profiles(dir)?;
+    let steady = dir.join("steady.csv");
+    let steady = if steady.exists() { Some(read_columns(&steady, &["z_hat", "phi_s", "u_hat"])?) } else { None };
+    let times: Vec<f64> = prof.iter().map(|p| p.0).collect();
+    // The decades when the outputs include them (the paper's figure 3), else 8 evenly in log t.
+    let decades: Vec<usize> = (0..times.len()).filter(|&k| times[k] == 0.0 || (times[k].log10() - times[k].log10().round()).abs() < 1e-9).collect();
+    let chosen = if (3..=9).contains(&decades.len()) && decades.last() == Some(&(times.len() - 1)) { decades } else { pick(&times, 8) };
+    let last = prof.len().saturating_sub(1);
+    let mut phi_series = Vec::new();
+    let mut u_series = Vec::new();
+    for (k, &i) in chosen.iter().enumerate() {
+        let (t, cells) = &prof[i];
+        let w = if i == last { 5 } else { 2 };
+        let col = Some(k);
+        phi_series.push(Series::new(&label_t(*t), cells.iter().map(|c| (c.2, c.0)).collect(), Style::Line, col).width(w));
+        u_series.push(Series::new(&label_t(*t), cells.iter().map(|c| (c.1, c.0)).collect(), Style::Line, col).width(w));
+    }
+    if let Some(s) = &steady {
+        let pts = |v: &Vec<f64>| s[0].iter().zip(v).map(|(z, x)| (*x, *z)).collect::<Vec<_>>();
+        phi_series.push(Series::new("exact steady state", pts(&s[1]), Style::Dashed, None).width(2));
+        u_series.push(Series::new("exact steady state", pts(&s[2]), Style::Dashed, None).width(2));
+    }
+    let depth = Axis::lin("depth ẑ = z/H (plate at 0)").range(0.0, 1.0).inverted();
+    let panels = [
+        Panel::Line(
+            LineChart::new(&format!("{name}: small-grain concentration"), Axis::lin("φ_s").range(-0.02, 1.02), depth.clone(), phi_series)
+                .legend(Corner::MiddleRight),
+        ),
+        Panel::Line(
+            LineChart::new(&format!("{name}: velocity"), Axis::lin("û = u/u_w").range(-0.02, 1.02), depth.clone(), u_series)
+                .legend(Corner::UpperLeft),
+        ),
+    ];
+    written.extend(save(&dir.join("profiles"), &panels, W, H)?);
+
+    // Space–time map of phi (t > 0 on a log axis).
+    let later: Vec<&(f64, Vec<(f64, f64, f64)>)> = prof.iter().filter(|p| p.0 > 0.0).collect();
+    if !later.is_empty() {
+        let zs: Vec<f64> = later[0].1.iter().map(|c| c.0).collect();
+        let ts: Vec<f64> = later.iter().map(|p| p.0).collect();
+        let mut values = vec![f64::NAN; zs.len() * ts.len()];
+        for (i, p) in later.iter().enumerate() {
+            for (j, c) in p.1.iter().enumerate().take(zs.len()) {
+                values[j * ts.len() + i] = c.2;
+            }
+        }
+        let g = GridChart {
+            title: format!("{name}: φ_s(ẑ, t_hat) at the {} output times", ts.len()),
+            x: Axis::log("t_hat = u_w t / H"),
+            y: depth.clone(),
+            xs: ts,
+            ys: zs,
+            fill: Fill::Values { values, log: false, label: "φ_s".into() },
+            overlays: vec![],
+        };
+        written.extend(save(&dir.join("spacetime"), &[Panel::Grid(g)], W + 160, H)?);
+    }
+
+    let rh = dir.join("rhomboid.csv");
+    if rh.exists() {
+        let r = read_columns(&rh, &["z_hat", "u_hat_graded", "u_hat_steady"])?;
+        let mut series: Vec<Series> = chosen
+            .iter()
+            .filter(|&&i| prof[i].0 >= 1.0)
+            .enumerate()
+            .map(|(k, &i)| Series::new(&label_t(prof[i].0), prof[i].1.iter().map(|c| (c.1, c.0)).collect(), Style::Line, Some(k + 2)))
+            .collect();
+        let pts = |v: &Vec<f64>| r[0].iter().zip(v).map(|(z, x)| (*x, *z)).collect::<Vec<_>>();
+        series.push(Series::new("transient state, graded step (§4.2)", pts(&r[1]), Style::Dashed, None).width(3));
+        series.push(Series::new("exact steady state (§4.1)", pts(&r[2]), Style::Dashed, Some(1)).width(3));
+        let c = LineChart::new(&format!("{name}: from the rhomboid to the steady state"), Axis::lin("û = u/u_w").range(-0.02, 1.02), depth, series)
+            .legend(Corner::UpperLeft);
+        written.extend(save(&dir.join("rhomboid"), &[Panel::Line(c)], W + 120, H)?);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn picks_keep_ends_and_count() {
+        let t: Vec<f64> = (0..61).map(|k| k as f64).collect();
+        let p = pick(&t, 8);
+        assert_eq!(p.len(), 8);
+        assert_eq!((p[0], p[7]), (0, 60));
+        assert_eq!(pick(&t[..5], 8), vec![0, 1, 2, 3, 4]);
+    }
+}

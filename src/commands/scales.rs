@@ -1,0 +1,127 @@
+//! `granstokes scales`: the time scales and numbers of docs/model.md §5 (h,
+//! A_reg, t_gamma, t_nu, t_f, t_D, Sc, Pe_sr) as a table or JSON on stdout;
+//! with `--grid`, the maps of Sc and Pe_sr over one or two case keys (the
+//! paper's figure 7): `scales-map.csv` and the charts `sc-map`, `pe_sr-map`.
+
+use std::path::{Path, PathBuf};
+
+use clap::ValueEnum;
+
+use super::{default_out_dir, emit, CaseArgs};
+use crate::batch::GridAxis;
+use crate::case::Case;
+use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, H, W};
+use crate::error::{InputError, RunError};
+use crate::output::read_columns;
+use crate::scales::Scales;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Format {
+    Table,
+    Json,
+}
+
+/// `granstokes scales`' options.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// An axis KEY=FROM..TO:COUNT[:log], e.g. wall.friction=0.4..1.2:33 (up to two).
+    #[arg(long = "grid", value_name = "KEY=FROM..TO:COUNT")]
+    pub grids: Vec<String>,
+    /// Output directory of a map (default out/<case name>/scales).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs the command.
+pub fn execute(args: &Args) -> Result<(), RunError> {
+    let case = args.case.load()?;
+    if !args.grids.is_empty() {
+        let axes = args.grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
+        let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("scales"));
+        let points = scales_map(&case, &axes, &dir)?;
+        eprintln!("{points} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", dir.display());
+        return Ok(());
+    }
+    let scene = case.scene()?;
+    let s = Scales::new(&scene.params, scene.phibar());
+    match args.format {
+        Format::Table => emit(&s.table()),
+        Format::Json => emit(&format!("{}\n", serde_json::to_string_pretty(&s)?)),
+    }
+    Ok(())
+}
+
+/// `granstokes scales --grid`: the scales of docs/model.md §5 over one or two
+/// case keys (the maps of the paper's figure 7). Writes `scales-map.csv`
+/// and the `sc-map` and `pe_sr-map` charts. A point the case's checks refuse
+/// is an input error naming the key.
+pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usize, RunError> {
+    if axes.is_empty() || axes.len() > 2 {
+        return Err(InputError::new("--grid", "give one or two axes").into());
+    }
+    std::fs::create_dir_all(out_dir)?;
+    let mut w = csv::Writer::from_path(out_dir.join("scales-map.csv"))?;
+    let ys: Vec<f64> = axes.get(1).map(|a| a.values.clone()).unwrap_or_else(|| vec![f64::NAN]);
+    let key_y = axes.get(1).map(|a| a.key.clone()).unwrap_or_default();
+    let mut points = 0;
+    for &y in &ys {
+        for &x in &axes[0].values {
+            let mut sets = vec![axes[0].set(x)];
+            if let Some(a) = axes.get(1) {
+                sets.push(a.set(y));
+            }
+            let c = case.with_sets(&sets)?;
+            // The columns are the fields of `Scales` (as in scales.json), after the point.
+            let c = c.scene()?;
+            let value = serde_json::to_value(Scales::new(&c.params, c.phibar()))?;
+            let fields = value.as_object().expect("Scales serialises as an object");
+            if points == 0 {
+                w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned()))?;
+            }
+            let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
+            w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string()))))?;
+            points += 1;
+        }
+    }
+    w.flush()?;
+    charts(out_dir)?;
+    Ok(points)
+}
+
+/// Figure 7's maps from `scales-map.csv` (columns `x`, `y`, `Sc`, `Pe_sr`
+/// and the keys in `key_x`, `key_y`).
+pub fn charts(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
+    let path = dir.join("scales-map.csv");
+    let c = read_columns(&path, &["x", "y", "Sc", "Pe_sr"])?;
+    let mut r = csv::Reader::from_path(&path)?;
+    let h = r.headers()?.clone();
+    let first = r.records().next().transpose()?.ok_or_else(|| InputError::new(path.display().to_string(), "no rows"))?;
+    let get = |n: &str| h.iter().position(|x| x == n).and_then(|i| first.get(i)).unwrap_or("").to_string();
+    let (kx, ky) = (get("key_x"), get("key_y"));
+    let xs = uniq(c[0].iter().cloned());
+    let ys = uniq(c[1].iter().cloned());
+    let mut out = Vec::new();
+    for (col, name, label) in [(2usize, "sc-map", "Sc"), (3, "pe_sr-map", "Pe_sr")] {
+        let mut values = vec![f64::NAN; xs.len() * ys.len()];
+        for k in 0..c[0].len() {
+            let i = xs.iter().position(|v| *v == c[0][k]).expect("listed");
+            let j = ys.iter().position(|v| *v == c[1][k] || (v.is_nan() && c[1][k].is_nan())).expect("listed");
+            values[j * xs.len() + i] = c[col][k];
+        }
+        let g = GridChart {
+            title: format!("{label} over {kx} × {ky} (figure 7)"),
+            x: axis_for(&kx, &xs),
+            y: if ky.is_empty() { Axis::lin("") } else { axis_for(&ky, &ys) },
+            xs: xs.clone(),
+            ys: ys.clone(),
+            fill: Fill::Values { values, log: true, label: format!("{label} (log scale)") },
+            overlays: vec![],
+        };
+        out.extend(save(&dir.join(name), &[Panel::Grid(g)], W + 160, H)?);
+    }
+    Ok(out)
+}
