@@ -27,7 +27,7 @@ test: deps
 memcheck: deps
 	scripts/memcheck.sh
 
-# Speed (not part of `make test`; README, "Performance"). Outputs in bench/out/.
+# Speed (not part of `make test`; docs/performance.md). Outputs in bench/out/.
 bench: deps
 	$(CARGO) bench --bench solver
 

@@ -2,7 +2,7 @@
 //! steps, RHS evaluations (and those for difference-quotient Jacobians),
 //! Jacobian evaluations, wall time, and the max error over the output times
 //! against CVODE BDF + band + analytic at rtol 1e-10 — or the failure and
-//! its flag. Prints a Markdown table (the README's).
+//! its flag. Prints a Markdown table (the one in docs/numerics.md).
 //!
 //!     cargo run --release --example method_table -- [CASE] [KEY=VALUE ...]
 //!     (default: fig3-rd2 grid.cells=200 solver.rtol=1e-6 solver.atol=1e-8

@@ -1,4 +1,4 @@
-//! The granstokes side of `make bench-peers` (README, "Performance").
+//! The granstokes side of `make bench-peers` (docs/performance.md).
 //!
 //!     cargo run --release --example peers -- [CASE] [CELLS] [OUT_DIR] [TARGET]
 //!
@@ -25,7 +25,7 @@ use serde_json::json;
 const ATOL_FACTOR: f64 = 1e-2;
 /// The concentration's absolute tolerance per rtol (PEER_PHI_ATOL_FACTOR overrides it):
 /// a tenth of the others', which every solver here reaches the target with sooner
-/// (README, "Against SciPy and diffsol").
+/// (docs/performance.md, "How the peers are compared").
 const PHI_ATOL_FACTOR: f64 = 1e-3;
 const REPEATS: usize = 5;
 /// Rungs walked past the one that reaches the target (every peer reads it

@@ -1,4 +1,4 @@
-//! Cost against grid size (README, "Performance"; `make bench-scaling`),
+//! Cost against grid size (docs/performance.md; `make bench-scaling`),
 //! fig3-rd2 with CVODE BDF + analytic Jacobian at rtol 1e-6 (atol 1e-8):
 //!
 //! - whole solves to t_hat = 1e5 for N = 100 … WHOLE_MAX (default 100 000),

@@ -2,7 +2,7 @@
 //! case (default fig3-rd2) and prints, every 50 steps and at convergence
 //! failures, the step size, the order, and the cell whose weighted local
 //! error is largest, with its velocity and inertial number. This is how the
-//! start-up cost described in the README was traced to cells sitting at the
+//! start-up cost described in docs/numerics.md was traced to cells sitting at the
 //! yield-like transition of mu(I) (I close to I_min).
 //!
 //!     cargo run --release --example trace_start -- [CASE] [KEY=VALUE ...]

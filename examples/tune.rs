@@ -1,6 +1,6 @@
 //! Diagnostic: the cost and error of solver variants against one reference
 //! (CVODE BDF + band at rtol 1e-12), to find where a start from rest spends
-//! its steps (README, "Performance").
+//! its steps (docs/performance.md).
 //!
 //!     cargo run --release --example tune -- CASE CELLS "METHOD[;KEY=VALUE...]" ...
 //!

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Checks that the model's face loops run four faces at a time (README,
-# "Performance", items 6 and 8): the AVX2 builds of the right-hand side and
+# Checks that the model's face loops run four faces at a time (docs/performance.md,
+# "What makes it fast"): the AVX2 builds of the right-hand side and
 # of the Jacobian's face derivatives (entry stream and band matrix) must
 # contain packed 256-bit divisions
 # (vdivpd on ymm registers). They are written with explicit AVX2 lanes

@@ -9,7 +9,7 @@
 //! Why not leave the four-wide loop to the compiler: whether LLVM vectorises
 //! a loop is its cost model's decision, and for this loop it flipped on
 //! rewrites that made the scalar code cheaper (a division by a constant
-//! turned into a product; README, "Performance", item 6). And a register of
+//! turned into a product, docs/performance.md). And a register of
 //! four faces can skip the branch of `mu(I)` that none of its faces is on.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};

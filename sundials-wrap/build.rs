@@ -1,15 +1,19 @@
 //! Build script of `sundials-wrap`: checks for Debian's SUNDIALS 6.4 and KLU,
 //! generates bindings for what `sundials-sys` (features cvode, ida) lacks
 //! (KLU linear solver, CVODE's band preconditioner, the version query), builds
-//! the small C shim that exposes SUNDIALS' matrix macros, and links
+//! the C kernels (csrc/: SUNDIALS' matrix macros as functions and the
+//! optimised replacements of csrc/kernels.h), and links
 //! `libsundials_sunlinsolklu` and `libklu`.
 
 include!("probe.rs");
 
+/// The C kernels, one file per family (csrc/kernels.h states each one's
+/// contract); they compile only against SUNDIALS 6.4.x headers.
+const KERNELS: [&str; 5] = ["macros.c", "vector_ops.c", "band_lu.c", "band_matrix.c", "newton.c"];
+
 fn main() {
     let s = probe_sundials();
-    println!("cargo:rerun-if-changed=csrc/extra.h");
-    println!("cargo:rerun-if-changed=csrc/shim.c");
+    println!("cargo:rerun-if-changed=csrc");
     println!("cargo:rerun-if-changed=probe.rs");
     println!("cargo:rustc-env=GS_SUNDIALS_HEADER_VERSION={}", s.version);
 
@@ -37,11 +41,11 @@ fn main() {
     bindings.write_to_file(out.join("extra.rs")).expect("write extra.rs");
 
     cc::Build::new()
-        .file("csrc/shim.c")
+        .files(KERNELS.iter().map(|f| format!("csrc/{f}")))
         .include(&s.include)
         .include(&s.klu_include)
         .warnings(true)
-        .compile("gs_sundials_shim");
+        .compile("gs_sundials_kernels");
 
     println!("cargo:rustc-link-search=native={}", s.lib_dir.display());
     println!("cargo:rustc-link-lib=dylib=sundials_sunlinsolklu");

@@ -1,5 +1,5 @@
-//! The optimised vector and band-LU kernels of sundials-wrap's C shim
-//! (installed unless GRANSTOKES_PLAIN_SUNDIALS is set) solve the same
+//! The optimised vector and band-LU kernels of sundials-wrap
+//! (`solver.kernels = "optimised"`, the default) solve the same
 //! problem as Debian's SUNDIALS kernels, for CVODE and IDA with the band
 //! solver on the coupled model (whose Jacobian is not diagonally dominant,
 //! so the LU pivots).
@@ -19,15 +19,11 @@
 mod common;
 
 fn run(case: &granstokes::case::Case, plain: bool) -> granstokes::solve::Outcome {
-    // One test in this binary: no other thread reads the variable meanwhile.
-    if plain {
-        std::env::set_var("GRANSTOKES_PLAIN_SUNDIALS", "1");
-    } else {
-        std::env::remove_var("GRANSTOKES_PLAIN_SUNDIALS");
-    }
-    assert_eq!(sundials_wrap::fast_kernels_enabled(), !plain);
-    let (_, o) = common::run(case);
-    std::env::remove_var("GRANSTOKES_PLAIN_SUNDIALS");
+    let mut scene = case.scene().unwrap();
+    scene.solver.kernels = if plain { sundials_wrap::Kernels::Sundials } else { sundials_wrap::Kernels::Optimised };
+    let p = granstokes::solve::Problem::new(&scene);
+    let o = granstokes::solve::simulate_quiet(&p).unwrap();
+    assert!(o.ok(), "{:?}", o.error);
     o
 }
 

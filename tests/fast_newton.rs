@@ -1,4 +1,4 @@
-//! The shim's Newton solver for CVODE's BDF with the band solver
+//! The optimised Newton solver for CVODE's BDF with the band solver
 //! (`gs_fast_newton`, installed by `Cvode::set_linear_solver`) takes the
 //! iterates of SUNDIALS' own SUNNonlinSol_Newton to the bit: it solves
 //! `A x = r` in place and subtracts `x` where SUNDIALS' solves `A x = -r`
@@ -26,7 +26,7 @@ fn fast_newton_takes_sundials_newtons_steps() {
         let p = granstokes::solve::Problem::new(&c.scene().unwrap());
         let run = |sundials: bool| {
             let mut cv = granstokes::solve::build_integrator(Rc::new(p.disc.clone()), &p.y0, &p.scene).unwrap();
-            assert!(cv.fast_newton(), "{cells}: the shim's Newton is installed for BDF + band");
+            assert!(cv.fast_newton(), "{cells}: the optimised Newton is installed for BDF + band");
             if sundials {
                 cv.use_sundials_newton().unwrap();
                 assert!(!cv.fast_newton());
@@ -40,7 +40,7 @@ fn fast_newton_takes_sundials_newtons_steps() {
         };
         let ((ys, ss), (yf, sf)) = (run(true), run(false));
         let cells = format!("{cells}{}", if stale { ", SUNDIALS' setup ages" } else { "" });
-        eprintln!("{cells}: SUNDIALS' Newton {} steps, {} iterations, {} convergence failures, {} setups; the shim's {}, {}, {}, {}", ss.steps, ss.nonlin_iters, ss.nonlin_conv_fails, ss.lin_setups, sf.steps, sf.nonlin_iters, sf.nonlin_conv_fails, sf.lin_setups);
+        eprintln!("{cells}: SUNDIALS' Newton {} steps, {} iterations, {} convergence failures, {} setups; the optimised {}, {}, {}, {}", ss.steps, ss.nonlin_iters, ss.nonlin_conv_fails, ss.lin_setups, sf.steps, sf.nonlin_iters, sf.nonlin_conv_fails, sf.lin_setups);
         assert!(ss.err_test_fails > 0 && (!stale || ss.nonlin_conv_fails > 0), "{cells}: the run exercises the failures: {ss:?}");
         assert_eq!(
             (ss.steps, ss.rhs_evals, ss.nonlin_iters, ss.nonlin_conv_fails, ss.lin_setups, ss.jac_evals, ss.err_test_fails),

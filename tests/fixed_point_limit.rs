@@ -3,8 +3,8 @@
 //! like dz^2, so the number of steps to reach a given time grows like N^2
 //! (measured to t_hat = 0.01: 1375, 5854, 25227 steps for N = 10, 20, 40),
 //! while BDF with Newton iteration is not limited that way. Over the whole
-//! run (t_hat = 1e5) it fails with CV_TOO_MUCH_WORK (README, integrators
-//! table: N = 200 reaches t_hat = 1.2e-7 in 50 000 steps).
+//! run (t_hat = 1e5) it fails with CV_TOO_MUCH_WORK (docs/numerics.md, the
+//! table of every combination: N = 200 reaches t_hat = 1.2e-7 in 50 000 steps).
 
 mod common;
 use common::case;

@@ -18,7 +18,7 @@ const C: f64 = 50.0;
 /// steps), so the error is not held to the tolerance: measured from 1 to 243
 /// rtol for the same run (Adams) under rounding-level changes of the kernels, and
 /// not mended by a tighter `solver.eps_lin`. Bounded at 300 rtol
-/// (README, "What fails, and why").
+/// (docs/numerics.md, "Stability maps").
 const C_NO_PRECONDITIONER: f64 = 300.0;
 
 fn run(sets: &[&str]) -> (Problem, Outcome) {

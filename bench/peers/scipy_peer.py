@@ -1,4 +1,4 @@
-"""SciPy peer of granstokes for `make bench-peers` (README, "Performance").
+"""SciPy peer of granstokes for `make bench-peers` (docs/performance.md).
 
 The same finite-volume discretisation as src/fv.rs (docs/model.md §3), written a
 second time in NumPy: face stresses with the partially regularised mu(I)

@@ -2,4 +2,4 @@
 #include <sundials/sundials_version.h>
 #include <sunlinsol/sunlinsol_klu.h>
 #include <cvode/cvode_bandpre.h>
-#include "shim.h"
+#include "kernels.h"

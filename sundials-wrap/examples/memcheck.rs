@@ -1,6 +1,6 @@
 //! Exercises every SUNDIALS object the wrapper owns (context, vectors,
 //! dense/band/sparse matrices, dense/band (one and two chains)/KLU/SPGMR solvers with the band
-//! preconditioner, the shim's Newton solver and SUNDIALS' in its place,
+//! preconditioner, the optimised Newton solver and SUNDIALS' in its place,
 //! the fixed-point nonlinear solver, CVODE and IDA, and the error paths),
 //! for `make memcheck` to run under valgrind.
 
@@ -27,14 +27,14 @@ fn main() {
         println!("cvode ok, steps {}", cv.stats().steps);
     }
     // The band LU in two chains (the coupled model's widths 3/3, n >= 64;
-    // csrc/shim.c) and its workspace.
+    // csrc/band_lu.c) and its workspace.
     let wide = Heat { n: 80 };
     let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
     cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
     cv.set_jacobian(wide.jac()).unwrap();
     cv.solve(0.05).unwrap();
-    println!("cvode band 3/3 ok, steps {} (the shim's Newton: {})", cv.stats().steps, cv.fast_newton());
-    // SUNDIALS' Newton in place of the shim's, which is then freed.
+    println!("cvode band 3/3 ok, steps {} (the optimised Newton: {})", cv.stats().steps, cv.fast_newton());
+    // SUNDIALS' Newton in place of the optimised one, which is then freed.
     let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
     cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
     cv.use_sundials_newton().unwrap();

@@ -36,12 +36,12 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     pub(crate) pattern: Option<crate::matrix::SparsePattern>,
     pub(crate) panic: CaughtPanic,
     pub(crate) message: Option<String>,
-    /// CVODE with a band matrix and the shim's kernels: the saved Jacobian
+    /// CVODE with a band matrix and the optimised kernels: the saved Jacobian
     /// that the linear-system callback fills and forms `I - gamma J` from
     /// (owned by the integrator, which outlives every callback; null
     /// otherwise).
     pub(crate) saved_jac: crate::ffi::SUNMatrix,
-    /// CVODE with the shim's kernels: the tolerances that `cv_ewt` forms the
+    /// CVODE with the optimised kernels: the tolerances that `cv_ewt` forms the
     /// error weights from (`rtol`, and `atol` per component).
     pub(crate) ewt_rtol: f64,
     pub(crate) ewt_atol: Vec<f64>,

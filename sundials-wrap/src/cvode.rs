@@ -11,6 +11,7 @@ use crate::linsol::{self, LinSol, NonlinSol};
 use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
+use crate::solver_options::Kernels;
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Right-hand side `f(t, y) -> ydot`.
@@ -48,7 +49,7 @@ pub struct Cvode {
     method: Method,
     nonlinear: Nonlinear,
     linear: Option<LinearSolver>,
-    /// Whether `nls` is the shim's Newton solver (`gs_fast_newton`).
+    /// Whether `nls` is the optimised Newton solver (`gs_fast_newton`).
     fast_newton: bool,
     ctx: Context,
 }
@@ -162,14 +163,28 @@ unsafe extern "C" fn cv_linsys(
 
 impl Cvode {
     /// Creates CVODE for `y' = rhs(t, y)`, `y(t0) = y0`, with Newton
-    /// iteration and tolerances rtol 1e-6, atol 1e-10 until changed.
+    /// iteration and tolerances rtol 1e-6, atol 1e-10 until changed, and
+    /// the optimised kernels (unless the environment says otherwise,
+    /// [`Kernels::effective`]).
     pub fn new(
         method: Method,
         t0: f64,
         y0: &[f64],
         rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
     ) -> Result<Self> {
-        let ctx = Context::new()?;
+        Self::with_kernels(Kernels::Optimised, method, t0, y0, rhs)
+    }
+
+    /// [`Cvode::new`] with the given kernels (`kernels.effective()`): every
+    /// vector, matrix and solver this integrator makes gets them.
+    pub fn with_kernels(
+        kernels: Kernels,
+        method: Method,
+        t0: f64,
+        y0: &[f64],
+        rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<Self> {
+        let ctx = Context::new(kernels.effective())?;
         let y = NVector::from_slice(&ctx, y0)?;
         let lmm = match method {
             Method::Bdf => ffi::CV_BDF,
@@ -217,16 +232,20 @@ impl Cvode {
     pub fn method(&self) -> Method {
         self.method
     }
+    /// The kernels its vectors, matrices and solvers run.
+    pub fn kernels(&self) -> Kernels {
+        self.ctx.kernels
+    }
 
     /// Relative tolerance and scalar or per-component absolute tolerance.
-    /// With the shim's kernels ([`crate::fast_kernels_enabled`]) CVODE gets
+    /// With the optimised kernels ([`Cvode::kernels`]) CVODE gets
     /// them as an error-weight function (`cv_ewt`: the same weights in one
     /// pass), otherwise as CVodeSStolerances / CVodeSVtolerances.
     pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
         if !(rtol > 0.0) {
             return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
         }
-        if crate::fast_kernels_enabled() {
+        if self.ctx.optimised() {
             let atol = match atol {
                 Tolerance::Scalar(a) => vec![*a; self.n],
                 Tolerance::Vector(v) if v.len() == self.n => v.clone(),
@@ -312,9 +331,11 @@ impl Cvode {
         self.ls = Some(lsol);
         self.mat = mat;
         self.linear = Some(ls);
-        if let (Method::Bdf, Nonlinear::Newton, None, Some(LinearSolver::Band { .. })) = (self.method, self.nonlinear, &self.nls, &self.linear) {
+        if let (Method::Bdf, Nonlinear::Newton, None, Some(LinearSolver::Band { .. }), true) =
+            (self.method, self.nonlinear, &self.nls, &self.linear, self.ctx.optimised())
+        {
             if let (Some(l), Some(m)) = (&self.ls, &self.mat) {
-                // SAFETY: y, the solver and its matrix are live; the shim's
+                // SAFETY: y, the solver and its matrix are live; the optimised
                 // Newton keeps pointers to the latter two, which self keeps
                 // as long as mem (and drops after it).
                 let raw = unsafe { ffi::gs_fast_newton(self.y.raw, l.0, m.raw) };
@@ -330,8 +351,8 @@ impl Cvode {
         Ok(())
     }
 
-    /// Whether BDF's Newton iteration is the shim's (`gs_fast_newton`: with
-    /// a band solver and the shim's kernels, installed by
+    /// Whether BDF's Newton iteration is the optimised one (`gs_fast_newton`: with
+    /// a band solver and the optimised kernels, installed by
     /// [`Cvode::set_linear_solver`]; the iterates of SUNDIALS' own Newton,
     /// with fewer passes over the vectors per iteration).
     pub fn fast_newton(&self) -> bool {
@@ -339,7 +360,7 @@ impl Cvode {
     }
 
     /// Puts SUNDIALS' own Newton solver (SUNNonlinSol_Newton) back in place
-    /// of the shim's (for comparisons: the two take the same steps). Call
+    /// of the optimised one (for comparisons: the two take the same steps). Call
     /// it before [`Cvode::set_max_nonlin_iters`]: CVODE gives a new
     /// nonlinear solver its default of 3.
     pub fn use_sundials_newton(&mut self) -> Result<()> {
@@ -349,7 +370,7 @@ impl Cvode {
         // SAFETY: y and ctx are live.
         let raw = unsafe { ffi::SUNNonlinSol_Newton(self.y.raw, self.ctx.raw) };
         let nls = NonlinSol(non_null(raw, "SUNNonlinSol_Newton")?);
-        // SAFETY: mem and nls are live; the shim's solver is dropped only
+        // SAFETY: mem and nls are live; the optimised solver is dropped only
         // after CVODE has let go of it.
         check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
         self.nls = Some(nls);
@@ -369,7 +390,7 @@ impl Cvode {
             None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
         }
         self.data.jac = Some(Box::new(jac));
-        if let (Some(LinearSolver::Band { upper, lower }), true) = (&self.linear, crate::fast_kernels_enabled()) {
+        if let (Some(LinearSolver::Band { upper, lower }), true) = (&self.linear, self.ctx.optimised()) {
             // The band path through cv_linsys, with a saved Jacobian of our own.
             let saved = Matrix::band_without_fill(&self.ctx, self.n, *upper, *lower)?;
             self.data.saved_jac = saved.raw;
@@ -387,7 +408,7 @@ impl Cvode {
     /// Declares that the Jacobian callback assigns every entry of a band
     /// [`JacMatrix`] (rows `j - upper ..= j + lower` of every column `j`)
     /// before it adds anything, so that the band path (a band linear
-    /// solver with the shim's kernels: the saved Jacobian of `cv_linsys`,
+    /// solver with the optimised kernels: the saved Jacobian of `cv_linsys`,
     /// which has no fill-in rows) need not zero the matrix first: it then
     /// arrives holding the previous Jacobian. Other paths are unaffected
     /// (their matrices arrive zeroed).
@@ -544,7 +565,7 @@ mod tests {
     /// decades and both signs; and fails where `rtol |y_i| + atol_i` is 0.
     #[test]
     fn error_weights_equal_cvodes_rule() {
-        let ctx = Context::new().unwrap();
+        let ctx = Context::new(Kernels::Optimised).unwrap();
         let n = 37;
         let y0: Vec<f64> = (0..n).map(|i| (if i % 3 == 0 { -1.0 } else { 1.0 }) * 10f64.powf(i as f64 * 0.41 - 9.0) * (1.0 + 0.1 * i as f64)).collect();
         let atol: Vec<f64> = (0..n).map(|i| if i % 2 == 0 { 1e-8 } else { 3.7e-11 }).collect();

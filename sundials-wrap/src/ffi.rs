@@ -1,6 +1,6 @@
 //! Raw declarations: everything from `sundials-sys`, plus the bindgen output
 //! of `csrc/extra.h` (KLU, CVODE's band preconditioner, the version query and
-//! the C shim over SUNDIALS' matrix macros).
+//! the C kernels, csrc/kernels.h).
 
 #![allow(non_upper_case_globals, non_camel_case_types, non_snake_case, dead_code)]
 

@@ -12,6 +12,7 @@ use crate::linsol::{self, LinSol};
 use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{LinearSolver, Preconditioner, Tolerance};
+use crate::solver_options::Kernels;
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Residual `F(t, y, y') -> r`.
@@ -85,10 +86,21 @@ impl Ida {
         yp0: &[f64],
         res: impl FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
     ) -> Result<Self> {
+        Self::with_kernels(Kernels::Optimised, t0, y0, yp0, res)
+    }
+
+    /// [`Ida::new`] with the given kernels (`kernels.effective()`).
+    pub fn with_kernels(
+        kernels: Kernels,
+        t0: f64,
+        y0: &[f64],
+        yp0: &[f64],
+        res: impl FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<Self> {
         if y0.len() != yp0.len() {
             return Err(Error::Invalid(format!("y0 has {} components, yp0 {}", y0.len(), yp0.len())));
         }
-        let ctx = Context::new()?;
+        let ctx = Context::new(kernels.effective())?;
         let y = NVector::from_slice(&ctx, y0)?;
         let yp = NVector::from_slice(&ctx, yp0)?;
         // SAFETY: ctx is live.

@@ -30,6 +30,8 @@ mod linsol;
 pub mod cvode;
 pub mod error;
 mod ffi;
+#[cfg(test)]
+mod kernel_tests;
 pub mod ida;
 pub mod matrix;
 mod nvector;
@@ -45,7 +47,7 @@ pub use ida::Ida;
 pub use matrix::{BandAdder, JacMatrix, SparsePattern};
 pub use options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
 pub use solver_options::{
-    parse_method_list, Integrator, JacobianKind, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
+    parse_method_list, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
     SolverOptions,
 };
 pub use stats::Stats;
@@ -60,16 +62,6 @@ const _: () = assert!(
 
 /// Version of the SUNDIALS headers this crate was compiled against.
 pub const HEADER_VERSION: &str = env!("GS_SUNDIALS_HEADER_VERSION");
-
-/// Whether new vectors and band solvers get the shim's optimised kernels
-/// (csrc/shim.c): true unless `GRANSTOKES_PLAIN_SUNDIALS` is set (to
-/// anything but `0`), read each time a vector or solver is made; CVODE with
-/// a band matrix then also forms `I - gamma J` through its own
-/// linear-system callback (`cvode.rs`, `cv_linsys`).
-pub fn fast_kernels_enabled() -> bool {
-    // SAFETY: reads an environment variable.
-    unsafe { ffi::gs_fast_kernels_enabled() != 0 }
-}
 
 /// Version reported at run time by the linked SUNDIALS library
 /// (`SUNDIALSGetVersion`).
@@ -86,8 +78,8 @@ pub fn library_version() -> String {
         .into_owned()
 }
 
-/// Version string compiled into the C shim (`SUNDIALS_VERSION` macro).
-pub fn shim_header_version() -> String {
+/// Version string compiled into the C kernels (`SUNDIALS_VERSION` macro).
+pub fn kernels_header_version() -> String {
     // SAFETY: returns a pointer to a static string literal.
     unsafe { std::ffi::CStr::from_ptr(ffi::gs_header_version()) }
         .to_string_lossy()
@@ -97,6 +89,6 @@ pub fn shim_header_version() -> String {
 #[doc(hidden)]
 pub mod testing {
     //! Cross-checks of this crate's matrix indexing against SUNDIALS' own
-    //! macros (through the C shim). For tests only.
+    //! macros (through csrc/macros.c). For tests only.
     pub use crate::matrix::testing::*;
 }

@@ -45,9 +45,12 @@ pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> R
             let m = Matrix::band(ctx, n, *upper, *lower)?;
             let r = unsafe { ffi::SUNLinSol_Band(y.raw, m.raw, c) };
             let r = non_null(r, "SUNLinSol_Band")?;
-            // SAFETY: r is a live SUNLinSol_Band; its setup and solve become
-            // the shim's band LU (csrc/shim.c), same storage and pivots.
-            unsafe { ffi::gs_fast_band_solver(r) };
+            if ctx.optimised() {
+                // SAFETY: r is a live SUNLinSol_Band; its setup and solve
+                // become the optimised band LU (csrc/band_lu.c), same
+                // storage and pivots.
+                unsafe { ffi::gs_fast_band_solver(r) };
+            }
             (Some(m), LinSol(r))
         }
         LinearSolver::Klu(p) => {
@@ -73,7 +76,7 @@ pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> R
 mod tests {
     use super::*;
 
-    /// The shim's band LU (installed into every SUNLinSol_Band) solves
+    /// The optimised band LU (installed into every SUNLinSol_Band) solves
     /// `A x = b` to rounding, row interchanges included: `A` has small
     /// diagonals at every third row (of all rows, of the top or the bottom
     /// half only, or of none), so that partial pivoting swaps rows there
@@ -83,7 +86,7 @@ mod tests {
     /// rounding, and a wrong factor or pivot gives O(1) errors).
     #[test]
     fn band_lu_solves_with_row_interchanges() {
-        let ctx = Context::new().unwrap();
+        let ctx = Context::new(crate::Kernels::Optimised).unwrap();
         let cases = [(400usize, 3usize, 3usize), (64, 3, 3), (65, 3, 3), (101, 3, 3), (57, 1, 1), (60, 1, 2), (9, 3, 3), (5, 4, 4)];
         let halves = [(true, true), (true, false), (false, true), (false, false)];
         for (&(n, upper, lower), &(top, bottom)) in cases.iter().flat_map(|c| halves.iter().map(move |h| (c, h))) {
@@ -124,13 +127,13 @@ mod tests {
             assert!(y.as_slice().iter().zip(x.as_slice()).all(|(a, b)| a == b), "n {n}, bands {upper}/{lower}: in place differs");
         }
     }
-    /// The shim's `I - gamma J` from a saved Jacobian without fill-in room
+    /// The optimised `I - gamma J` from a saved Jacobian without fill-in room
     /// (the band path of `cvode.rs`'s `cv_linsys`) equals, bit for bit on
     /// the band, SUNDIALS' own band copy and `SUNMatScaleAddI` (CVODE's
     /// path), and refuses matrices of other widths.
     #[test]
     fn band_linsys_equals_copy_and_scale_add_identity() {
-        let ctx = Context::new().unwrap();
+        let ctx = Context::new(crate::Kernels::Optimised).unwrap();
         for &(n, upper, lower) in &[(40usize, 3usize, 3usize), (9, 1, 2), (5, 4, 4)] {
             let saved = Matrix::band_without_fill(&ctx, n, upper, lower).unwrap();
             let (a, theirs) = (Matrix::band(&ctx, n, upper, lower).unwrap(), Matrix::band(&ctx, n, upper, lower).unwrap());

@@ -21,28 +21,37 @@ impl Matrix {
     pub(crate) fn band(ctx: &Context, n: usize, upper: usize, lower: usize) -> Result<Self> {
         // SAFETY: plain constructor; SUNDIALS 6 stores upper+lower extra
         // super-diagonals for the LU fill-in.
-        Self::band_from(n, upper, lower, "SUNBandMatrix", || unsafe { ffi::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw) })
+        Self::band_from(ctx, n, upper, lower, "SUNBandMatrix", || unsafe { ffi::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw) })
     }
 
     /// A band matrix with no fill-in room (stored upper bandwidth =
     /// `upper`): a saved Jacobian, which is never factored.
     pub(crate) fn band_without_fill(ctx: &Context, n: usize, upper: usize, lower: usize) -> Result<Self> {
         // SAFETY: plain constructor.
-        Self::band_from(n, upper, lower, "SUNBandMatrixStorage", || unsafe {
+        Self::band_from(ctx, n, upper, lower, "SUNBandMatrixStorage", || unsafe {
             ffi::SUNBandMatrixStorage(n as _, upper as _, lower as _, upper as _, ctx.raw)
         })
     }
 
-    /// Checks the widths, makes the matrix with `make` and installs the
-    /// shim's optimised zero, copy, scale-add-identity and clone
-    /// (csrc/shim.c) unless GRANSTOKES_PLAIN_SUNDIALS is set.
-    fn band_from(n: usize, upper: usize, lower: usize, name: &'static str, make: impl FnOnce() -> ffi::SUNMatrix) -> Result<Self> {
+    /// Checks the widths, makes the matrix with `make` and, with the
+    /// context's optimised kernels, installs the optimised zero, copy,
+    /// scale-add-identity and clone (csrc/band_matrix.c).
+    fn band_from(
+        ctx: &Context,
+        n: usize,
+        upper: usize,
+        lower: usize,
+        name: &'static str,
+        make: impl FnOnce() -> ffi::SUNMatrix,
+    ) -> Result<Self> {
         if upper >= n.max(1) || lower >= n.max(1) {
             return Err(Error::Invalid(format!("band widths upper {upper}, lower {lower} must be < n = {n}")));
         }
         let raw = non_null(make(), name)?;
-        // SAFETY: a live band matrix.
-        unsafe { ffi::gs_fast_band_matrix(raw) };
+        if ctx.optimised() {
+            // SAFETY: a live band matrix.
+            unsafe { ffi::gs_fast_band_matrix(raw) };
+        }
         Ok(Matrix { raw })
     }
 
@@ -327,10 +336,10 @@ pub mod testing {
     use super::*;
 
     /// Fills a band (or, with `band = None`, a dense) matrix through
-    /// [`JacMatrix`] and reads every entry back through the C shim's
+    /// [`JacMatrix`] and reads every entry back through csrc/macros.c's
     /// `SM_ELEMENT_B` / `SM_ELEMENT_D`. Returns the number of mismatches.
     pub fn index_mismatches(n: usize, band: Option<(usize, usize)>) -> usize {
-        let ctx = Context::new().expect("context");
+        let ctx = Context::new(crate::Kernels::Optimised).expect("context");
         let m = match band {
             Some((u, l)) => Matrix::band(&ctx, n, u, l),
             None => Matrix::dense(&ctx, n),

@@ -15,10 +15,12 @@ impl NVector {
         // SAFETY: allocates a vector of data.len() doubles in ctx.
         let raw = unsafe { ffi::N_VNew_Serial(data.len() as ffi::sunindextype, ctx.raw) };
         let raw = non_null(raw, "N_VNew_Serial")?;
-        // SAFETY: raw is a live serial vector; this swaps its ops table for
-        // the shim's optimised kernels (csrc/shim.c), which the vectors that
-        // SUNDIALS clones from it inherit.
-        unsafe { ffi::gs_fast_vector_ops(raw) };
+        if ctx.optimised() {
+            // SAFETY: raw is a live serial vector; this swaps its ops table
+            // for the optimised kernels (csrc/vector_ops.c), which the
+            // vectors that SUNDIALS clones from it inherit.
+            unsafe { ffi::gs_fast_vector_ops(raw) };
+        }
         let mut v = NVector { raw, len: data.len() };
         v.as_mut_slice().copy_from_slice(data);
         Ok(v)

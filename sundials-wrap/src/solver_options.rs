@@ -53,6 +53,33 @@ pub enum PreconditionerKind {
     None,
 }
 
+/// Which implementation of SUNDIALS' serial vector operations, band matrix
+/// operations, band LU and (for BDF with the band solver) Newton iteration
+/// runs: sundials-wrap's optimised C kernels (`csrc/kernels.h` states what
+/// each replaces and how equal it is) or the linked SUNDIALS' own.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kernels {
+    #[default]
+    Optimised,
+    Sundials,
+}
+
+impl Kernels {
+    /// This choice, unless the environment variable `GRANSTOKES_PLAIN_SUNDIALS`
+    /// is set (to anything but `0`), which forces SUNDIALS' own kernels; the
+    /// variable is read once per process.
+    pub fn effective(self) -> Kernels {
+        static PLAIN: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+        let plain = *PLAIN.get_or_init(|| std::env::var("GRANSTOKES_PLAIN_SUNDIALS").is_ok_and(|v| !v.is_empty() && v != "0"));
+        if plain {
+            Kernels::Sundials
+        } else {
+            self
+        }
+    }
+}
+
 /// A bad option: the field (as in a case's `[solver]` section) and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("`{key}`: {reason}")]
@@ -263,6 +290,9 @@ pub struct SolverOptions {
     /// one (CVodeSetEpsLin / IDASetEpsLin; SUNDIALS' default 0.05).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eps_lin: Option<f64>,
+    /// sundials-wrap's optimised kernels (default) or SUNDIALS' own.
+    #[serde(default)]
+    pub kernels: Kernels,
 }
 
 impl Default for SolverOptions {
@@ -283,6 +313,7 @@ impl Default for SolverOptions {
             delta_gamma_max: d_delta_gamma_max(),
             nonlin_conv_coef: None,
             eps_lin: None,
+            kernels: Kernels::Optimised,
         }
     }
 }

@@ -5,7 +5,7 @@
 fn linked_library_reports_6_4_1() {
     assert_eq!(sundials_wrap::library_version(), "6.4.1");
     assert_eq!(sundials_wrap::HEADER_VERSION, "6.4.1");
-    assert_eq!(sundials_wrap::shim_header_version(), "6.4.1");
+    assert_eq!(sundials_wrap::kernels_header_version(), "6.4.1");
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! diffsol peer of granstokes for `make bench-peers` (README, "Performance").
+//! diffsol peer of granstokes for `make bench-peers` (docs/performance.md).
 //!
 //! The same semi-discrete system as granstokes (src/fv.rs, called through the
 //! library: the same right-hand side and analytic Jacobian), integrated by
@@ -126,7 +126,7 @@ fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool) -> RunRe
 /// Max over the output times (after t = 0) of granstokes' own max-norm differences.
 fn errors(p: &Problem, states: &[Vec<f64>], reference: &[Vec<f64>]) -> (f64, f64) {
     states.iter().zip(reference).skip(1).fold((f64::NAN, f64::NAN), |(eu, ep), (s, r)| {
-        let (a, b) = granstokes::sweep::state_difference(p, s, r);
+        let (a, b) = granstokes::oracle::state_difference(p, s, r);
         (eu.max(a), ep.max(b))
     })
 }
@@ -137,7 +137,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let name = pj["case"].as_str().ok_or("problem.json: case")?;
     let cells = pj["cells"].as_i64().ok_or("problem.json: cells")?;
     let case = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells))])?;
-    let p = Problem::new(&case)?;
+    let p = Problem::new(&case.scene()?);
     let f64s = |v: &Value| -> Vec<f64> { v.as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default() };
     let reference: Vec<Vec<f64>> = pj["reference_states"].as_array().ok_or("reference_states")?.iter().map(f64s).collect();
     let times = f64s(&pj["times"]);

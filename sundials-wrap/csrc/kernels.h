@@ -1,0 +1,74 @@
+/* sundials-wrap's C kernels: what each function does, which SUNDIALS
+ * function it replaces, and how equal the two are. The Rust side installs
+ * them where SolverOptions::kernels is "optimised" (the default) and never
+ * where it is "sundials"; the functions themselves read no environment.
+ *
+ * They rely on the layout of SUNDIALS 6.4's public structs (the ops tables,
+ * SUNLinSol_Band's content, which band_lu.c extends in place) and on
+ * CVODE 6.4's use of its nonlinear solver (newton.c), so they are compiled
+ * against 6.4.x headers only. */
+#ifndef GS_KERNELS_H
+#define GS_KERNELS_H
+
+#include <sundials/sundials_config.h>
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
+#include <sundials/sundials_nonlinearsolver.h>
+#include <sundials/sundials_nvector.h>
+
+#if SUNDIALS_VERSION_MAJOR != 6 || SUNDIALS_VERSION_MINOR != 4
+#error "sundials-wrap's kernels extend SUNDIALS 6.4's structs in place (SUNLinSol_Band's content, the ops tables) and follow CVODE 6.4's Newton interface; these headers are another version. Install Debian 12's libsundials-dev (6.4.1)."
+#endif
+
+/* ---- macros.c: SUNDIALS' macros as functions (references for tests) ---- */
+
+/* SUNDIALS_VERSION of the headers compiled against. */
+const char *gs_header_version(void);
+/* &SM_ELEMENT_B(A, i, j) and &SM_ELEMENT_D(A, i, j). */
+double *gs_band_element(SUNMatrix A, sunindextype i, sunindextype j);
+double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j);
+
+/* ---- vector_ops.c ------------------------------------------------------
+ * Installs into a serial vector's ops table (inherited by its clones):
+ *   N_VLinearSum, N_VScale, N_VConst, N_VProd, N_VDiv, N_VAbs, N_VInv,
+ *   N_VAddConst, N_VLinearCombination, N_VScaleAddMulti: bit for bit equal
+ *     to N_V*_Serial (the same operations per element, in SUNDIALS' order;
+ *     an AVX2 clone without FMA, so nothing is contracted);
+ *   N_VWSqrSumLocal, N_VWrmsNorm, N_VDotProd: sums in four partial sums,
+ *     equal to SUNDIALS' to rounding (relative 4 n eps);
+ *   N_VMaxNorm: bit for bit.
+ * Vectors that are not serial are left alone. */
+void gs_fast_vector_ops(N_Vector v);
+
+/* ---- band_lu.c ---------------------------------------------------------
+ * Replaces SUNLinSol_Band's setup and solve (SUNLinSolSetup_Band,
+ * SUNLinSolSolve_Band; SUNDIALS' bandGBTRF/bandGBTRS): LU with partial
+ * pivoting in the same storage and pivots array. Not bit for bit: U is
+ * stored as D U' (unit upper triangular U' and the pivots' reciprocals),
+ * multiply-adds may be fused, and for widths 3/3 at n >= 64 the two-chain
+ * LU pivots within each block and within the 3x3 separator; the solution
+ * solves A x = b to rounding (tested to 1e-12 of the x that made b).
+ * Returns 1 if installed, 0 if S is not a (plain) SUNLinSol_Band. */
+int gs_fast_band_solver(SUNLinearSolver S);
+
+/* ---- band_matrix.c -----------------------------------------------------
+ * Installs into a band matrix (and its clones): SUNMatZero_Band,
+ * SUNMatCopy_Band, SUNMatScaleAddI_Band, SUNMatClone_Band, bit for bit
+ * (copy also copies the fill-in rows, which the LU overwrites).
+ * Returns 1 if installed, 0 if A is not a band matrix. */
+int gs_fast_band_matrix(SUNMatrix A);
+/* CVODE's linear system A = I - gamma J from a saved band Jacobian J
+ * without fill-in room (widths 3/3 only), in one pass: bit for bit equal
+ * to SUNMatCopy + SUNMatScaleAddI(-gamma, A). 0, or -1 for other widths. */
+int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma);
+
+/* ---- newton.c ----------------------------------------------------------
+ * A Newton solver for CVODE's BDF with a band solver that
+ * gs_fast_band_solver installed into (ls) and its matrix (a); y a template.
+ * Replaces SUNNonlinSol_Newton with the same iteration, counters,
+ * convergence test and retry, solving in place (no cvLsSolve copies):
+ * the same iterates and steps as SUNDIALS' Newton, bit for bit (tested).
+ * NULL if ls is not such a solver or on failure. */
+SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a);
+
+#endif
