@@ -51,3 +51,38 @@ fn adams_fixed_point_cannot_solve_robertson() {
     assert!(t < 40.0 && t > 0.0, "t = {t}");
     assert!(err.to_string().contains("CVode"), "{err}");
 }
+
+/// The optimised Newton solver (csrc/newton.c, installed for BDF with the
+/// band solver under `Kernels::Optimised`) takes the steps of SUNDIALS' own
+/// SUNNonlinSol_Newton, to the bit: the same states and counters; under
+/// `Kernels::Sundials` it is not installed.
+#[test]
+fn optimised_newton_takes_sundials_newtons_steps() {
+    use sundials_wrap::Kernels;
+    let run = |kernels: Kernels, sundials_newton: bool| {
+        let mut cv = Cvode::with_kernels(kernels, Method::Bdf, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
+        cv.set_tolerances(1e-8, &Tolerance::Vector(vec![1e-12, 1e-16, 1e-12])).unwrap();
+        cv.set_linear_solver(LinearSolver::Band { upper: 2, lower: 2 }).unwrap();
+        assert_eq!(cv.fast_newton(), kernels == Kernels::Optimised && kernels.effective() == Kernels::Optimised);
+        if sundials_newton {
+            cv.use_sundials_newton().unwrap();
+        }
+        cv.set_max_steps(MAX_STEPS).unwrap();
+        let states: Vec<Vec<u64>> = [0.4, 4.0, 40.0]
+            .iter()
+            .map(|&t| {
+                cv.solve(t).unwrap();
+                cv.y().iter().map(|v| v.to_bits()).collect()
+            })
+            .collect();
+        let s = cv.stats();
+        (states, (s.steps, s.rhs_evals, s.nonlin_iters, s.nonlin_conv_fails, s.lin_setups, s.err_test_fails))
+    };
+    let (fast, fast_stats) = run(Kernels::Optimised, false);
+    let (theirs, their_stats) = run(Kernels::Optimised, true);
+    assert_eq!(fast_stats, their_stats, "counters (steps, rhs, iterations, failures, setups, error tests)");
+    assert_eq!(fast, theirs, "states at t = 0.4, 4, 40");
+    assert!(fast_stats.2 > fast_stats.0, "Newton iterated: {fast_stats:?}");
+    let (plain, _) = run(Kernels::Sundials, false);
+    assert_eq!(plain.len(), 3);
+}
