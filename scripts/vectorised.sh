@@ -15,7 +15,7 @@ if ! command -v objdump >/dev/null; then echo "vectorised: objdump not installed
 bin=target/release/granstokes
 cargo build -q --release --bin granstokes
 fail=0
-for f in Discretisation::rhs_avx2 "Discretisation>::entries_avx2" "Discretisation>::band_entries_avx2"; do
+for f in "Discretisation>::rhs_avx2" "Discretisation>::entries_avx2" "Discretisation>::band_entries_avx2"; do
     n=$(objdump -d -C --no-show-raw-insn "$bin" | awk -v f="$f" '/^[0-9a-f]+ <.*>:$/ {inside = index($0, f) > 0} inside && /vdivpd.*%ymm/ {n++} END {print n + 0}')
     echo "vectorised: $f has $n packed 256-bit divisions"
     if [ "$n" -eq 0 ]; then fail=1; fi

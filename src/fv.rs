@@ -29,6 +29,7 @@
 //! `fv/jacobian.rs`.
 
 mod jacobian;
+mod simd;
 
 pub use jacobian::JacobianSink;
 
@@ -379,24 +380,6 @@ impl Discretisation {
             out.push_f(ipr, dfr);
         }
         out
-    }
-
-    /// The right-hand side `ydot = f(y)`.
-    pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lanes::avx2_fma() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.rhs_avx2(y, ydot) };
-        }
-        self.rhs_any::<false>(y, ydot)
-    }
-
-    /// [`Discretisation::rhs`] compiled for AVX2, four interior faces at a
-    /// time in its registers ([`F4`]): the same operations per face.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn rhs_avx2(&self, y: &[f64], ydot: &mut [f64]) {
-        self.rhs_any::<true>(y, ydot)
     }
 
     /// The right-hand side; with `V` (x86-64 with AVX2 only) the interior

@@ -109,23 +109,6 @@ impl Discretisation {
         self.entries_fast(y, &mut Each(add));
     }
 
-    /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
-    fn entries_fast(&self, y: &[f64], sink: &mut impl JacobianSink) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lanes::avx2_fma() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.entries_avx2(y, sink) };
-        }
-        self.entries::<false>(y, sink)
-    }
-
-    /// [`Discretisation::entries`] compiled for AVX2 (as `rhs_avx2`).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl JacobianSink) {
-        self.entries::<true>(y, sink)
-    }
-
     /// The interior faces' [`Discretisation::interior_derivatives`] of faces
     /// `f0 .. f0 + m` into `d[k][j + 1]` (`d[k][0]` is left for the face
     /// above), four faces at a time with `V` (x86-64 with AVX2 and FMA).
@@ -152,7 +135,7 @@ impl Discretisation {
     /// interior faces as 4x4 blocks, the wall faces (and the one-field
     /// models' faces) entry by entry.
     #[inline(always)]
-    fn entries<const V: bool>(&self, y: &[f64], sink: &mut impl JacobianSink) {
+    pub(super) fn entries<const V: bool>(&self, y: &[f64], sink: &mut impl JacobianSink) {
         if self.len() == 2 * self.n {
             for f in [0, self.n] {
                 self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| sink.add(r, c, v));
@@ -177,23 +160,6 @@ impl Discretisation {
         }
     }
 
-    /// [`Discretisation::band_entries`], compiled for AVX2 where the CPU has it.
-    fn band_entries_fast(&self, y: &[f64], band: &mut impl JacobianSink) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::lanes::avx2_fma() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.band_entries_avx2(y, band) };
-        }
-        self.band_entries::<false>(y, band)
-    }
-
-    /// [`Discretisation::band_entries`] compiled for AVX2 (as `rhs_avx2`).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn band_entries_avx2(&self, y: &[f64], band: &mut impl JacobianSink) {
-        self.band_entries::<true>(y, band)
-    }
-
     /// The two-field Jacobian into a band matrix of bandwidths 3 (whatever
     /// it held: every band entry is assigned before the walls' terms are
     /// added): the entries of [`Discretisation::entries`] with the same sums, but
@@ -204,7 +170,7 @@ impl Discretisation {
     /// (one interior face's and a wall's, or two interior faces'), so the
     /// order does not change it.
     #[inline(always)]
-    fn band_entries<const V: bool>(&self, y: &[f64], band: &mut impl JacobianSink) {
+    pub(super) fn band_entries<const V: bool>(&self, y: &[f64], band: &mut impl JacobianSink) {
         let n = self.n;
         // Slot 0: the face above the chunk (face 0, a wall, to start with: zeros).
         let mut d = [[0.0; FACE_CHUNK + 1]; 5];

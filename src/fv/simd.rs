@@ -1,0 +1,68 @@
+//! The instruction-set variants of the face loops. Each loop — the
+//! right-hand side (`fv.rs`), the Jacobian as an entry stream and into a
+//! band store (`fv/jacobian.rs`) — is written once, generic over
+//! `const V: bool`: with `V` its interior faces go four at a time in AVX2
+//! registers (`lanes::F4`), with the same IEEE operations per face as the
+//! scalar path, so both give the same bits. Here each loop is compiled a
+//! second time with AVX2 and FMA enabled, and a dispatcher picks that build
+//! where the CPU has both (`lanes::avx2_fma`, checked once).
+//! `scripts/vectorised.sh` checks that the AVX2 builds are four-wide.
+
+#[cfg(target_arch = "x86_64")]
+use crate::lanes;
+
+use super::{Discretisation, JacobianSink};
+
+impl Discretisation {
+    /// The right-hand side `ydot = f(y)`.
+    pub fn rhs(&self, y: &[f64], ydot: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if lanes::avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.rhs_avx2(y, ydot) };
+        }
+        self.rhs_any::<false>(y, ydot)
+    }
+
+    /// [`Discretisation::rhs`] compiled for AVX2, four interior faces at a
+    /// time in its registers (`lanes::F4`): the same operations per face.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rhs_avx2(&self, y: &[f64], ydot: &mut [f64]) {
+        self.rhs_any::<true>(y, ydot)
+    }
+
+    /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
+    pub(super) fn entries_fast(&self, y: &[f64], sink: &mut impl JacobianSink) {
+        #[cfg(target_arch = "x86_64")]
+        if lanes::avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.entries_avx2(y, sink) };
+        }
+        self.entries::<false>(y, sink)
+    }
+
+    /// [`Discretisation::entries`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn entries_avx2(&self, y: &[f64], sink: &mut impl JacobianSink) {
+        self.entries::<true>(y, sink)
+    }
+
+    /// [`Discretisation::band_entries`], compiled for AVX2 where the CPU has it.
+    pub(super) fn band_entries_fast(&self, y: &[f64], band: &mut impl JacobianSink) {
+        #[cfg(target_arch = "x86_64")]
+        if lanes::avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.band_entries_avx2(y, band) };
+        }
+        self.band_entries::<false>(y, band)
+    }
+
+    /// [`Discretisation::band_entries`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn band_entries_avx2(&self, y: &[f64], band: &mut impl JacobianSink) {
+        self.band_entries::<true>(y, band)
+    }
+}
