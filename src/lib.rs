@@ -7,6 +7,15 @@
 //! [`fv::Discretisation`] → [`solve::Problem`] → CVODE → [`solve::Outcome`]
 //! → [`output`] (CSV profiles, JSON run record).
 
+/// Functions `fn name() -> T { value }` for `#[serde(default = "name")]`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! serde_defaults {
+    ($($f:ident: $t:ty = $v:expr),* $(,)?) => {
+        $(fn $f() -> $t { $v })*
+    };
+}
+
 pub mod analytic;
 pub mod batch;
 pub mod case;

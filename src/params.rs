@@ -29,12 +29,7 @@ pub enum PressureProfile {
     Lithostatic,
 }
 
-macro_rules! defaults {
-    ($($f:ident: $t:ty = $v:expr),* $(,)?) => {
-        $(fn $f() -> $t { $v })*
-    };
-}
-defaults! {
+crate::serde_defaults! {
     d_rho: f64 = 2500.0, d_phi_solid: f64 = 0.6, d_g: f64 = 9.81,
     d_dl: f64 = 143e-6, d_rd: f64 = 2.0, d_chi: f64 = 0.0,
     d_a: f64 = 0.108, d_b: f64 = 0.3744, d_e: f64 = 2.0957,

@@ -47,32 +47,10 @@ pub enum Joint {
     Chord,
 }
 
-fn d_law() -> Law {
-    Law::Regularised
-}
-fn d_joint() -> Joint {
-    Joint::Smooth
-}
-fn d_mu1() -> f64 {
-    0.342
-}
-fn d_mu2() -> f64 {
-    0.557
-}
-fn d_i0() -> f64 {
-    0.069
-}
-fn d_mu_inf() -> f64 {
-    0.05
-}
-fn d_alpha() -> f64 {
-    1.9
-}
-fn d_i1() -> f64 {
-    0.005
-}
-fn d_i_min() -> f64 {
-    1e-8
+crate::serde_defaults! {
+    d_law: Law = Law::Regularised, d_joint: Joint = Joint::Smooth,
+    d_mu1: f64 = 0.342, d_mu2: f64 = 0.557, d_i0: f64 = 0.069, d_mu_inf: f64 = 0.05,
+    d_alpha: f64 = 1.9, d_i1: f64 = 0.005, d_i_min: f64 = 1e-8,
 }
 
 /// The constants of the law as a case's `[rheology]` section gives them

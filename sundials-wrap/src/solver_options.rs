@@ -201,38 +201,18 @@ pub fn parse_method_list(list: &str) -> Result<Vec<MethodChoice>, String> {
     Ok(methods)
 }
 
-fn d_rtol() -> f64 {
-    1e-8
+/// Functions `fn name() -> T { value }` for `#[serde(default = "name")]`.
+macro_rules! defaults {
+    ($($f:ident: $t:ty = $v:expr),* $(,)?) => {
+        $(fn $f() -> $t { $v })*
+    };
 }
-fn d_atol() -> f64 {
-    1e-10
-}
-fn d_max_steps() -> i64 {
-    500_000
-}
-fn d_lsetup_frequency() -> i64 {
-    5
-}
-fn d_jac_eval_frequency() -> i64 {
-    1
-}
-fn d_delta_gamma_max() -> f64 {
-    1.0
-}
-fn d_integrator() -> Integrator {
-    Integrator::Bdf
-}
-fn d_ls() -> LinearSolverKind {
-    LinearSolverKind::Band
-}
-fn d_jac() -> JacobianKind {
-    JacobianKind::Analytic
-}
-fn d_nonlinear() -> NonlinearKind {
-    NonlinearKind::Newton
-}
-fn d_prec() -> PreconditionerKind {
-    PreconditionerKind::Band
+defaults! {
+    d_rtol: f64 = 1e-8, d_atol: f64 = 1e-10, d_max_steps: i64 = 500_000,
+    d_lsetup_frequency: i64 = 5, d_jac_eval_frequency: i64 = 1, d_delta_gamma_max: f64 = 1.0,
+    d_integrator: Integrator = Integrator::Bdf, d_ls: LinearSolverKind = LinearSolverKind::Band,
+    d_jac: JacobianKind = JacobianKind::Analytic, d_nonlinear: NonlinearKind = NonlinearKind::Newton,
+    d_prec: PreconditionerKind = PreconditionerKind::Band,
 }
 
 /// Everything that says how a system is integrated.
