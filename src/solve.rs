@@ -139,9 +139,9 @@ fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
 /// SUNDIALS' band storage as the discretisation's [`JacobianSink`]: entries
 /// through the band's bounds-checked index, whole columns where the model
 /// writes them.
-struct BandSink<'a, 'b>(&'a mut BandAdder<'b>);
+struct BandSink<'b>(BandAdder<'b>);
 
-impl JacobianSink for BandSink<'_, '_> {
+impl JacobianSink for BandSink<'_> {
     #[inline]
     fn add(&mut self, row: usize, col: usize, v: f64) {
         self.0.add(row, col, v)
@@ -169,7 +169,7 @@ impl JacobianSink for MatrixSink<'_, '_> {
 /// linear solver attached (dense, band or sparse).
 pub fn fill_jacobian(disc: &Discretisation, y: &[f64], jac: &mut JacMatrix) {
     match jac.band_adder() {
-        Some(mut band) => disc.jacobian(y, &mut BandSink(&mut band)),
+        Some(band) => disc.jacobian(y, &mut BandSink(band)),
         None => disc.jacobian(y, &mut MatrixSink(jac)),
     }
 }
