@@ -42,11 +42,14 @@ impl GridAxis {
             Some(o) => return Err(bad(format!("unknown spacing `{o}` (only `log`)"))),
         };
         let (from, to) = span.split_once("..").ok_or_else(|| bad("expected FROM..TO".into()))?;
-        let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad(format!("`{s}` is not a number")));
+        let num = |s: &str| match s.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(bad(format!("`{s}` is not a finite number"))),
+        };
         let (from, to) = (num(from)?, num(to)?);
         let count: usize = count.trim().parse().map_err(|_| bad(format!("COUNT `{count}` is not a whole number")))?;
-        if count == 0 {
-            return Err(bad("COUNT must be at least 1".into()));
+        if !(1..=10_000).contains(&count) {
+            return Err(bad("COUNT must be 1 to 10 000".into()));
         }
         if log && (from <= 0.0 || to <= 0.0) {
             return Err(bad("a log axis needs positive ends".into()));
@@ -119,8 +122,8 @@ pub fn parse_tolerances(spec: &str) -> Result<Vec<f64>, InputError> {
         return Err(bad("tolerances must lie in (0, 1)"));
     }
     let count = count.unwrap_or_else(|| ((a.log10() - b.log10()).abs().round() as usize) + 1);
-    if count == 0 {
-        return Err(bad("COUNT must be at least 1"));
+    if !(1..=1000).contains(&count) {
+        return Err(bad("COUNT must be 1 to 1000"));
     }
     Ok(spaced(a, b, count, true))
 }

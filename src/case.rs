@@ -14,7 +14,7 @@ use sundials_wrap::SolverOptions;
 use crate::error::InputError;
 use crate::fv::Model;
 use crate::initial::{read_profile, InitialKind, InitialProfile};
-use crate::params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall};
+use crate::params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
 use crate::rheology::{Law, RheologyConstants};
 use crate::scene::Scene;
 
@@ -203,13 +203,145 @@ fn read_solver(table: &mut toml::Table) -> Result<Solver, InputError> {
         t.remove(k).map(|v| deserialize_at::<f64>(v, &format!("solver.{k}"))).transpose()
     };
     let (atol_u, atol_phi) = (field("atol_u")?, field("atol_phi")?);
-    let options = deserialize_at(toml::Value::Table(t), "solver").map_err(|mut e: InputError| {
+    let options = deserialize_reporting_unknown(t, "solver").map_err(|mut e: InputError| {
         if e.reason.starts_with("unknown field") {
             e.reason.push_str(", `atol_u`, `atol_phi`");
         }
         e
     })?;
     Ok(Solver { options, atol_u, atol_phi })
+}
+
+/// The admissible range of a numeric key.
+#[derive(Clone, Copy, Debug)]
+pub enum Range {
+    /// `0 < v`, finite.
+    Positive,
+    /// `0 <= v`, finite.
+    NonNegative,
+    /// `0 <= v <= 1`.
+    Unit,
+    /// `0 < v <= 1`.
+    UnitOpenBelow,
+    /// `-1 < v < 1`.
+    UnitOpen,
+    /// `1 <= v`, finite.
+    AtLeastOne,
+    /// An integer `lo <= v <= hi`.
+    Integer(i64, i64),
+}
+
+impl Range {
+    fn check(self, key: &str, v: f64) -> Result<(), InputError> {
+        let (ok, what) = match self {
+            Range::Positive => (v > 0.0 && v.is_finite(), "must be a positive number".to_string()),
+            Range::NonNegative => (v >= 0.0 && v.is_finite(), "must be >= 0 and finite".to_string()),
+            Range::Unit => ((0.0..=1.0).contains(&v), "must lie in [0, 1]".to_string()),
+            Range::UnitOpenBelow => (v > 0.0 && v <= 1.0, "must satisfy 0 < Phi <= 1".to_string()),
+            Range::UnitOpen => (v > -1.0 && v < 1.0, "must lie in (-1, 1)".to_string()),
+            Range::AtLeastOne => (v >= 1.0 && v.is_finite(), "must be >= 1 (d_large / d_small)".to_string()),
+            Range::Integer(lo, hi) => {
+                let what = if v < lo as f64 { format!("must be at least {lo}") } else { format!("must be at most {hi}") };
+                (v >= lo as f64 && v <= hi as f64, what)
+            }
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(InputError::new(key, format!("{what}, got {v}")))
+        }
+    }
+}
+
+/// Every numeric key of a case outside `[solver]` with its range (the
+/// solver's are checked by `SolverOptions::validate`, `solver.atol_u` and
+/// `solver.atol_phi` here). docs/cases.md lists the same table.
+pub const NUMERIC_RANGES: &[(&str, Range)] = &[
+    ("material.grain_density", Range::Positive),
+    ("material.solid_fraction", Range::UnitOpenBelow),
+    ("material.gravity", Range::Positive),
+    ("rheology.mu1", Range::Positive),
+    ("rheology.mu2", Range::Positive),
+    ("rheology.i0", Range::Positive),
+    ("rheology.mu_inf", Range::NonNegative),
+    ("rheology.alpha", Range::Positive),
+    ("rheology.i1", Range::Positive),
+    ("rheology.a_reg", Range::Positive),
+    ("rheology.i_min", Range::Positive),
+    ("mixture.d_large", Range::Positive),
+    ("mixture.size_ratio", Range::AtLeastOne),
+    ("mixture.chi_mu", Range::UnitOpen),
+    ("segregation.diffusion", Range::Positive),
+    ("segregation.b", Range::NonNegative),
+    ("segregation.e", Range::NonNegative),
+    ("wall.pressure", Range::Positive),
+    ("wall.velocity", Range::Positive),
+    ("wall.friction", Range::Positive),
+    ("domain.depth", Range::Positive),
+    ("initial.phi", Range::Unit),
+    ("grid.cells", Range::Integer(4, MAX_CELLS)),
+    ("solver.atol_u", Range::Positive),
+    ("solver.atol_phi", Range::Positive),
+    ("output.per_decade", Range::Integer(0, 1000)),
+];
+
+/// The largest grid (`grid.cells`).
+pub const MAX_CELLS: i64 = 1_000_000;
+
+/// The most `profiles.csv` a run may write, in bytes.
+pub const MAX_PROFILE_BYTES: u64 = 1_000_000_000;
+
+/// About how large `profiles.csv` grows: a row of ten numbers (about 17
+/// characters each) per cell, at the initial state and each output time.
+fn estimated_profile_bytes(cells: u64, times: u64) -> u64 {
+    cells.saturating_mul(times + 1).saturating_mul(170)
+}
+
+/// A case's name is a directory name under `out/`: a plain file name.
+fn check_name(name: &str) -> Result<(), InputError> {
+    let plain = !name.is_empty()
+        && name != "."
+        && name != ".."
+        && name.len() <= 100
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    if plain {
+        Ok(())
+    } else {
+        Err(InputError::new("name", format!("must be a plain file name (letters, digits, `-`, `_`, `.`; not `.` or `..`), got `{name}`")))
+    }
+}
+
+/// Deserialises a case, reporting every unknown key at once (serde stops
+/// at the first: each is removed and the table read again).
+/// `prefix` is the table's own key (empty at the top).
+fn deserialize_reporting_unknown<T: for<'de> Deserialize<'de>>(mut table: toml::Table, prefix: &str) -> Result<T, InputError> {
+    let mut first: Option<InputError> = None;
+    let mut keys: Vec<String> = Vec::new();
+    loop {
+        let e = match deserialize_at::<T>(toml::Value::Table(table.clone()), prefix) {
+            Ok(case) => match first {
+                None => return Ok(case),
+                Some(f) if keys.len() == 1 => return Err(f),
+                Some(f) => {
+                    let listed = keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
+                    return Err(InputError::new(keys.join(", "), format!("unknown fields {listed}; the first: {}", f.reason)));
+                }
+            },
+            Err(e) => e,
+        };
+        if !e.reason.starts_with("unknown field") || keys.len() >= 100 {
+            return Err(first.unwrap_or(e));
+        }
+        let own = if prefix.is_empty() { e.key.as_str() } else { e.key.strip_prefix(prefix).and_then(|k| k.strip_prefix('.')).unwrap_or("") };
+        let parts: Vec<&str> = own.split('.').collect();
+        let (last, sections) = parts.split_last().expect("a key");
+        let section = sections.iter().try_fold(&mut table, |t, p| t.get_mut(*p).and_then(toml::Value::as_table_mut));
+        if section.and_then(|t| t.remove(*last)).is_none() {
+            return Err(first.unwrap_or(e));
+        }
+        keys.push(e.key.clone());
+        first.get_or_insert(e);
+    }
 }
 
 include!(concat!(env!("OUT_DIR"), "/builtin_cases.rs"));
@@ -292,44 +424,53 @@ impl Case {
         for (k, v) in sets {
             set_path(&mut table, k, v.clone())?;
         }
-        let solver = read_solver(&mut table)?;
-        let mut case: Case = deserialize_at(toml::Value::Table(table), "")?;
-        case.solver = solver;
-        if let Some(f) = &case.initial.file {
-            if f.is_relative() && !f.exists() {
-                case.initial.file = Some(base.join(f));
+        let solver = read_solver(&mut table);
+        let case = deserialize_reporting_unknown::<Case>(table, "");
+        let (solver, mut case) = match (solver, case) {
+            (Ok(s), Ok(c)) => (s, c),
+            // Unknown keys in and outside [solver]: all of them, at once.
+            (Err(a), Err(b)) if a.reason.starts_with("unknown field") && b.reason.starts_with("unknown field") => {
+                return Err(InputError::new(format!("{}, {}", b.key, a.key), format!("{}; {}", b.reason, a.reason)))
             }
-        }
-        if case.output.per_decade > 1000 {
-            return Err(InputError::new("output.per_decade", format!("at most 1000, got {}", case.output.per_decade)));
+            (Err(e), _) | (_, Err(e)) => return Err(e),
+        };
+        check_name(&case.name)?;
+        case.solver = solver;
+        // A relative profile path is the working directory's, else the case file's directory's.
+        if let (InitialKind::File, Some(f)) = (case.initial.kind, &case.initial.file) {
+            if f.is_relative() && !f.exists() {
+                let beside = base.join(f);
+                if !beside.exists() {
+                    let tried = if base.as_os_str().is_empty() || base == Path::new(".") {
+                        format!("{} does not exist", f.display())
+                    } else {
+                        format!("neither {} (from the working directory) nor {} (beside the case file) exists", f.display(), beside.display())
+                    };
+                    return Err(InputError::new("initial.file", tried));
+                }
+                case.initial.file = Some(beside);
+            }
         }
         case.validate()?;
         case.output.times = case.output.expanded();
         Ok(case)
     }
 
-    /// The checks that types cannot express; each names the key.
+    /// The checks that types cannot express; each names the key. The
+    /// numeric keys' ranges are the table [`NUMERIC_RANGES`]; the rules
+    /// between keys follow it.
     pub fn validate(&self) -> Result<(), InputError> {
-        let pos = |k: &str, v: f64| {
-            if v > 0.0 && v.is_finite() {
-                Ok(())
-            } else {
-                Err(InputError::new(k, format!("must be a positive number, got {v}")))
-            }
-        };
-        pos("material.grain_density", self.material.grain_density)?;
-        pos("material.gravity", self.material.gravity)?;
-        let phi_s = self.material.solid_fraction;
-        if !(phi_s > 0.0 && phi_s <= 1.0) {
-            return Err(InputError::new("material.solid_fraction", format!("must satisfy 0 < Phi <= 1, got {phi_s}")));
+        let tree = toml::Value::try_from(self).map_err(|e| InputError::new("CASE", format!("cannot re-read the case: {e}")))?;
+        for (key, range) in NUMERIC_RANGES {
+            let value = key.split('.').try_fold(&tree, |v, part| v.as_table()?.get(part));
+            let number = match value {
+                Some(toml::Value::Float(v)) => *v,
+                Some(toml::Value::Integer(v)) => *v as f64,
+                _ => continue,
+            };
+            range.check(key, number)?;
         }
         let r = &self.rheology;
-        for (k, v) in [("rheology.mu1", r.mu1), ("rheology.mu2", r.mu2), ("rheology.i0", r.i0), ("rheology.alpha", r.alpha), ("rheology.i1", r.i1), ("rheology.i_min", r.i_min)] {
-            pos(k, v)?;
-        }
-        if r.mu_inf < 0.0 {
-            return Err(InputError::new("rheology.mu_inf", format!("must be >= 0, got {}", r.mu_inf)));
-        }
         if r.mu2 <= r.mu1 {
             return Err(InputError::new("rheology.mu2", format!("must exceed rheology.mu1 = {}, got {}", r.mu1, r.mu2)));
         }
@@ -341,35 +482,25 @@ impl Case {
                 return Err(InputError::new("rheology.a_reg", format!("must exceed rheology.i1 = {}, got {a}", r.i1)));
             }
         }
-        pos("mixture.d_large", self.mixture.d_large)?;
-        if !(self.mixture.size_ratio >= 1.0 && self.mixture.size_ratio.is_finite()) {
-            return Err(InputError::new("mixture.size_ratio", format!("must be >= 1 (d_large / d_small), got {}", self.mixture.size_ratio)));
-        }
-        if !(self.mixture.chi_mu < 1.0 && self.mixture.chi_mu > -1.0) {
-            return Err(InputError::new("mixture.chi_mu", format!("must lie in (-1, 1), got {}", self.mixture.chi_mu)));
-        }
-        pos("segregation.diffusion", self.segregation.diffusion)?;
-        if self.segregation.b < 0.0 {
-            return Err(InputError::new("segregation.b", "must be >= 0"));
-        }
-        if self.segregation.e < 0.0 {
-            return Err(InputError::new("segregation.e", "must be >= 0"));
-        }
-        pos("wall.pressure", self.wall.pressure)?;
-        pos("wall.velocity", self.wall.velocity)?;
-        pos("wall.friction", self.wall.friction)?;
         if self.wall.friction <= r.mu1 {
             return Err(InputError::new(
                 "wall.friction",
                 format!("must exceed rheology.mu1 = {} (otherwise no layer is sheared), got {}", r.mu1, self.wall.friction),
             ));
         }
-        if let Some(d) = self.domain.depth {
-            pos("domain.depth", d)?;
-        }
-        let phi = self.initial.phi;
-        if !(0.0..=1.0).contains(&phi) {
-            return Err(InputError::new("initial.phi", format!("must lie in [0, 1], got {phi}")));
+        // Without mu_inf the law saturates at mu2 as I grows: a plate that
+        // applies a friction of mu2 or more accelerates without bound.
+        let saturates = r.law == Law::Jop || r.mu_inf == 0.0;
+        if saturates && self.wall.condition == WallCondition::Stress && self.wall.friction >= r.mu2 {
+            return Err(InputError::new(
+                "wall.friction",
+                format!(
+                    "with wall.condition = \"stress\", must be below rheology.mu2 = {} (the most that {} can carry; the layer would accelerate without bound), got {}",
+                    r.mu2,
+                    if r.law == Law::Jop { "Jop's law" } else { "the law with mu_inf = 0" },
+                    self.wall.friction
+                ),
+            ));
         }
         if self.initial.kind == InitialKind::File {
             match &self.initial.file {
@@ -380,16 +511,6 @@ impl Case {
                 _ => {}
             }
         }
-        if self.grid.cells < 4 {
-            return Err(InputError::new("grid.cells", format!("must be at least 4, got {}", self.grid.cells)));
-        }
-        for (k, v) in [("solver.atol_u", self.solver.atol_u), ("solver.atol_phi", self.solver.atol_phi)] {
-            if let Some(v) = v {
-                if !(v > 0.0) {
-                    return Err(InputError::new(k, format!("must be > 0, got {v}")));
-                }
-            }
-        }
         self.solver
             .options
             .validate(self.resolved_model() == Model::QuasiStatic)
@@ -398,11 +519,24 @@ impl Case {
         if t.is_empty() {
             return Err(InputError::new("output.times", "needs at least one time"));
         }
-        if t[0] <= 0.0 {
-            return Err(InputError::new("output.times", format!("must be positive, got {}", t[0])));
+        if let Some(v) = t.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
+            return Err(InputError::new("output.times", format!("must be positive and finite, got {v}")));
         }
         if let Some(w) = t.windows(2).find(|w| w[1] <= w[0]) {
             return Err(InputError::new("output.times", format!("must increase strictly, but {} is followed by {}", w[0], w[1])));
+        }
+        let bytes = estimated_profile_bytes(self.grid.cells.max(0) as u64, self.output.expanded().len() as u64);
+        if bytes > MAX_PROFILE_BYTES {
+            return Err(InputError::new(
+                "grid.cells",
+                format!(
+                    "{} cells at {} output times would write about {:.1} GB of profiles.csv (at most {:.0} GB): use fewer cells or output times",
+                    self.grid.cells,
+                    self.output.expanded().len(),
+                    bytes as f64 / 1e9,
+                    MAX_PROFILE_BYTES as f64 / 1e9
+                ),
+            ));
         }
         Ok(())
     }

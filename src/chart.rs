@@ -343,6 +343,18 @@ fn frame<'a, DB: DrawingBackend>(
     yr: (f64, f64),
     grid: bool,
 ) -> Result<Frame<'a, DB>, String> {
+    // A range plotters can draw: finite and of positive width (one value,
+    // or none that the axis can show, still gives a labelled frame).
+    let drawable = |(a, b): (f64, f64)| {
+        if !(a.is_finite() && b.is_finite()) {
+            (0.0, 1.0)
+        } else if a == b {
+            (a - 0.5, b + 0.5)
+        } else {
+            (a, b)
+        }
+    };
+    let (xr, yr) = (drawable(xr), drawable(yr));
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FAMILY, 20))
         .margin(14)

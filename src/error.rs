@@ -36,8 +36,11 @@ pub enum RunError {
     Solver {
         t_hat: f64,
         #[source]
-        source: sundials_wrap::Error,
+        source: Failure,
     },
+    /// A result that is not finite everywhere (nothing is written as ok).
+    #[error("{0}")]
+    NonFinite(String),
     #[error("output: {0}")]
     Io(#[from] std::io::Error),
     #[error("output: {0}")]
@@ -54,7 +57,47 @@ impl RunError {
     pub fn exit_code(&self) -> i32 {
         match self {
             RunError::Input(_) => 2,
+            RunError::Solver { source: Failure::Interrupted { signal, .. }, .. } => 128 + signal,
             _ => 1,
+        }
+    }
+}
+
+/// Why a run stopped before its last output time.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum Failure {
+    /// SUNDIALS (or the wrapper) stopped.
+    #[error(transparent)]
+    Solver(#[from] sundials_wrap::Error),
+    /// The integrator returned a state that is not finite everywhere.
+    #[error("the state at t_hat = {t_hat:e} is not finite ({what})")]
+    NonFinite { t_hat: f64, what: String },
+    /// SIGINT or SIGTERM (`crate::interrupt`).
+    #[error("interrupted by signal {signal} at t_hat = {t_hat:e}")]
+    Interrupted { t_hat: f64, signal: i32 },
+}
+
+impl Failure {
+    /// A short name: SUNDIALS' flag (`CV_TOO_MUCH_WORK`), `NON_FINITE` or `INTERRUPTED`.
+    pub fn flag_name(&self) -> Option<&str> {
+        match self {
+            Failure::Solver(e) => e.flag_name(),
+            Failure::NonFinite { .. } => Some("NON_FINITE"),
+            Failure::Interrupted { .. } => Some("INTERRUPTED"),
+        }
+    }
+    /// SUNDIALS' flag, if any.
+    pub fn flag(&self) -> Option<i32> {
+        match self {
+            Failure::Solver(e) => e.flag(),
+            _ => None,
+        }
+    }
+    /// The time reached, if known.
+    pub fn t(&self) -> Option<f64> {
+        match self {
+            Failure::Solver(e) => e.t(),
+            Failure::NonFinite { t_hat, .. } | Failure::Interrupted { t_hat, .. } => Some(*t_hat),
         }
     }
 }

@@ -203,6 +203,15 @@ impl Discretisation {
         }
     }
 
+    /// The cell of unknown `k`.
+    pub fn cell_of(&self, k: usize) -> usize {
+        if self.len() == 2 * self.n {
+            k / 2
+        } else {
+            k
+        }
+    }
+
     /// Whether unknown `k` is a velocity (else a concentration).
     pub fn is_velocity(&self, k: usize) -> bool {
         match self.model {

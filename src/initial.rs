@@ -26,7 +26,7 @@ pub enum InitialKind {
 pub enum InitialProfile {
     /// `graded`, `mixed` or `inverse` with `phibar` (or `phi0`).
     Step { kind: InitialKind, phi: f64 },
-    /// Linear interpolation in a table, constant beyond its ends.
+    /// Linear interpolation in a table that covers [0, 1].
     Table { z_hat: Vec<f64>, phi: Vec<f64> },
 }
 
@@ -82,7 +82,8 @@ pub fn point_phi(kind: InitialKind, phi: f64, zhat: f64) -> f64 {
     }
 }
 
-/// Reads `z_hat,phi_s` columns (header required, z_hat increasing in [0, 1]).
+/// Reads `z_hat,phi_s` columns (a header, `z_hat` increasing and covering
+/// [0, 1], `phi_s` in [0, 1]).
 pub fn read_profile(path: &std::path::Path) -> Result<(Vec<f64>, Vec<f64>), InputError> {
     let err = |r: String| InputError::new("initial.file", format!("{}: {r}", path.display()));
     let mut rd = csv::Reader::from_path(path).map_err(|e| err(e.to_string()))?;
@@ -107,6 +108,10 @@ pub fn read_profile(path: &std::path::Path) -> Result<(Vec<f64>, Vec<f64>), Inpu
     }
     if z.len() < 2 {
         return Err(err("needs at least two rows".into()));
+    }
+    // The profile is interpolated, never extrapolated: it must span the layer.
+    if z[0] > 0.0 || z[z.len() - 1] < 1.0 {
+        return Err(err(format!("z_hat runs from {} to {}; it must cover [0, 1] (the profile is not extrapolated)", z[0], z[z.len() - 1])));
     }
     Ok((z, p))
 }

@@ -24,6 +24,7 @@ pub mod commands;
 pub mod error;
 pub mod fv;
 pub mod initial;
+pub mod interrupt;
 pub mod lanes;
 pub mod oracle;
 pub mod output;

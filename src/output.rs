@@ -96,12 +96,68 @@ impl HistoryWriter {
     }
 }
 
-/// Writes any serialisable record as pretty JSON.
+/// Writes any serialisable record as pretty JSON, whole or not at all: into
+/// a temporary file beside it, renamed over it when complete.
 pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
-    let mut f = File::create(path)?;
-    serde_json::to_writer_pretty(&mut f, value)?;
-    writeln!(f)?;
-    Ok(())
+    let tmp = path.with_extension("json.tmp");
+    let write = || -> Result<(), RunError> {
+        let mut f = std::io::BufWriter::new(File::create(&tmp)?);
+        serde_json::to_writer_pretty(&mut f, value)?;
+        writeln!(f)?;
+        f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    };
+    write().map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        with_path(e, path)
+    })
+}
+
+/// An I/O error that names the file.
+fn with_path(e: RunError, path: &Path) -> RunError {
+    match e {
+        RunError::Io(io) => RunError::Io(std::io::Error::new(io.kind(), format!("{}: {io}", path.display()))),
+        other => other,
+    }
+}
+
+/// An output directory held by one command: created if missing, locked
+/// against a second granstokes writing into it at the same time (an
+/// advisory lock on `.granstokes.lock`, released when this is dropped, or
+/// when the process ends), and cleared of the files the command writes, so
+/// that what it holds afterwards is one run's, never a mix.
+pub struct OutputDir {
+    _lock: File,
+}
+
+impl OutputDir {
+    /// Claims `dir` for a command that writes `files` (names in `dir`).
+    pub fn claim(dir: &Path, files: &[&str]) -> Result<OutputDir, RunError> {
+        std::fs::create_dir_all(dir).map_err(|e| with_path(e.into(), dir))?;
+        let lock_path = dir.join(".granstokes.lock");
+        let lock = File::options().create(true).truncate(false).write(true).open(&lock_path).map_err(|e| with_path(e.into(), &lock_path))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(crate::error::InputError::new(
+                    "--out",
+                    format!("{} is in use by another granstokes command (wait for it, or choose another --out)", dir.display()),
+                )
+                .into())
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(with_path(e.into(), &lock_path)),
+        }
+        for f in files {
+            let path = dir.join(f);
+            match std::fs::remove_file(&path) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(with_path(e.into(), &path)),
+            }
+        }
+        Ok(OutputDir { _lock: lock })
+    }
 }
 
 /// Writes rows of named columns as CSV.

@@ -61,13 +61,15 @@ pub struct Snapshot {
     pub steps: i64,
 }
 
+pub use crate::error::Failure;
+
 /// What a run produced, complete or not.
 #[derive(Debug)]
 pub struct Outcome {
     pub snapshots: Vec<Snapshot>,
     pub stats: Stats,
-    /// The solver failure, if the run stopped early.
-    pub error: Option<sundials_wrap::Error>,
+    /// Why the run stopped early, if it did.
+    pub error: Option<Failure>,
     pub t_hat_reached: f64,
     pub setup_seconds: f64,
     pub integrate_seconds: f64,
@@ -183,6 +185,9 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
     };
     let d = disc.clone();
     let mut cv = Cvode::with_kernels(s.kernels, method, 0.0, y0, move |_t, y, ydot| {
+        if crate::interrupt::received().is_some() {
+            return Err(CallbackError::Fatal);
+        }
         d.rhs(y, ydot);
         finite(ydot)
     })?;
@@ -257,6 +262,9 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     }
     let (d, mask) = (disc.clone(), id.clone());
     let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |_t, y, yp, r| {
+        if crate::interrupt::received().is_some() {
+            return Err(CallbackError::Fatal);
+        }
         d.rhs(y, r);
         for k in 0..r.len() {
             r[k] = mask[k] * yp[k] - r[k];
@@ -344,7 +352,7 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
     } else {
         build_integrator(disc, &problem.y0, &problem.scene).map(Stepper::Cvode)
     };
-    let mut cv = built.map_err(|e| RunError::Solver { t_hat: 0.0, source: e })?;
+    let mut cv = built.map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
     let setup_seconds = start.elapsed().as_secs_f64();
     // The quasi-static model's initial velocity is the consistent one.
     let first = Snapshot { t_hat: 0.0, y: cv.y().to_vec(), steps: 0 };
@@ -355,19 +363,31 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
     for &t in &problem.scene.times {
         match cv.solve(t) {
             Ok(_) => {
+                if let Some(k) = cv.y().iter().position(|v| !v.is_finite()) {
+                    let (kind, cell) = (if problem.disc.is_velocity(k) { "u_hat" } else { "phi" }, problem.disc.cell_of(k));
+                    let what = format!("{kind} = {} in cell {cell}", cv.y()[k]);
+                    error = Some(Failure::NonFinite { t_hat: t, what });
+                    break;
+                }
                 let snap = Snapshot { t_hat: t, y: cv.y().to_vec(), steps: cv.stats().steps };
                 on_output(&snap)?;
                 snapshots.push(snap);
             }
             Err(e) => {
-                error = Some(e);
+                error = Some(match crate::interrupt::received() {
+                    Some(signal) => Failure::Interrupted { t_hat: cv.t(), signal },
+                    None => Failure::Solver(e),
+                });
                 break;
             }
         }
     }
     let integrate_seconds = t0.elapsed().as_secs_f64();
     let stats = cv.stats();
-    let t_hat_reached = error.as_ref().and_then(|e| e.t()).unwrap_or_else(|| cv.t());
+    let t_hat_reached = match &error {
+        Some(Failure::NonFinite { .. }) => snapshots.last().map_or(0.0, |s| s.t_hat),
+        e => e.as_ref().and_then(|e| e.t()).unwrap_or_else(|| cv.t()),
+    };
     Ok(Outcome { snapshots, stats, error, t_hat_reached, setup_seconds, integrate_seconds })
 }
 

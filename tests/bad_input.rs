@@ -42,6 +42,30 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
         (&["--set", "solver.eps_lin=-1"], "solver.eps_lin", "must be > 0"),
         (&["--set", "solver.init_step=0"], "solver.init_step", "must be > 0"),
         (&["--set", "solver.delta_gamma_max=0"], "solver.delta_gamma_max", "must be a finite fraction > 0"),
+        // Not finite, or out of range, where a type allows it.
+        (&["--set", "solver.atol=inf"], "solver.atol", "finite"),
+        (&["--set", "solver.atol_u=inf"], "solver.atol_u", "positive"),
+        (&["--set", "solver.atol_phi=nan"], "solver.atol_phi", "positive"),
+        (&["--set", "solver.init_step=inf"], "solver.init_step", "finite"),
+        (&["--set", "solver.eps_lin=inf"], "solver.eps_lin", "finite"),
+        (&["--set", "solver.eps_lin=1.5"], "solver.eps_lin", "below 1"),
+        (&["--set", "solver.nonlin_conv_coef=inf"], "solver.nonlin_conv_coef", "finite"),
+        (&["--set", "output.times=[nan]"], "output.times", "finite"),
+        (&["--set", "output.times=[1.0,inf]"], "output.times", "finite"),
+        (&["--set", "segregation.b=nan"], "segregation.b", "finite"),
+        (&["--set", "segregation.e=inf"], "segregation.e", "finite"),
+        (&["--set", "mixture.chi_mu=nan"], "mixture.chi_mu", "(-1, 1)"),
+        (&["--set", "grid.cells=2000000"], "grid.cells", "at most"),
+        (&["--set", "grid.cells=100000", "--set", "output.per_decade=20"], "grid.cells", "GB"),
+        (&["--set", "output.per_decade=2000"], "output.per_decade", "at most 1000"),
+        // Settings the model cannot reach.
+        (&["--set", "rheology.law=jop", "--set", "wall.friction=0.6", "--set", "wall.condition=stress"], "wall.friction", "below rheology.mu2"),
+        // The name is a directory under out/.
+        (&["--set", "name=\"../../x\""], "name", "plain file name"),
+        (&["--set", "name=\"/tmp/x\""], "name", "plain file name"),
+        (&["--set", "name=\"\""], "name", "plain file name"),
+        // Every unknown key at once.
+        (&["--set", "wall.bogus=1", "--set", "grid.x=2", "--set", "solver.foo=1"], "grid.x, wall.bogus, solver.foo", "unknown field"),
     ];
     for (k, (extra, key, reason)) in cases.iter().enumerate() {
         let dir = fresh_dir(&format!("bad{k}"));

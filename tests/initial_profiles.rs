@@ -39,5 +39,11 @@ fn profile_from_file_is_interpolated() {
     let e = c.scene().unwrap_err();
     assert_eq!(e.key, "initial.file");
     assert!(e.reason.contains("outside [0, 1]"), "{}", e.reason);
+    // A profile that does not span the layer is refused, not extrapolated.
+    std::fs::write(&path, "z_hat,phi_s\n0.2,0.2\n0.8,0.8\n").unwrap();
+    let c = granstokes::case::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap();
+    let e = c.scene().unwrap_err();
+    assert_eq!(e.key, "initial.file");
+    assert!(e.reason.contains("cover [0, 1]"), "{}", e.reason);
     let _ = std::fs::remove_file(&path);
 }

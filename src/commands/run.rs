@@ -16,9 +16,10 @@ use serde::Serialize;
 use super::{default_out_dir, print_written, steady, CaseArgs};
 use crate::case::Case;
 use crate::chart::{save, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
-use crate::error::RunError;
+use crate::error::{Failure, RunError};
 use crate::fv::Model;
-use crate::output::{read_columns, write_json, HistoryWriter, ProfileWriter, Summary};
+use crate::output::{read_columns, write_json, HistoryWriter, OutputDir, ProfileWriter, Summary};
+use crate::scene::Scene;
 use crate::solve::{simulate, Outcome, Problem};
 
 /// `granstokes run`'s options.
@@ -49,20 +50,23 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         case.solver.options.rtol,
         case.solver.options.atol
     );
-    let result = run_case(&case, &dir);
+    let scene = case.scene()?;
+    let _claimed = OutputDir::claim(&dir, RUN_FILES)?;
+    crate::interrupt::install()?;
+    let result = run_case(&case, &scene, &dir);
     match &result {
         Ok(rep) => {
             print_history(&rep.history);
             print_stats(&rep.outcome.stats, rep.outcome.setup_seconds, rep.outcome.integrate_seconds);
             eprintln!("wrote {}/{{profiles.csv,history.csv,run.json}}", dir.display());
         }
-        Err(RunError::Solver { .. }) => {
-            eprintln!("kept the output written so far in {} (run.json has status \"failed\")", dir.display());
+        Err(RunError::Solver { source, .. }) => {
+            eprintln!("kept the output written so far in {} (run.json has status \"{}\")", dir.display(), status_of(Some(source)));
         }
         Err(_) => {}
     }
-    if args.plot && matches!(result, Ok(_) | Err(RunError::Solver { .. })) {
-        let scene = case.scene()?;
+    let interrupted = matches!(result, Err(RunError::Solver { source: Failure::Interrupted { .. }, .. }));
+    if args.plot && !interrupted && matches!(result, Ok(_) | Err(RunError::Solver { .. })) {
         steady::print_steady(&scene, &steady::write_steady(&scene, &dir)?);
         print_written(&charts(&dir)?);
     }
@@ -118,6 +122,32 @@ struct Derived {
     cells: usize,
 }
 
+/// The files `run` (with `--plot`) writes: a new run into a directory
+/// replaces all of them.
+pub const RUN_FILES: &[&str] = &[
+    "profiles.csv",
+    "history.csv",
+    "run.json",
+    "steady.csv",
+    "rhomboid.csv",
+    "scales.json",
+    "profiles.svg",
+    "profiles.png",
+    "spacetime.svg",
+    "spacetime.png",
+    "rhomboid.svg",
+    "rhomboid.png",
+];
+
+/// `run.json`'s status for a run that stopped with `failure` (or finished).
+fn status_of(failure: Option<&Failure>) -> &'static str {
+    match failure {
+        None => "ok",
+        Some(Failure::Interrupted { .. }) => "interrupted",
+        Some(_) => "failed",
+    }
+}
+
 /// What `run` reports back.
 pub struct RunReport {
     pub outcome: Outcome,
@@ -126,60 +156,78 @@ pub struct RunReport {
     pub history: Vec<Summary>,
 }
 
-/// Integrates a case, writing `profiles.csv`, `history.csv` and `run.json`
-/// into `out_dir`. A solver failure still writes everything computed up to
-/// it (and `status = "failed"` in run.json) before returning the error.
-pub fn run_case(case: &Case, out_dir: &Path) -> Result<RunReport, RunError> {
+/// Integrates a scene into `out_dir` (claimed by the caller): `run.json`
+/// first, with status `running` and the resolved case; `profiles.csv` and
+/// `history.csv` grow by whole rows, flushed at each output time; at the
+/// end `run.json` says `ok`, `failed` (the flag, `t_hat_reached`, the
+/// statistics) or `interrupted`, and a failure is returned after it is on
+/// disk. `case` is recorded as resolved.
+pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport, RunError> {
     let started = Instant::now();
-    let problem = Problem::new(&case.scene()?);
-    std::fs::create_dir_all(out_dir)?;
-    let mut profiles = ProfileWriter::create(out_dir)?;
-    let mut history = HistoryWriter::create(out_dir)?;
-    let mut summaries = Vec::new();
-    let outcome = simulate(&problem, &mut |s| {
-        profiles.write(&problem.disc, s)?;
-        let sum = Summary::of(&problem.disc, s);
-        history.write(&sum)?;
-        summaries.push(sum);
-        Ok(())
-    })?;
+    let problem = Problem::new(scene);
     let mut resolved = case.clone();
-    resolved.model = problem.scene.model.into();
-    let failure = outcome.error.as_ref().map(|e| FailureRecord {
-        function: match e {
-            sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. } => func.to_string(),
-            _ => String::new(),
-        },
-        flag: e.flag(),
-        flag_name: e.flag_name().map(str::to_string),
-        message: e.to_string(),
-    });
-    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, &problem.scene);
-    let record = RunRecord {
+    resolved.model = scene.model.into();
+    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, scene);
+    let no_stats = sundials_wrap::Stats::default();
+    let mut record = RunRecord {
         granstokes_version: env!("CARGO_PKG_VERSION"),
         case: &resolved,
         derived: Derived { h: problem.disc.p.h, depth: problem.disc.p.depth, a_reg: problem.disc.p.rheology.a_reg, cells: problem.disc.n },
         solver: SolverRecord {
             options: &case.solver,
-            model: problem.scene.model,
+            model: scene.model,
             unknowns: problem.disc.len(),
             bandwidths: problem.disc.bandwidths(),
             atol_u,
             atol_phi,
             sundials_version: sundials_wrap::library_version(),
         },
-        status: if outcome.ok() { "ok" } else { "failed" },
-        t_hat_reached: outcome.t_hat_reached,
-        failure,
-        stats: &outcome.stats,
-        wall_time_s: WallTime {
-            setup: outcome.setup_seconds,
-            integration: outcome.integrate_seconds,
-            total: started.elapsed().as_secs_f64(),
-        },
-        history: summaries.clone(),
+        status: "running",
+        t_hat_reached: 0.0,
+        failure: None,
+        stats: &no_stats,
+        wall_time_s: WallTime { setup: 0.0, integration: 0.0, total: 0.0 },
+        history: Vec::new(),
     };
-    write_json(&out_dir.join("run.json"), &record)?;
+    let json = out_dir.join("run.json");
+    write_json(&json, &record)?;
+    let mut profiles = ProfileWriter::create(out_dir)?;
+    let mut history = HistoryWriter::create(out_dir)?;
+    let mut summaries = Vec::new();
+    let simulated = simulate(&problem, &mut |s| {
+        profiles.write(&problem.disc, s)?;
+        let sum = Summary::of(&problem.disc, s);
+        history.write(&sum)?;
+        summaries.push(sum);
+        Ok(())
+    });
+    let outcome = match simulated {
+        Ok(o) => o,
+        Err(e) => {
+            // An output error (a full disk, ...): say so in run.json if it can still be written.
+            record.status = "failed";
+            record.failure = Some(FailureRecord { function: String::new(), flag: None, flag_name: None, message: e.to_string() });
+            record.history = summaries.clone();
+            let _ = write_json(&json, &record);
+            return Err(e);
+        }
+    };
+    record.status = status_of(outcome.error.as_ref());
+    record.t_hat_reached = outcome.t_hat_reached;
+    record.failure = outcome.error.as_ref().map(|e| FailureRecord {
+        function: match e {
+            Failure::Solver(sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. }) => func.to_string(),
+            _ => String::new(),
+        },
+        flag: e.flag(),
+        flag_name: e.flag_name().map(str::to_string),
+        message: e.to_string(),
+    });
+    record.stats = &outcome.stats;
+    record.wall_time_s =
+        WallTime { setup: outcome.setup_seconds, integration: outcome.integrate_seconds, total: started.elapsed().as_secs_f64() };
+    record.history = summaries.clone();
+    write_json(&json, &record)?;
     if let Some(e) = &outcome.error {
         return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
     }

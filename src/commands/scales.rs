@@ -102,18 +102,24 @@ pub fn charts(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
     let first = r.records().next().transpose()?.ok_or_else(|| InputError::new(path.display().to_string(), "no rows"))?;
     let get = |n: &str| h.iter().position(|x| x == n).and_then(|i| first.get(i)).unwrap_or("").to_string();
     let (kx, ky) = (get("key_x"), get("key_y"));
-    let xs = uniq(c[0].iter().cloned());
-    let ys = uniq(c[1].iter().cloned());
+    // A map over one key is one row (drawn at y = 0).
+    let y_of = |k: usize| if ky.is_empty() { 0.0 } else { c[1][k] };
+    let xs = uniq(c[0].iter().cloned().filter(|v| v.is_finite()));
+    let ys = uniq((0..c[1].len()).map(y_of).filter(|v| v.is_finite()));
+    if xs.is_empty() || ys.is_empty() {
+        return Err(InputError::new(path.display().to_string(), "no point with finite x and y").into());
+    }
+    let over = if ky.is_empty() { kx.clone() } else { format!("{kx} × {ky}") };
     let mut out = Vec::new();
     for (col, name, label) in [(2usize, "sc-map", "Sc"), (3, "pe_sr-map", "Pe_sr")] {
         let mut values = vec![f64::NAN; xs.len() * ys.len()];
         for k in 0..c[0].len() {
-            let i = xs.iter().position(|v| *v == c[0][k]).expect("listed");
-            let j = ys.iter().position(|v| *v == c[1][k] || (v.is_nan() && c[1][k].is_nan())).expect("listed");
-            values[j * xs.len() + i] = c[col][k];
+            if let (Some(i), Some(j)) = (xs.iter().position(|v| *v == c[0][k]), ys.iter().position(|v| *v == y_of(k))) {
+                values[j * xs.len() + i] = c[col][k];
+            }
         }
         let g = GridChart {
-            title: format!("{label} over {kx} × {ky} (figure 7)"),
+            title: format!("{label} over {over} (figure 7)"),
             x: axis_for(&kx, &xs),
             y: if ky.is_empty() { Axis::lin("") } else { axis_for(&ky, &ys) },
             xs: xs.clone(),

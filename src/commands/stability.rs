@@ -128,7 +128,9 @@ pub struct StabilityOptions {
 }
 
 fn classify_flag(flag: &str) -> &'static str {
-    if flag.contains("TOO_MUCH_WORK") {
+    if flag == "NON_FINITE" {
+        "non-finite"
+    } else if flag.contains("TOO_MUCH_WORK") {
         "too much work"
     } else if flag.contains("CONV_FAIL") {
         "convergence failure"
@@ -298,13 +300,14 @@ pub fn charts(dir: &Path, rows: &[StabilityRow]) -> Result<Vec<PathBuf>, RunErro
         }
     }
     let xs = uniq(rows.iter().map(|r| r.x));
-    let find = |x: f64| xs.iter().position(|v| *v == x).expect("listed");
+    let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+    let find = |x: f64| xs.iter().position(|v| same(*v, x)).expect("every x is in xs");
     let mut out = Vec::new();
     if first.key_y.is_empty() {
         let ys: Vec<f64> = (0..methods.len()).map(|k| k as f64).collect();
         let mut index = vec![cat("invalid input"); xs.len() * ys.len()];
         for r in rows {
-            let j = methods.iter().position(|m| m == &r.method).expect("listed");
+            let j = methods.iter().position(|m| m == &r.method).expect("every method is listed");
             index[j * xs.len() + find(r.x)] = cat(&r.outcome);
         }
         let mut y = Axis::lin(&format!("method (0 = {})", methods.join(", ")));
@@ -322,7 +325,7 @@ pub fn charts(dir: &Path, rows: &[StabilityRow]) -> Result<Vec<PathBuf>, RunErro
         return Ok(out);
     }
     let ys = uniq(rows.iter().map(|r| r.y));
-    let findy = |y: f64| ys.iter().position(|v| *v == y).expect("listed");
+    let findy = |y: f64| ys.iter().position(|v| same(*v, y)).expect("every y is in ys");
     for m in &methods {
         let mut index = vec![cat("invalid input"); xs.len() * ys.len()];
         for r in rows.iter().filter(|r| &r.method == m) {

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use super::{default_out_dir, CaseArgs};
 use crate::error::RunError;
 use crate::oracle::{rhomboid, steady_state, Steady};
-use crate::output::{write_columns, write_json};
+use crate::output::{write_columns, write_json, OutputDir};
 use crate::scales::Scales;
 use crate::scene::Scene;
 
@@ -23,11 +23,15 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
+/// The files `steady` writes (a new one replaces them).
+pub const STEADY_FILES: &[&str] = &["steady.csv", "rhomboid.csv", "scales.json"];
+
 /// Runs the command.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     let case = args.case.load()?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
     let scene = case.scene()?;
+    let _claimed = OutputDir::claim(&dir, STEADY_FILES)?;
     print_steady(&scene, &write_steady(&scene, &dir)?);
     eprintln!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
     Ok(())
@@ -38,6 +42,15 @@ pub fn write_steady(scene: &Scene, out_dir: &Path) -> Result<Steady, RunError> {
     std::fs::create_dir_all(out_dir)?;
     let p = &scene.params;
     let s = steady_state(scene);
+    let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
+    for (name, v) in [("phi_s", &s.phi), ("u", &s.u), ("u_paper34", &s.u_paper34)] {
+        if let Some(k) = bad(v) {
+            return Err(RunError::NonFinite(format!(
+                "the steady state is not finite: {name} = {} at z = {:e} m (cell {k}); nothing was written",
+                v[k], s.z[k]
+            )));
+        }
+    }
     let zh: Vec<f64> = s.z.iter().map(|z| z / p.depth).collect();
     let uh: Vec<f64> = s.u.iter().map(|u| u / p.u_w).collect();
     let uh34: Vec<f64> = s.u_paper34.iter().map(|u| u / p.u_w).collect();

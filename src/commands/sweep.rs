@@ -44,7 +44,8 @@ pub struct Args {
     /// Tolerance of the reference (BDF + band), checked against IDA + band.
     #[arg(long, default_value = "1e-12")]
     pub reference_rtol: f64,
-    /// Timed runs per point after one warm-up; the minimum is reported.
+    /// Timed runs per point after one warm-up; the minimum is reported (0:
+    /// one run, timed, without a warm-up).
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
     #[command(flatten)]

@@ -333,13 +333,24 @@ impl SolverOptions {
         if !(self.rtol > 0.0 && self.rtol < 1.0) {
             return Err(OptionError::new("rtol", format!("must satisfy 0 < rtol < 1, got {}", self.rtol)));
         }
-        if !(self.atol > 0.0) {
-            return Err(OptionError::new("atol", format!("must be > 0, got {}", self.atol)));
-        }
-        for (k, v) in [("nonlin_conv_coef", self.nonlin_conv_coef), ("eps_lin", self.eps_lin), ("init_step", self.init_step)] {
+        for (k, v) in [
+            ("atol", Some(self.atol)),
+            ("nonlin_conv_coef", self.nonlin_conv_coef),
+            ("eps_lin", self.eps_lin),
+            ("init_step", self.init_step),
+        ] {
             if let Some(v) = v {
-                if !(v > 0.0) {
-                    return Err(OptionError::new(k, format!("must be > 0, got {v}")));
+                if !(v > 0.0 && v.is_finite()) {
+                    return Err(OptionError::new(k, format!("must be > 0 and finite, got {v}")));
+                }
+            }
+        }
+        // A Krylov tolerance at or above the nonlinear one's accepts any
+        // iterate; a convergence factor of 1 or more, any correction.
+        for (k, v) in [("nonlin_conv_coef", self.nonlin_conv_coef), ("eps_lin", self.eps_lin)] {
+            if let Some(v) = v {
+                if v >= 1.0 {
+                    return Err(OptionError::new(k, format!("must be below 1 (a fraction of the nonlinear tolerance), got {v}")));
                 }
             }
         }
