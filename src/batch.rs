@@ -194,9 +194,67 @@ pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: Option<usize>, what: &str, f
     out
 }
 
+/// Runs `f` on every item on `jobs` threads, like [`run_all`], and hands
+/// each result to `emit` in the items' order as soon as it and all before
+/// it are done (so that a long map writes its rows as it goes, in order).
+/// The first error of `emit` is returned once the running items finish.
+pub fn run_streaming<T: Sync, R: Send>(
+    items: &[T],
+    jobs: Option<usize>,
+    what: &str,
+    f: impl Fn(&T) -> R + Sync,
+    mut emit: impl FnMut(R) -> Result<(), crate::error::RunError>,
+) -> Result<(), crate::error::RunError> {
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, R)>();
+    std::thread::scope(|scope| {
+        let f = &f;
+        scope.spawn(move || {
+            run_all(items, jobs, what, |it| {
+                let k = index_of(items, it);
+                // The receiver stops listening only after an error; the
+                // remaining results are dropped then.
+                let _ = tx.send((k, f(it)));
+            });
+        });
+        let mut pending = std::collections::BTreeMap::new();
+        let (mut next, mut result) = (0, Ok(()));
+        for (k, r) in rx {
+            pending.insert(k, r);
+            while let Some(r) = pending.remove(&next) {
+                if result.is_ok() {
+                    result = emit(r);
+                }
+                next += 1;
+            }
+        }
+        result
+    })
+}
+
+/// The position of `it` in `items` (an element of the slice, by address).
+fn index_of<T>(items: &[T], it: &T) -> usize {
+    let size = std::mem::size_of::<T>().max(1);
+    (it as *const T as usize - items.as_ptr() as usize) / size
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn streamed_results_come_in_order() {
+        let items: Vec<u64> = (0..40).collect();
+        let mut seen = Vec::new();
+        run_streaming(&items, Some(2), "test", |&k| {
+            std::thread::sleep(std::time::Duration::from_micros((40 - k) * 50));
+            k * k
+        }, |r| {
+            seen.push(r);
+            Ok(())
+        })
+        .unwrap();
+        assert_eq!(seen, items.iter().map(|k| k * k).collect::<Vec<_>>());
+    }
 
     #[test]
     fn shards_partition_in_order() {

@@ -38,6 +38,9 @@ pub enum RunError {
         #[source]
         source: Failure,
     },
+    /// SIGINT or SIGTERM stopped a many-run command; the finished points are on disk.
+    #[error("interrupted by signal {signal}; the finished points are kept")]
+    Interrupted { signal: i32 },
     /// A result that is not finite everywhere (nothing is written as ok).
     #[error("{0}")]
     NonFinite(String),
@@ -57,7 +60,7 @@ impl RunError {
     pub fn exit_code(&self) -> i32 {
         match self {
             RunError::Input(_) => 2,
-            RunError::Solver { source: Failure::Interrupted { signal, .. }, .. } => 128 + signal,
+            RunError::Solver { source: Failure::Interrupted { signal, .. }, .. } | RunError::Interrupted { signal } => 128 + signal,
             _ => 1,
         }
     }

@@ -118,6 +118,8 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
 fn with_path(e: RunError, path: &Path) -> RunError {
     match e {
         RunError::Io(io) => RunError::Io(std::io::Error::new(io.kind(), format!("{}: {io}", path.display()))),
+        RunError::Csv(c) => RunError::Io(std::io::Error::other(format!("{}: {c}", path.display()))),
+        RunError::Json(j) => RunError::Io(std::io::Error::other(format!("{}: {j}", path.display()))),
         other => other,
     }
 }
@@ -180,6 +182,44 @@ pub fn write_rows<T: Serialize>(path: &Path, rows: &[T], header: bool) -> Result
     }
     w.flush()?;
     Ok(())
+}
+
+/// A CSV table that grows by whole rows, each flushed as it is written
+/// (the rows of a long command, kept when it is interrupted).
+pub struct RowStream {
+    w: csv::Writer<File>,
+    path: std::path::PathBuf,
+}
+
+impl RowStream {
+    /// Starts `path` afresh (with the header if `header`), or, with
+    /// `append`, adds to what it holds (no second header).
+    pub fn open(path: &Path, header: bool, append: bool) -> Result<RowStream, RunError> {
+        let file = if append { File::options().append(true).create(true).open(path) } else { File::create(path) };
+        let file = file.map_err(|e| with_path(e.into(), path))?;
+        let empty = file.metadata().map(|m| m.len() == 0).unwrap_or(true);
+        let w = csv::WriterBuilder::new().has_headers(header && empty).from_writer(file);
+        Ok(RowStream { w, path: path.to_path_buf() })
+    }
+
+    /// Writes one row and flushes it.
+    pub fn write<T: Serialize>(&mut self, row: &T) -> Result<(), RunError> {
+        let path = &self.path;
+        self.w.serialize(row).map_err(|e| with_path(e.into(), path))?;
+        self.w.flush().map_err(|e| with_path(e.into(), path))?;
+        Ok(())
+    }
+}
+
+/// The rows already in `path` (for `--resume`): none when it does not
+/// exist; `header` says whether its first line names the columns.
+pub fn read_existing_rows<T: for<'de> Deserialize<'de>>(path: &Path, header: bool) -> Result<Vec<T>, RunError> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let mut r = csv::ReaderBuilder::new().has_headers(header).from_path(path).map_err(|e| with_path(e.into(), path))?;
+    let rows = r.deserialize().collect::<Result<Vec<T>, _>>().map_err(|e| with_path(e.into(), path))?;
+    Ok(rows)
 }
 
 /// Reads rows written by [`write_rows`] (with the header).

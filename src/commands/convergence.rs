@@ -11,7 +11,7 @@ use super::{default_out_dir, CaseArgs};
 use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_errors;
-use crate::output::write_rows;
+use crate::output::{OutputDir, RowStream};
 use crate::scales::Scales;
 use crate::scene::Scene;
 
@@ -36,11 +36,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
         .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
-    let rows = convergence(&case.scene()?, from, to, &dir)?;
-    eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
-    for r in &rows {
-        eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
-    }
+    convergence(&case.scene()?, from, to, &dir)?;
     eprintln!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
     Ok(())
 }
@@ -69,6 +65,11 @@ pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path) -> Res
     let p = &scene.params;
     let t_d_hat = Scales::new(p, scene.phibar()).t_d * p.u_w / p.depth;
     let t_end = scene.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
+    let _claimed = OutputDir::claim(out_dir, &["convergence.csv", "convergence.svg", "convergence.png"])?;
+    crate::interrupt::install()?;
+    let mut stream = RowStream::open(&out_dir.join("convergence.csv"), true, false)?;
+    // Each grid's row is written, and printed, as soon as it is done.
+    eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
     let mut rows: Vec<ConvergenceRow> = Vec::new();
     let mut n = from;
     while n <= to {
@@ -78,11 +79,12 @@ pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path) -> Res
             Some(prev) => ((prev.error_phi / ep).log2(), (prev.error_u_hat / eu).log2()),
             None => (f64::NAN, f64::NAN),
         };
-        rows.push(ConvergenceRow { cells: n, error_phi: ep, error_u_hat: eu, order_phi: op, order_u_hat: ou, steps: o.stats.steps, wall_seconds: o.integrate_seconds });
+        let r = ConvergenceRow { cells: n, error_phi: ep, error_u_hat: eu, order_phi: op, order_u_hat: ou, steps: o.stats.steps, wall_seconds: o.integrate_seconds };
+        eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+        stream.write(&r)?;
+        rows.push(r);
         n *= 2;
     }
-    std::fs::create_dir_all(out_dir)?;
-    write_rows(&out_dir.join("convergence.csv"), &rows, true)?;
     chart(out_dir, &rows)?;
     Ok(rows)
 }

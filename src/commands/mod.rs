@@ -57,6 +57,10 @@ pub struct BatchArgs {
     /// files, concatenated in order, are the whole (only part 1 has the header).
     #[arg(long, value_name = "i/n")]
     pub shard: Option<String>,
+    /// Keep the rows already in the output CSV (of an interrupted run of
+    /// the same command) and run only the points missing from it.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 impl BatchArgs {
@@ -85,6 +89,13 @@ pub fn parse_methods(list: &str) -> Result<Vec<MethodChoice>, InputError> {
 /// Default output directory of a case: `out/<name>`.
 pub fn default_out_dir(case: &Case) -> PathBuf {
     PathBuf::from("out").join(&case.name)
+}
+
+/// Default output directory of a many-run command: `out/<name>/<command>`,
+/// `out/<name>/<command>-shard-<i>-of-<n>` for a shard.
+pub fn default_batch_dir(case: &Case, command: &str, shard: Shard) -> PathBuf {
+    let leaf = if shard.is_whole() { command.to_string() } else { format!("{command}-shard-{}-of-{}", shard.index, shard.count) };
+    default_out_dir(case).join(leaf)
 }
 
 /// Names the chart files written, on stderr.

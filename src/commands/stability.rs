@@ -17,13 +17,13 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
-use super::{default_out_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{run_all, GridAxis, Shard};
+use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
+use crate::batch::{run_streaming, GridAxis, Shard};
 use crate::case::Case;
 use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_distance;
-use crate::output::write_rows;
+use crate::output::{read_existing_rows, OutputDir, RowStream};
 use crate::solve::{simulate_quiet, Problem};
 
 /// `granstokes stability`'s options.
@@ -55,8 +55,9 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         max_steps: args.batch.max_steps,
         jobs: args.batch.jobs,
         shard: args.batch.shard()?,
+        resume: args.batch.resume,
     };
-    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("stability"));
+    let dir = args.out.clone().unwrap_or_else(|| default_batch_dir(&case, "stability", opts.shard));
     let rows = stability(&case, &opts, &dir)?;
     let mut counts: Vec<(String, usize)> = Vec::new();
     for r in &rows {
@@ -125,6 +126,8 @@ pub struct StabilityOptions {
     pub max_steps: i64,
     pub jobs: Option<usize>,
     pub shard: Shard,
+    /// Keep the rows of `stability.csv` and run only the missing points.
+    pub resume: bool,
 }
 
 fn classify_flag(flag: &str) -> &'static str {
@@ -253,9 +256,36 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
     }
     let all = points(opts);
     let mine = &all[opts.shard.range(all.len())];
-    let rows = run_all(mine, opts.jobs, "stability", |(m, at)| point(case, m, &opts.axes, *at, opts.max_steps));
-    std::fs::create_dir_all(out_dir)?;
-    write_rows(&out_dir.join("stability.csv"), &rows, opts.shard.writes_header())?;
+    let _claimed = OutputDir::claim(out_dir, if opts.resume { &[] } else { &["stability.csv"] })?;
+    crate::interrupt::install()?;
+    let path = out_dir.join("stability.csv");
+    let header = opts.shard.writes_header();
+    let mut rows: Vec<StabilityRow> = if opts.resume { read_existing_rows(&path, header)? } else { Vec::new() };
+    let key = |m: &str, x: f64, y: f64| format!("{m}|{x:e}|{y:e}");
+    let have: std::collections::HashSet<String> = rows.iter().map(|r| key(&r.method, r.x, r.y)).collect();
+    let y_of = |at: (f64, f64)| if opts.axes.len() > 1 { at.1 } else { f64::NAN };
+    let todo: Vec<(MethodChoice, (f64, f64))> = mine.iter().filter(|(m, at)| !have.contains(&key(&m.name(), at.0, y_of(*at)))).cloned().collect();
+    if opts.resume {
+        eprintln!("granstokes stability: {} points already in {}, {} to run", rows.len(), path.display(), todo.len());
+    }
+    let mut stream = RowStream::open(&path, header, opts.resume)?;
+    run_streaming(
+        &todo,
+        opts.jobs,
+        "stability",
+        |(m, at)| if crate::interrupt::received().is_some() { None } else { Some(point(case, m, &opts.axes, *at, opts.max_steps)) },
+        |r| {
+            // A point the signal cut short is not a result: --resume runs it again.
+            if let Some(r) = r.filter(|r| r.flag != "INTERRUPTED") {
+                stream.write(&r)?;
+                rows.push(r);
+            }
+            Ok(())
+        },
+    )?;
+    if let Some(signal) = crate::interrupt::received() {
+        return Err(RunError::Interrupted { signal });
+    }
     Ok(rows)
 }
 

@@ -15,13 +15,13 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
-use super::{default_out_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{parse_tolerances, run_all, Shard};
+use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
+use crate::batch::{parse_tolerances, run_streaming, Shard};
 use crate::case::Case;
 use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::errors_against;
-use crate::output::{write_json, write_rows};
+use crate::output::{read_existing_rows, write_json, OutputDir, RowStream};
 use crate::scene::Scene;
 use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
 
@@ -71,8 +71,9 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         max_steps: args.batch.max_steps,
         jobs: args.batch.jobs,
         shard: args.batch.shard()?,
+        resume: args.batch.resume,
     };
-    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("sweep"));
+    let dir = args.out.clone().unwrap_or_else(|| default_batch_dir(&case, "sweep", opts.shard));
     eprintln!(
         "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
         case.name,
@@ -160,6 +161,8 @@ pub struct SweepOptions {
     pub max_steps: i64,
     pub jobs: Option<usize>,
     pub shard: Shard,
+    /// Keep the rows of `sweep.csv` and run only the missing points.
+    pub resume: bool,
 }
 
 /// The reference and its check, as recorded in `sweep.json`.
@@ -326,10 +329,35 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         }
     }
     let range = opts.shard.range(points.len());
+    let _claimed = OutputDir::claim(out_dir, if opts.resume { &[] } else { &["sweep.csv"] })?;
+    crate::interrupt::install()?;
     let (_, refo, rec) = reference(&scene, opts.reference_rtol, opts.atol_factor)?;
-    let rows = run_all(&points[range], opts.jobs, "sweep", |c| measure(c, &refo.snapshots, opts.repeats));
-    std::fs::create_dir_all(out_dir)?;
-    write_rows(&out_dir.join("sweep.csv"), &rows, opts.shard.writes_header())?;
+    let path = out_dir.join("sweep.csv");
+    let header = opts.shard.writes_header();
+    let mut rows: Vec<SweepRow> = if opts.resume { read_existing_rows(&path, header)? } else { Vec::new() };
+    let key = |m: &str, rtol: f64| format!("{m}|{rtol:e}");
+    let have: std::collections::HashSet<String> = rows.iter().map(|r| key(&r.method, r.rtol)).collect();
+    let todo: Vec<Scene> = points[range].iter().filter(|c| !have.contains(&key(&c.solver.method().name(), c.solver.rtol))).cloned().collect();
+    if opts.resume {
+        eprintln!("granstokes sweep: {} points already in {}, {} to run", rows.len(), path.display(), todo.len());
+    }
+    let mut stream = RowStream::open(&path, header, opts.resume)?;
+    run_streaming(
+        &todo,
+        opts.jobs,
+        "sweep",
+        |c| if crate::interrupt::received().is_some() { None } else { Some(measure(c, &refo.snapshots, opts.repeats)) },
+        |r| {
+            if let Some(r) = r.filter(|r| r.flag != "INTERRUPTED") {
+                stream.write(&r)?;
+                rows.push(r);
+            }
+            Ok(())
+        },
+    )?;
+    if let Some(signal) = crate::interrupt::received() {
+        return Err(RunError::Interrupted { signal });
+    }
     let record = SweepRecord {
         case,
         reference: &rec,
