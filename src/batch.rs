@@ -231,6 +231,64 @@ pub fn run_streaming<T: Sync, R: Send>(
     })
 }
 
+/// Where a many-run command writes its rows, and how.
+pub struct RowsOut<'a> {
+    /// The command's name, for the progress bar and messages.
+    pub what: &'a str,
+    /// The CSV file.
+    pub path: &'a std::path::Path,
+    /// Whether the file starts with the header (shard 1 only).
+    pub header: bool,
+    /// Keep the rows already in the file and run only the missing points.
+    pub resume: bool,
+    pub jobs: Option<usize>,
+}
+
+/// Runs the points of a many-run command that `out`'s file does not hold
+/// yet (all of them without `resume`), in parallel, writing each row as it
+/// comes, in order; `point_key` and `row_key` name a point and the row it
+/// gives alike. A signal (`crate::interrupt`) stops it: the points not
+/// started are skipped, rows whose `flag` says `INTERRUPTED` are not
+/// written (a resume runs them again), and the error says which signal.
+/// Returns the file's rows, old and new.
+pub fn run_points<P: Sync, R: Send + serde::Serialize + for<'de> serde::Deserialize<'de> + Flagged>(
+    out: &RowsOut,
+    points: &[P],
+    point_key: impl Fn(&P) -> String,
+    row_key: impl Fn(&R) -> String,
+    run: impl Fn(&P) -> R + Sync,
+) -> Result<Vec<R>, crate::error::RunError> {
+    let mut rows: Vec<R> = if out.resume { crate::output::read_existing_rows(out.path, out.header)? } else { Vec::new() };
+    let have: std::collections::HashSet<String> = rows.iter().map(&row_key).collect();
+    let todo: Vec<&P> = points.iter().filter(|p| !have.contains(&point_key(p))).collect();
+    if out.resume {
+        eprintln!("granstokes {}: {} points already in {}, {} to run", out.what, rows.len(), out.path.display(), todo.len());
+    }
+    let mut stream = crate::output::RowStream::open(out.path, out.header, out.resume)?;
+    run_streaming(
+        &todo,
+        out.jobs,
+        out.what,
+        |p| if crate::interrupt::received().is_some() { None } else { Some(run(p)) },
+        |r| {
+            if let Some(r) = r.filter(|r| r.flag() != "INTERRUPTED") {
+                stream.write(&r)?;
+                rows.push(r);
+            }
+            Ok(())
+        },
+    )?;
+    if let Some(signal) = crate::interrupt::received() {
+        return Err(crate::error::RunError::Interrupted { signal });
+    }
+    Ok(rows)
+}
+
+/// A row that carries a failure flag (empty when the point succeeded).
+pub trait Flagged {
+    fn flag(&self) -> &str;
+}
+
 /// The position of `it` in `items` (an element of the slice, by address).
 fn index_of<T>(items: &[T], it: &T) -> usize {
     let size = std::mem::size_of::<T>().max(1);

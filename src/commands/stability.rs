@@ -18,12 +18,12 @@ use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
 use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{run_streaming, GridAxis, Shard};
+use crate::batch::{run_points, Flagged, GridAxis, RowsOut, Shard};
 use crate::case::Case;
 use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_distance;
-use crate::output::{read_existing_rows, OutputDir, RowStream};
+use crate::output::OutputDir;
 use crate::solve::{simulate_quiet, Problem};
 
 /// `granstokes stability`'s options.
@@ -128,6 +128,12 @@ pub struct StabilityOptions {
     pub shard: Shard,
     /// Keep the rows of `stability.csv` and run only the missing points.
     pub resume: bool,
+}
+
+impl Flagged for StabilityRow {
+    fn flag(&self) -> &str {
+        &self.flag
+    }
 }
 
 fn classify_flag(flag: &str) -> &'static str {
@@ -259,33 +265,16 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
     let _claimed = OutputDir::claim(out_dir, if opts.resume { &[] } else { &["stability.csv"] })?;
     crate::interrupt::install()?;
     let path = out_dir.join("stability.csv");
-    let header = opts.shard.writes_header();
-    let mut rows: Vec<StabilityRow> = if opts.resume { read_existing_rows(&path, header)? } else { Vec::new() };
-    let key = |m: &str, x: f64, y: f64| format!("{m}|{x:e}|{y:e}");
-    let have: std::collections::HashSet<String> = rows.iter().map(|r| key(&r.method, r.x, r.y)).collect();
+    let out = RowsOut { what: "stability", path: &path, header: opts.shard.writes_header(), resume: opts.resume, jobs: opts.jobs };
     let y_of = |at: (f64, f64)| if opts.axes.len() > 1 { at.1 } else { f64::NAN };
-    let todo: Vec<(MethodChoice, (f64, f64))> = mine.iter().filter(|(m, at)| !have.contains(&key(&m.name(), at.0, y_of(*at)))).cloned().collect();
-    if opts.resume {
-        eprintln!("granstokes stability: {} points already in {}, {} to run", rows.len(), path.display(), todo.len());
-    }
-    let mut stream = RowStream::open(&path, header, opts.resume)?;
-    run_streaming(
-        &todo,
-        opts.jobs,
-        "stability",
-        |(m, at)| if crate::interrupt::received().is_some() { None } else { Some(point(case, m, &opts.axes, *at, opts.max_steps)) },
-        |r| {
-            // A point the signal cut short is not a result: --resume runs it again.
-            if let Some(r) = r.filter(|r| r.flag != "INTERRUPTED") {
-                stream.write(&r)?;
-                rows.push(r);
-            }
-            Ok(())
-        },
+    let key = |m: &str, x: f64, y: f64| format!("{m}|{x:e}|{y:e}");
+    let rows = run_points(
+        &out,
+        mine,
+        |(m, at)| key(&m.name(), at.0, y_of(*at)),
+        |r: &StabilityRow| key(&r.method, r.x, r.y),
+        |(m, at)| point(case, m, &opts.axes, *at, opts.max_steps),
     )?;
-    if let Some(signal) = crate::interrupt::received() {
-        return Err(RunError::Interrupted { signal });
-    }
     Ok(rows)
 }
 

@@ -16,12 +16,12 @@ use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
 use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{parse_tolerances, run_streaming, Shard};
+use crate::batch::{parse_tolerances, run_points, Flagged, RowsOut, Shard};
 use crate::case::Case;
 use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::errors_against;
-use crate::output::{read_existing_rows, write_json, OutputDir, RowStream};
+use crate::output::{write_json, OutputDir};
 use crate::scene::Scene;
 use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
 
@@ -136,6 +136,12 @@ pub struct SweepRow {
     pub lin_setups: i64,
     pub nonlin_iters: i64,
     pub err_test_fails: i64,
+}
+
+impl Flagged for SweepRow {
+    fn flag(&self) -> &str {
+        &self.flag
+    }
 }
 
 impl SweepRow {
@@ -333,31 +339,15 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     crate::interrupt::install()?;
     let (_, refo, rec) = reference(&scene, opts.reference_rtol, opts.atol_factor)?;
     let path = out_dir.join("sweep.csv");
-    let header = opts.shard.writes_header();
-    let mut rows: Vec<SweepRow> = if opts.resume { read_existing_rows(&path, header)? } else { Vec::new() };
+    let out = RowsOut { what: "sweep", path: &path, header: opts.shard.writes_header(), resume: opts.resume, jobs: opts.jobs };
     let key = |m: &str, rtol: f64| format!("{m}|{rtol:e}");
-    let have: std::collections::HashSet<String> = rows.iter().map(|r| key(&r.method, r.rtol)).collect();
-    let todo: Vec<Scene> = points[range].iter().filter(|c| !have.contains(&key(&c.solver.method().name(), c.solver.rtol))).cloned().collect();
-    if opts.resume {
-        eprintln!("granstokes sweep: {} points already in {}, {} to run", rows.len(), path.display(), todo.len());
-    }
-    let mut stream = RowStream::open(&path, header, opts.resume)?;
-    run_streaming(
-        &todo,
-        opts.jobs,
-        "sweep",
-        |c| if crate::interrupt::received().is_some() { None } else { Some(measure(c, &refo.snapshots, opts.repeats)) },
-        |r| {
-            if let Some(r) = r.filter(|r| r.flag != "INTERRUPTED") {
-                stream.write(&r)?;
-                rows.push(r);
-            }
-            Ok(())
-        },
+    let rows = run_points(
+        &out,
+        &points[range],
+        |c: &Scene| key(&c.solver.method().name(), c.solver.rtol),
+        |r: &SweepRow| key(&r.method, r.rtol),
+        |c| measure(c, &refo.snapshots, opts.repeats),
     )?;
-    if let Some(signal) = crate::interrupt::received() {
-        return Err(RunError::Interrupted { signal });
-    }
     let record = SweepRecord {
         case,
         reference: &rec,
