@@ -61,6 +61,27 @@ impl Scales {
         }
     }
 
+    /// The first quantity that cannot be computed (NaN: e.g. a wall
+    /// friction the law cannot reach), if any. An infinite time scale is a
+    /// result (no segregation at `R_d = 1`: `t_f` is infinite).
+    pub fn non_finite(&self) -> Option<(&'static str, f64)> {
+        [
+            ("h", self.h),
+            ("muhat_w", self.muhat_w),
+            ("inertial_number", self.inertial_number),
+            ("nu_g", self.nu_g),
+            ("f_sl", self.f_sl),
+            ("diffusivity", self.diffusivity),
+            ("t_nu", self.t_nu),
+            ("t_f", self.t_f),
+            ("t_D", self.t_d),
+            ("Sc", self.sc),
+            ("Pe_sr", self.pe_sr),
+        ]
+        .into_iter()
+        .find(|(_, v)| v.is_nan())
+    }
+
     /// A two-column table for the terminal.
     pub fn table(&self) -> String {
         let rows: [(&str, f64, &str); 14] = [

@@ -12,7 +12,7 @@ use crate::batch::GridAxis;
 use crate::case::Case;
 use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, H, W};
 use crate::error::{InputError, RunError};
-use crate::output::read_columns;
+use crate::output::{read_columns, OutputDir};
 use crate::scales::Scales;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -63,29 +63,35 @@ pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usiz
     if axes.is_empty() || axes.len() > 2 {
         return Err(InputError::new("--grid", "give one or two axes").into());
     }
-    std::fs::create_dir_all(out_dir)?;
-    let mut w = csv::Writer::from_path(out_dir.join("scales-map.csv"))?;
     let ys: Vec<f64> = axes.get(1).map(|a| a.values.clone()).unwrap_or_else(|| vec![f64::NAN]);
     let key_y = axes.get(1).map(|a| a.key.clone()).unwrap_or_default();
-    let mut points = 0;
+    // Every point is checked, and its scales computed, before anything is written.
+    let mut table = Vec::new();
     for &y in &ys {
         for &x in &axes[0].values {
             let mut sets = vec![axes[0].set(x)];
             if let Some(a) = axes.get(1) {
                 sets.push(a.set(y));
             }
-            let c = case.with_sets(&sets)?;
-            // The columns are the fields of `Scales` (as in scales.json), after the point.
-            let c = c.scene()?;
-            let value = serde_json::to_value(Scales::new(&c.params, c.phibar()))?;
-            let fields = value.as_object().expect("Scales serialises as an object");
-            if points == 0 {
-                w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned()))?;
+            let c = case.with_sets(&sets)?.scene()?;
+            let scales = Scales::new(&c.params, c.phibar());
+            if let Some((name, v)) = scales.non_finite() {
+                return Err(RunError::NonFinite(format!("{name} = {v} at {} = {x}{}; nothing was written", axes[0].key, if key_y.is_empty() { String::new() } else { format!(", {key_y} = {y}") })));
             }
-            let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
-            w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string()))))?;
-            points += 1;
+            table.push((x, y, serde_json::to_value(scales)?));
         }
+    }
+    let _claimed = OutputDir::claim(out_dir, &["scales-map.csv", "sc-map.svg", "sc-map.png", "pe_sr-map.svg", "pe_sr-map.png"])?;
+    let mut w = csv::Writer::from_path(out_dir.join("scales-map.csv"))?;
+    let points = table.len();
+    for (k, (x, y, value)) in table.iter().enumerate() {
+        // The columns are the fields of `Scales` (as in scales.json), after the point.
+        let fields = value.as_object().expect("Scales serialises as an object");
+        if k == 0 {
+            w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned()))?;
+        }
+        let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
+        w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string()))))?;
     }
     w.flush()?;
     charts(out_dir)?;
