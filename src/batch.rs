@@ -6,7 +6,6 @@
 //!
 //! Every run builds its own SUNDIALS context, so runs share no solver state.
 
-use std::io::IsTerminal;
 use std::ops::Range;
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -168,7 +167,7 @@ impl Shard {
 /// Runs `f` on every item, on `jobs` threads (all cores when `None`),
 /// keeping the order, with a progress bar labelled `what` on a terminal.
 pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: Option<usize>, what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let bar = if std::io::stderr().is_terminal() { ProgressBar::new(items.len() as u64) } else { ProgressBar::hidden() };
+    let bar = if crate::progress::visible() { ProgressBar::new(items.len() as u64) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
             .expect("valid template")

@@ -32,7 +32,7 @@ pub enum RunError {
     #[error(transparent)]
     Input(#[from] InputError),
     /// The integrator stopped; the outputs up to `t_hat` are on disk.
-    #[error("solver failed at t_hat = {t_hat:e}: {source}")]
+    #[error("the run stopped at t_hat = {t_hat:.6e}: {source}")]
     Solver {
         t_hat: f64,
         #[source]

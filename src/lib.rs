@@ -29,6 +29,7 @@ pub mod lanes;
 pub mod oracle;
 pub mod output;
 pub mod params;
+pub mod progress;
 pub mod rheology;
 pub mod roots;
 pub mod scales;

@@ -14,6 +14,9 @@ use granstokes::error::RunError;
 #[command(name = "granstokes", version, about = "Sheared bidisperse granular layer (the granular Stokes' first problem): \
 mu(I) rheology and size segregation, solved with SUNDIALS (Trewhela, J. Fluid Mech. 2024)")]
 struct Cli {
+    /// No progress bars (they are drawn only when stderr is a terminal).
+    #[arg(long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -49,6 +52,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    granstokes::progress::set_quiet(cli.quiet);
     let result = match &cli.command {
         Command::Run(a) => run::execute(a),
         Command::Steady(a) => steady::execute(a),

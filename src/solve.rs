@@ -184,10 +184,11 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
         _ => Method::Bdf,
     };
     let d = disc.clone();
-    let mut cv = Cvode::with_kernels(s.kernels, method, 0.0, y0, move |_t, y, ydot| {
+    let mut cv = Cvode::with_kernels(s.kernels, method, 0.0, y0, move |t, y, ydot| {
         if crate::interrupt::received().is_some() {
             return Err(CallbackError::Fatal);
         }
+        crate::progress::note(t);
         d.rhs(y, ydot);
         finite(ydot)
     })?;
@@ -261,10 +262,11 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
         *v *= m;
     }
     let (d, mask) = (disc.clone(), id.clone());
-    let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |_t, y, yp, r| {
+    let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |t, y, yp, r| {
         if crate::interrupt::received().is_some() {
             return Err(CallbackError::Fatal);
         }
+        crate::progress::note(t);
         d.rhs(y, r);
         for k in 0..r.len() {
             r[k] = mask[k] * yp[k] - r[k];

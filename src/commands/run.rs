@@ -53,7 +53,11 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     let scene = case.scene()?;
     let _claimed = OutputDir::claim(&dir, RUN_FILES)?;
     crate::interrupt::install()?;
+    let bar = crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
     let result = run_case(&case, &scene, &dir);
+    if let Some(b) = bar {
+        b.finish();
+    }
     match &result {
         Ok(rep) => {
             print_history(&rep.history);
