@@ -17,26 +17,30 @@ use crate::solve::Snapshot;
 /// Writes `profiles.csv`: one row per output time and cell.
 pub struct ProfileWriter {
     w: csv::Writer<File>,
+    path: std::path::PathBuf,
 }
 
 impl ProfileWriter {
     pub fn create(dir: &Path) -> Result<Self, RunError> {
-        let mut w = csv::Writer::from_path(dir.join("profiles.csv"))?;
-        w.write_record(["t_hat", "t", "z_hat", "z", "u_hat", "u", "phi_s", "inertial_number", "mu_bar", "gamma_dot"])?;
-        Ok(ProfileWriter { w })
+        let path = dir.join("profiles.csv");
+        let mut w = csv::Writer::from_path(&path).at(&path)?;
+        w.write_record(["t_hat", "t", "z_hat", "z", "u_hat", "u", "phi_s", "inertial_number", "mu_bar", "gamma_dot"]).at(&path)?;
+        Ok(ProfileWriter { w, path })
     }
 
     pub fn write(&mut self, disc: &Discretisation, s: &Snapshot) -> Result<(), RunError> {
         let p = &disc.p;
         let t = s.t_hat * p.depth / p.u_w;
         for c in disc.cells(&s.y) {
-            self.w.write_record(
-                [s.t_hat, t, c.z / p.depth, c.z, c.u_hat, c.u_hat * p.u_w, c.phi, c.inertial_number, c.mu_bar, c.gamma_dot]
-                    .iter()
-                    .map(|v| format!("{v:.10e}")),
-            )?;
+            self.w
+                .write_record(
+                    [s.t_hat, t, c.z / p.depth, c.z, c.u_hat, c.u_hat * p.u_w, c.phi, c.inertial_number, c.mu_bar, c.gamma_dot]
+                        .iter()
+                        .map(|v| format!("{v:.10e}")),
+                )
+                .at(&self.path)?;
         }
-        self.w.flush()?;
+        self.w.flush().at(&self.path)?;
         Ok(())
     }
 }
@@ -83,15 +87,17 @@ impl Summary {
 /// Writes `history.csv`.
 pub struct HistoryWriter {
     w: csv::Writer<File>,
+    path: std::path::PathBuf,
 }
 
 impl HistoryWriter {
     pub fn create(dir: &Path) -> Result<Self, RunError> {
-        Ok(HistoryWriter { w: csv::Writer::from_path(dir.join("history.csv"))? })
+        let path = dir.join("history.csv");
+        Ok(HistoryWriter { w: csv::Writer::from_path(&path).at(&path)?, path })
     }
     pub fn write(&mut self, s: &Summary) -> Result<(), RunError> {
-        self.w.serialize(s)?;
-        self.w.flush()?;
+        self.w.serialize(s).at(&self.path)?;
+        self.w.flush().at(&self.path)?;
         Ok(())
     }
 }
@@ -112,6 +118,17 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
         let _ = std::fs::remove_file(&tmp);
         with_path(e, path)
     })
+}
+
+/// Results whose errors are to name the file they concern.
+pub trait AtPath<T> {
+    fn at(self, path: &Path) -> Result<T, RunError>;
+}
+
+impl<T, E: Into<RunError>> AtPath<T> for Result<T, E> {
+    fn at(self, path: &Path) -> Result<T, RunError> {
+        self.map_err(|e| with_path(e.into(), path))
+    }
 }
 
 /// An I/O error that names the file.
@@ -164,6 +181,10 @@ impl OutputDir {
 
 /// Writes rows of named columns as CSV.
 pub fn write_columns(path: &Path, names: &[&str], columns: &[&[f64]]) -> Result<(), RunError> {
+    write_columns_unnamed(path, names, columns).at(path)
+}
+
+fn write_columns_unnamed(path: &Path, names: &[&str], columns: &[&[f64]]) -> Result<(), RunError> {
     let mut w = csv::Writer::from_path(path)?;
     w.write_record(names)?;
     let rows = columns.first().map_or(0, |c| c.len());
@@ -176,11 +197,11 @@ pub fn write_columns(path: &Path, names: &[&str], columns: &[&[f64]]) -> Result<
 
 /// Writes rows as CSV, with or without the header line.
 pub fn write_rows<T: Serialize>(path: &Path, rows: &[T], header: bool) -> Result<(), RunError> {
-    let mut w = csv::WriterBuilder::new().has_headers(header).from_path(path)?;
+    let mut w = csv::WriterBuilder::new().has_headers(header).from_path(path).at(path)?;
     for r in rows {
-        w.serialize(r)?;
+        w.serialize(r).at(path)?;
     }
-    w.flush()?;
+    w.flush().at(path)?;
     Ok(())
 }
 
@@ -224,15 +245,14 @@ pub fn read_existing_rows<T: for<'de> Deserialize<'de>>(path: &Path, header: boo
 
 /// Reads rows written by [`write_rows`] (with the header).
 pub fn read_rows<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<Vec<T>, RunError> {
-    let mut r = csv::Reader::from_path(path)?;
-    let rows = r.deserialize().collect::<Result<Vec<T>, _>>()?;
-    Ok(rows)
+    let mut r = csv::Reader::from_path(path).at(path)?;
+    r.deserialize().collect::<Result<Vec<T>, _>>().at(path)
 }
 
 /// Reads the named columns of a CSV file.
 pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, RunError> {
-    let mut r = csv::Reader::from_path(path)?;
-    let header = r.headers()?.clone();
+    let mut r = csv::Reader::from_path(path).at(path)?;
+    let header = r.headers().at(path)?.clone();
     let idx: Vec<usize> = names
         .iter()
         .map(|n| {
@@ -241,7 +261,7 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, RunErr
         .collect::<Result<_, _>>()?;
     let mut cols = vec![Vec::new(); names.len()];
     for rec in r.records() {
-        let rec = rec?;
+        let rec = rec.at(path)?;
         for (c, &i) in cols.iter_mut().zip(&idx) {
             let v = rec.get(i).unwrap_or("").trim();
             c.push(v.parse::<f64>().unwrap_or(f64::NAN));

@@ -12,7 +12,7 @@ use crate::batch::GridAxis;
 use crate::case::Case;
 use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, H, W};
 use crate::error::{InputError, RunError};
-use crate::output::{read_columns, OutputDir};
+use crate::output::{read_columns, AtPath, OutputDir};
 use crate::scales::Scales;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -82,18 +82,19 @@ pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usiz
         }
     }
     let _claimed = OutputDir::claim(out_dir, &["scales-map.csv", "sc-map.svg", "sc-map.png", "pe_sr-map.svg", "pe_sr-map.png"])?;
-    let mut w = csv::Writer::from_path(out_dir.join("scales-map.csv"))?;
+    let path = out_dir.join("scales-map.csv");
+    let mut w = csv::Writer::from_path(&path).at(&path)?;
     let points = table.len();
     for (k, (x, y, value)) in table.iter().enumerate() {
         // The columns are the fields of `Scales` (as in scales.json), after the point.
         let fields = value.as_object().expect("Scales serialises as an object");
         if k == 0 {
-            w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned()))?;
+            w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned())).at(&path)?;
         }
         let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
-        w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string()))))?;
+        w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string())))).at(&path)?;
     }
-    w.flush()?;
+    w.flush().at(&path)?;
     charts(out_dir)?;
     Ok(points)
 }
@@ -103,9 +104,9 @@ pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usiz
 pub fn charts(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
     let path = dir.join("scales-map.csv");
     let c = read_columns(&path, &["x", "y", "Sc", "Pe_sr"])?;
-    let mut r = csv::Reader::from_path(&path)?;
-    let h = r.headers()?.clone();
-    let first = r.records().next().transpose()?.ok_or_else(|| InputError::new(path.display().to_string(), "no rows"))?;
+    let mut r = csv::Reader::from_path(&path).at(&path)?;
+    let h = r.headers().at(&path)?.clone();
+    let first = r.records().next().transpose().at(&path)?.ok_or_else(|| InputError::new(path.display().to_string(), "no rows"))?;
     let get = |n: &str| h.iter().position(|x| x == n).and_then(|i| first.get(i)).unwrap_or("").to_string();
     let (kx, ky) = (get("key_x"), get("key_y"));
     // A map over one key is one row (drawn at y = 0).
