@@ -26,6 +26,24 @@ fn convergence_command_reports_second_order() {
         // Measured 1.83 (phi) and 1.97 (u) between 50 and 100 cells.
         assert!(o > 1.7 && o < 2.3, "{k} = {o}");
     }
+    // Cut after the first grid (as an interruption leaves it) and resume:
+    // the same rows, the first kept, the others computed again.
+    let full = std::fs::read_to_string(dir.join("convergence.csv")).unwrap();
+    let cut: String = full.lines().take(2).map(|l| format!("{l}\n")).collect();
+    std::fs::write(dir.join("convergence.csv"), &cut).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_granstokes"))
+        .args(["convergence", "fig3-rd2", "--cells", "25..100", "--resume", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("(kept)"));
+    let strip = |t: &str| -> Vec<String> {
+        let mut rd = csv::Reader::from_reader(t.as_bytes());
+        let h = rd.headers().unwrap().clone();
+        let w = h.iter().position(|x| x == "wall_seconds").unwrap();
+        rd.records().map(|r| r.unwrap().iter().enumerate().filter(|(k, _)| *k != w).map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",")).collect()
+    };
+    assert_eq!(strip(&std::fs::read_to_string(dir.join("convergence.csv")).unwrap()), strip(&full));
     let (code, err) = {
         let o = Command::new(env!("CARGO_BIN_EXE_granstokes")).args(["convergence", "fig3-rd2", "--cells", "abc"]).output().unwrap();
         (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())

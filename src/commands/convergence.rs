@@ -11,7 +11,7 @@ use super::{default_out_dir, CaseArgs};
 use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_errors;
-use crate::output::{OutputDir, RowStream};
+use crate::output::{read_existing_rows, OutputDir, RowStream};
 use crate::scales::Scales;
 use crate::scene::Scene;
 
@@ -25,6 +25,10 @@ pub struct Args {
     pub cells: String,
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Keep the grids already in convergence.csv (of an interrupted run) and
+    /// run only the finer ones.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// Runs the command: the table of errors and orders goes to stderr.
@@ -36,7 +40,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
         .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
-    convergence(&case.scene()?, from, to, &dir)?;
+    convergence(&case.scene()?, from, to, &dir, args.resume)?;
     eprintln!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
     Ok(())
 }
@@ -55,26 +59,37 @@ pub struct ConvergenceRow {
 }
 
 /// `granstokes convergence`: the error against the exact steady state as
-/// the grid doubles from `from` to `to` cells, with the observed orders.
+/// the grid doubles (with `resume`, the grids already in the CSV are kept) from `from` to `to` cells, with the observed orders.
 /// Each run goes to `t_hat = max(last output time, 20 t_D)`, long after the
 /// slowest time scale. Writes `convergence.csv`.
-pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path) -> Result<Vec<ConvergenceRow>, RunError> {
+pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path, resume: bool) -> Result<Vec<ConvergenceRow>, RunError> {
     if from < 4 || to < from {
         return Err(InputError::new("--cells", format!("needs 4 <= FROM <= TO, got {from}..{to}")).into());
     }
     let p = &scene.params;
     let t_d_hat = Scales::new(p, scene.phibar()).t_d * p.u_w / p.depth;
     let t_end = scene.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
-    let _claimed = OutputDir::claim(out_dir, &["convergence.csv", "convergence.svg", "convergence.png"])?;
+    let _claimed = OutputDir::claim(out_dir, if resume { &["convergence.svg", "convergence.png"] } else { &["convergence.csv", "convergence.svg", "convergence.png"] })?;
     crate::interrupt::install()?;
-    let mut stream = RowStream::open(&out_dir.join("convergence.csv"), true, false)?;
+    let path = out_dir.join("convergence.csv");
+    let mut rows: Vec<ConvergenceRow> = if resume { read_existing_rows(&path, true)? } else { Vec::new() };
+    let mut stream = RowStream::open(&path, true, resume)?;
     // Each grid's row is written, and printed, as soon as it is done.
     eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
-    let mut rows: Vec<ConvergenceRow> = Vec::new();
+    for r in &rows {
+        eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}  (kept)", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+    }
     let mut n = from;
     while n <= to {
+        if rows.iter().any(|r| r.cells == n) {
+            n *= 2;
+            continue;
+        }
         let c = Scene { cells: n, times: vec![t_end], ..scene.clone() };
-        let (ep, eu, o, _) = steady_errors(&c)?;
+        let bar = crate::progress::RunBar::start(t_end, t_end);
+        let result = steady_errors(&c);
+        drop(bar);
+        let (ep, eu, o, _) = result?;
         let (op, ou) = match rows.last() {
             Some(prev) => ((prev.error_phi / ep).log2(), (prev.error_u_hat / eu).log2()),
             None => (f64::NAN, f64::NAN),
