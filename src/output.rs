@@ -14,34 +14,25 @@ use crate::error::RunError;
 use crate::fv::Discretisation;
 use crate::solve::Snapshot;
 
-/// Writes `profiles.csv`: one row per output time and cell.
+/// Writes `profiles.csv`: one row per output time and cell, each output
+/// time's rows as one whole (a [`RowStream`]).
 pub struct ProfileWriter {
-    w: csv::Writer<File>,
-    path: std::path::PathBuf,
+    rows: RowStream,
 }
 
 impl ProfileWriter {
     pub fn create(dir: &Path) -> Result<Self, RunError> {
-        let path = dir.join("profiles.csv");
-        let mut w = csv::Writer::from_path(&path).at(&path)?;
-        w.write_record(["t_hat", "t", "z_hat", "z", "u_hat", "u", "phi_s", "inertial_number", "mu_bar", "gamma_dot"]).at(&path)?;
-        Ok(ProfileWriter { w, path })
+        let mut rows = RowStream::open(&dir.join("profiles.csv"), false, false)?;
+        rows.write(&["t_hat", "t", "z_hat", "z", "u_hat", "u", "phi_s", "inertial_number", "mu_bar", "gamma_dot"])?;
+        Ok(ProfileWriter { rows })
     }
 
     pub fn write(&mut self, disc: &Discretisation, s: &Snapshot) -> Result<(), RunError> {
         let p = &disc.p;
         let t = s.t_hat * p.depth / p.u_w;
-        for c in disc.cells(&s.y) {
-            self.w
-                .write_record(
-                    [s.t_hat, t, c.z / p.depth, c.z, c.u_hat, c.u_hat * p.u_w, c.phi, c.inertial_number, c.mu_bar, c.gamma_dot]
-                        .iter()
-                        .map(|v| format!("{v:.10e}")),
-                )
-                .at(&self.path)?;
-        }
-        self.w.flush().at(&self.path)?;
-        Ok(())
+        self.rows.write_all(disc.cells(&s.y).into_iter().map(|c| {
+            [s.t_hat, t, c.z / p.depth, c.z, c.u_hat, c.u_hat * p.u_w, c.phi, c.inertial_number, c.mu_bar, c.gamma_dot].map(|v| format!("{v:.10e}"))
+        }))
     }
 }
 
@@ -84,21 +75,17 @@ impl Summary {
     }
 }
 
-/// Writes `history.csv`.
+/// Writes `history.csv`, a row per output time.
 pub struct HistoryWriter {
-    w: csv::Writer<File>,
-    path: std::path::PathBuf,
+    rows: RowStream,
 }
 
 impl HistoryWriter {
     pub fn create(dir: &Path) -> Result<Self, RunError> {
-        let path = dir.join("history.csv");
-        Ok(HistoryWriter { w: csv::Writer::from_path(&path).at(&path)?, path })
+        Ok(HistoryWriter { rows: RowStream::open(&dir.join("history.csv"), true, false)? })
     }
     pub fn write(&mut self, s: &Summary) -> Result<(), RunError> {
-        self.w.serialize(s).at(&self.path)?;
-        self.w.flush().at(&self.path)?;
-        Ok(())
+        self.rows.write(s)
     }
 }
 
@@ -205,29 +192,47 @@ pub fn write_rows<T: Serialize>(path: &Path, rows: &[T], header: bool) -> Result
     Ok(())
 }
 
-/// A CSV table that grows by whole rows, each flushed as it is written
-/// (the rows of a long command, kept when it is interrupted).
+/// A CSV table that grows by whole rows: each call's rows go to the file
+/// in one write, and a write that fails (a full disk) is cut back to the
+/// rows before it, so that the file never ends in a partial row.
 pub struct RowStream {
-    w: csv::Writer<File>,
+    file: File,
+    /// The length of the file's whole rows.
+    len: u64,
     path: std::path::PathBuf,
+    /// The header is still to be written (with the first rows).
+    header: bool,
 }
 
 impl RowStream {
-    /// Starts `path` afresh (with the header if `header`), or, with
-    /// `append`, adds to what it holds (no second header).
+    /// Starts `path` afresh (with the header of the rows' fields if
+    /// `header`), or, with `append`, adds to what it holds (no second header).
     pub fn open(path: &Path, header: bool, append: bool) -> Result<RowStream, RunError> {
         let file = if append { File::options().append(true).create(true).open(path) } else { File::create(path) };
-        let file = file.map_err(|e| with_path(e.into(), path))?;
-        let empty = file.metadata().map(|m| m.len() == 0).unwrap_or(true);
-        let w = csv::WriterBuilder::new().has_headers(header && empty).from_writer(file);
-        Ok(RowStream { w, path: path.to_path_buf() })
+        let file = file.at(path)?;
+        let len = file.metadata().at(path)?.len();
+        Ok(RowStream { file, len, path: path.to_path_buf(), header: header && len == 0 })
     }
 
-    /// Writes one row and flushes it.
+    /// Writes one row.
     pub fn write<T: Serialize>(&mut self, row: &T) -> Result<(), RunError> {
-        let path = &self.path;
-        self.w.serialize(row).map_err(|e| with_path(e.into(), path))?;
-        self.w.flush().map_err(|e| with_path(e.into(), path))?;
+        self.write_all(std::iter::once(row))
+    }
+
+    /// Writes rows, all or none.
+    pub fn write_all<T: Serialize>(&mut self, rows: impl IntoIterator<Item = T>) -> Result<(), RunError> {
+        let mut w = csv::WriterBuilder::new().has_headers(self.header).from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r).at(&self.path)?;
+        }
+        let bytes = w.into_inner().map_err(|e| RunError::Io(std::io::Error::other(e.to_string()))).at(&self.path)?;
+        if let Err(e) = self.file.write_all(&bytes) {
+            // Back to the whole rows (the space a partial row took is freed).
+            let _ = self.file.set_len(self.len);
+            return Err(with_path(e.into(), &self.path));
+        }
+        self.len += bytes.len() as u64;
+        self.header = false;
         Ok(())
     }
 }

@@ -212,7 +212,10 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
             record.status = "failed";
             record.failure = Some(FailureRecord { function: String::new(), flag: None, flag_name: None, message: e.to_string() });
             record.history = summaries.clone();
-            let _ = write_json(&json, &record);
+            // On a full disk there may be no room for a second copy: then in place.
+            if write_json(&json, &record).is_err() {
+                let _ = std::fs::write(&json, serde_json::to_string_pretty(&record).unwrap_or_default());
+            }
             return Err(e);
         }
     };
