@@ -1,6 +1,6 @@
-//! Progress on stderr for long work: a bar for `run` (t_hat on a log scale
-//! and the right-hand sides evaluated, fed by the integrator's right-hand
-//! side through [`note`]) and the many-run commands' bars (`batch`). Drawn
+//! Progress on stderr for long work: a bar for `run` (t_hat on a log scale,
+//! the steps, the step size and the right-hand sides evaluated, fed by the
+//! integrator's right-hand side through [`note`]) and the many-run commands' bars (`batch`). Drawn
 //! only when stderr is a terminal, and not with `--quiet`.
 
 use std::io::IsTerminal;
@@ -14,6 +14,8 @@ static QUIET: AtomicBool = AtomicBool::new(false);
 static WATCHING: AtomicBool = AtomicBool::new(false);
 static T: AtomicU64 = AtomicU64::new(0);
 static CALLS: AtomicU64 = AtomicU64::new(0);
+static STEPS: AtomicU64 = AtomicU64::new(0);
+static STEP: AtomicU64 = AtomicU64::new(0);
 
 /// `--quiet`: no progress bars.
 pub fn set_quiet(quiet: bool) {
@@ -26,11 +28,19 @@ pub fn visible() -> bool {
 }
 
 /// Records that the integrator evaluated its right-hand side at `t_hat`
-/// (a relaxed load when no bar is watching).
+/// (a relaxed load when no bar is watching). A step's first evaluation
+/// beyond the furthest time so far marks a new step, and the advance is
+/// its size: so the bar's steps and step size are close estimates (the
+/// attempts that failed count too), not the integrator's counters.
 #[inline]
 pub fn note(t_hat: f64) {
     if WATCHING.load(Ordering::Relaxed) {
-        T.store(t_hat.to_bits(), Ordering::Relaxed);
+        let last = f64::from_bits(T.load(Ordering::Relaxed));
+        if t_hat > last {
+            T.store(t_hat.to_bits(), Ordering::Relaxed);
+            STEP.store((t_hat - last).to_bits(), Ordering::Relaxed);
+            STEPS.fetch_add(1, Ordering::Relaxed);
+        }
         CALLS.fetch_add(1, Ordering::Relaxed);
     }
 }
@@ -51,8 +61,9 @@ impl RunBar {
             return None;
         }
         let (lo, hi) = ((t_first * 1e-6).log10(), t_end.log10());
-        T.store(0f64.to_bits(), Ordering::Relaxed);
-        CALLS.store(0, Ordering::Relaxed);
+        for a in [&T, &CALLS, &STEPS, &STEP] {
+            a.store(0, Ordering::Relaxed);
+        }
         WATCHING.store(true, Ordering::Relaxed);
         let stop = Arc::new(AtomicBool::new(false));
         let done = stop.clone();
@@ -65,7 +76,11 @@ impl RunBar {
                 let t = f64::from_bits(T.load(Ordering::Relaxed));
                 let frac = if t > 0.0 { ((t.log10() - lo) / (hi - lo)).clamp(0.0, 1.0) } else { 0.0 };
                 bar.set_position((1000.0 * frac) as u64);
-                bar.set_message(format!("{t:.3e} of {t_end:.1e}, {} right-hand sides", CALLS.load(Ordering::Relaxed)));
+                let (steps, step) = (STEPS.load(Ordering::Relaxed), f64::from_bits(STEP.load(Ordering::Relaxed)));
+                bar.set_message(format!(
+                    "{t:.3e} of {t_end:.1e}, ~{steps} steps, step ~{step:.1e}, {} right-hand sides",
+                    CALLS.load(Ordering::Relaxed)
+                ));
                 std::thread::sleep(Duration::from_millis(200));
             }
             bar.finish_and_clear();
