@@ -224,8 +224,67 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
             fill_jacobian(&d, y, jac);
             Ok(())
         })?;
+    } else if s.jacobian == JacobianKind::Analytic {
+        // GMRES with the exact product: the analytic Jacobian, formed at each
+        // setup into a band array, times v.
+        let band = std::rc::Rc::new(std::cell::RefCell::new(BandArray::new(&disc)));
+        let (d, b) = (disc, band.clone());
+        cv.set_jac_times(
+            move |_t, y, _fy| {
+                b.borrow_mut().fill(&d, y);
+                Ok(())
+            },
+            move |_t, _y, _fy, v, jv| {
+                band.borrow().times(v, jv);
+                Ok(())
+            },
+        )?;
     }
     Ok(cv)
+}
+
+/// The Jacobian in a plain column-major band array (for `J v` products):
+/// column `j` holds rows `j - upper ..= j + lower`.
+struct BandArray {
+    n: usize,
+    upper: usize,
+    lower: usize,
+    data: Vec<f64>,
+}
+
+impl BandArray {
+    fn new(disc: &Discretisation) -> Self {
+        let (upper, lower) = disc.bandwidths();
+        let n = disc.len();
+        BandArray { n, upper, lower, data: vec![0.0; n * (upper + lower + 1)] }
+    }
+
+    /// The analytic Jacobian at `y`.
+    fn fill(&mut self, disc: &Discretisation, y: &[f64]) {
+        self.data.fill(0.0);
+        disc.jacobian(y, self);
+    }
+
+    /// `jv = J v`.
+    fn times(&self, v: &[f64], jv: &mut [f64]) {
+        jv.fill(0.0);
+        let w = self.upper + self.lower + 1;
+        for (j, &vj) in v.iter().enumerate() {
+            let col = &self.data[j * w..(j + 1) * w];
+            let top = j.saturating_sub(self.upper);
+            for i in top..(j + self.lower + 1).min(self.n) {
+                jv[i] += col[i + self.upper - j] * vj;
+            }
+        }
+    }
+}
+
+impl JacobianSink for BandArray {
+    #[inline]
+    fn add(&mut self, row: usize, col: usize, v: f64) {
+        let w = self.upper + self.lower + 1;
+        self.data[col * w + row + self.upper - col] += v;
+    }
 }
 
 /// The linear solver the options describe, for this system.

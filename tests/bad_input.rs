@@ -32,7 +32,11 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
         (&["--set", "solver.linear_solver=klu", "--set", "solver.jacobian=dq"], "solver.jacobian", "solver.linear_solver"),
         (&["--set", "material.solid_fraction=1.2"], "material.solid_fraction", "0 < Phi <= 1"),
         (&["--set", "model=quantum"], "model", "unknown variant"),
-        (&["--set", "solver.linear_solver=gmres"], "solver.jacobian", "solver.linear_solver = \"gmres\""),
+        (
+            &["--set", "solver.integrator=ida", "--set", "solver.linear_solver=gmres", "--set", "solver.preconditioner=none"],
+            "solver.jacobian",
+            "solver.linear_solver = \"gmres\"",
+        ),
         (&["--set", "model=quasi-static"], "solver.integrator", "ida"),
         (&["--set", "solver.integrator=ida", "--set", "solver.nonlinear=fixed-point"], "solver.nonlinear", "ida"),
         (&["--set", "solver.max_order=7"], "solver.max_order", "1..=5"),

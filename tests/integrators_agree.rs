@@ -123,3 +123,22 @@ fn analytic_and_difference_quotient_band_jacobians_agree() {
     assert!(a.stats.jac_evals > 0);
     assert_eq!(q.stats.rhs_evals_jac, 7 * q.stats.jac_evals, "{:?}", q.stats);
 }
+
+/// GMRES with the analytic Jacobian's product (`solver.jacobian =
+/// "analytic"`, CVODE's Jacobian-times-vector function) reaches the
+/// reference as the other methods do, and spends no right-hand side on
+/// products, where the difference-quotient products cost one each.
+#[test]
+fn gmres_with_the_analytic_jacobian_times_vector() {
+    let (_, r) = reference();
+    let rtol = format!("solver.rtol={RTOL:e}");
+    let atol = format!("solver.atol={:e}", RTOL * 1e-2);
+    let (p, a) = run(&["solver.linear_solver=gmres", "solver.jacobian=analytic", &rtol, &atol]);
+    let (_, q) = run(&["solver.linear_solver=gmres", "solver.jacobian=dq", &rtol, &atol]);
+    assert!(a.ok() && q.ok(), "{:?} {:?}", a.error, q.error);
+    let e = max_error(&p, &a, &r);
+    assert!(e < C * RTOL, "gmres with J v: error {e:e}");
+    assert_eq!(a.stats.rhs_evals_jac, 0, "{:?}", a.stats);
+    assert!(a.stats.lin_iters > 0);
+    assert!(q.stats.rhs_evals_jac >= q.stats.lin_iters, "{:?}", q.stats);
+}

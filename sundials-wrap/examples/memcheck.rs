@@ -20,6 +20,20 @@ fn main() {
         let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
         cv.set_tolerances(1e-6, &Tolerance::Vector(vec![1e-10; 20])).unwrap();
         cv.set_linear_solver(ls).unwrap();
+        if !user {
+            // GMRES with a Jacobian-times-vector closure (owned by the callback box).
+            let scale = vec![1.0; 20];
+            cv.set_jac_times(|_t, _y, _fy| Ok(()), move |_t, _y, _fy, v, jv| {
+                let c = 21.0 * 21.0;
+                for i in 0..v.len() {
+                    let l = if i > 0 { v[i - 1] } else { 0.0 };
+                    let r = if i + 1 < v.len() { v[i + 1] } else { 0.0 };
+                    jv[i] = scale[i] * c * (l - 2.0 * v[i] + r);
+                }
+                Ok(())
+            })
+            .unwrap();
+        }
         if user {
             cv.set_jacobian(p.jac()).unwrap();
         }

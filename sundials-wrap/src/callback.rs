@@ -21,6 +21,12 @@ pub enum CallbackError {
 /// Result type of every user callback.
 pub type CallbackResult = Result<(), CallbackError>;
 
+/// CVODE's Jacobian-times-vector setup: fresh Jacobian data at `(t, y)`,
+/// with `fy = f(t, y)`.
+pub type JacTimesSetupFn = dyn FnMut(f64, &[f64], &[f64]) -> CallbackResult;
+/// CVODE's Jacobian-times-vector product `jv = J v` at `(t, y, fy)`.
+pub type JacTimesFn = dyn FnMut(f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult;
+
 /// A panic caught in a callback: the time and the message.
 pub(crate) type CaughtPanic = Option<(f64, String)>;
 
@@ -48,11 +54,27 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     /// The Jacobian callback assigns every entry of the saved band matrix
     /// (`Cvode::set_jacobian_fills_band`), which is then not zeroed first.
     pub(crate) jac_fills_band: bool,
+    /// CVODE with an iterative linear solver: the user's `J v` (and its setup).
+    pub(crate) jt_setup: Option<Box<JacTimesSetupFn>>,
+    pub(crate) jt_times: Option<Box<JacTimesFn>>,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
     pub(crate) fn new(n: usize, f: Box<F>) -> Box<Self> {
-        Box::new(CallbackData { n, f, jac: None, pattern: None, panic: None, message: None, saved_jac: std::ptr::null_mut(), ewt_rtol: 0.0, ewt_atol: Vec::new(), jac_fills_band: false })
+        Box::new(CallbackData {
+            n,
+            f,
+            jac: None,
+            pattern: None,
+            panic: None,
+            message: None,
+            saved_jac: std::ptr::null_mut(),
+            ewt_rtol: 0.0,
+            ewt_atol: Vec::new(),
+            jac_fills_band: false,
+            jt_setup: None,
+            jt_times: None,
+        })
     }
 }
 

@@ -77,6 +77,30 @@ unsafe extern "C" fn cv_jac(
     call_jacobian(&mut *(ud as *mut CvData), t, y, fy, jm)
 }
 
+unsafe extern "C" fn cv_jt_setup(t: f64, y: ffi::N_Vector, fy: ffi::N_Vector, ud: *mut c_void) -> c_int {
+    // SAFETY: as cv_rhs.
+    let d = &mut *(ud as *mut CvData);
+    let n = d.n;
+    let Some(setup) = d.jt_setup.as_mut() else { return 0 };
+    guarded(&mut d.panic, t, || setup(t, slice(y, n), slice(fy, n)))
+}
+
+unsafe extern "C" fn cv_jt_times(
+    v: ffi::N_Vector,
+    jv: ffi::N_Vector,
+    t: f64,
+    y: ffi::N_Vector,
+    fy: ffi::N_Vector,
+    ud: *mut c_void,
+    _tmp: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as cv_rhs; v and jv are serial vectors of length n.
+    let d = &mut *(ud as *mut CvData);
+    let n = d.n;
+    let Some(times) = d.jt_times.as_mut() else { return -1 };
+    guarded(&mut d.panic, t, || times(t, slice(y, n), slice(fy, n), slice(v, n), slice_mut(jv, n)))
+}
+
 /// Runs the Jacobian closure into `m` under the guard (0, 1 or -1).
 ///
 /// # Safety
@@ -402,6 +426,29 @@ impl Cvode {
         }
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::CvodeLs, unsafe { ffi::CVodeSetJacFn(self.mem.0, Some(cv_jac)) }, "CVodeSetJacFn")?;
+        Ok(())
+    }
+
+    /// Gives an iterative linear solver (GMRES) the Jacobian-times-vector
+    /// product `jv = J v` at `(t, y)` (with `fy = f(t, y)`) instead of
+    /// SUNDIALS' difference quotients of the right-hand side; `setup` is
+    /// called when CVODE wants fresh Jacobian data (a linear-solver setup),
+    /// so `times` may use data it prepared.
+    pub fn set_jac_times(
+        &mut self,
+        setup: impl FnMut(f64, &[f64], &[f64]) -> CallbackResult + 'static,
+        times: impl FnMut(f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        match &self.linear {
+            Some(LinearSolver::Spgmr { .. }) => {}
+            Some(l) => return Err(Error::Invalid(format!("a Jacobian-times-vector function is for GMRES; linear solver {} has a matrix", l.name()))),
+            None => return Err(Error::Invalid("attach a linear solver before the Jacobian-times-vector function".into())),
+        }
+        self.data.jt_setup = Some(Box::new(setup));
+        self.data.jt_times = Some(Box::new(times));
+        // SAFETY: mem is live with an iterative linear solver; the closures
+        // live in the callback box, which outlives mem's use of them.
+        check(Package::CvodeLs, unsafe { ffi::CVodeSetJacTimes(self.mem.0, Some(cv_jt_setup), Some(cv_jt_times)) }, "CVodeSetJacTimes")?;
         Ok(())
     }
 

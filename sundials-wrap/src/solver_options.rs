@@ -116,6 +116,7 @@ impl MethodChoice {
     pub fn parse(name: &str) -> Result<MethodChoice, String> {
         let mut m = SolverOptions::default().method();
         let mut seen_integrator = false;
+        let analytic_named = name.split('-').any(|w| w == "analytic");
         for w in name.trim().split('-') {
             match w {
                 "bdf" | "adams" | "ida" => {
@@ -147,8 +148,9 @@ impl MethodChoice {
         if !seen_integrator {
             return Err("names no integrator (bdf, adams or ida)".into());
         }
-        // GMRES here is matrix-free; IDA has no band preconditioner.
-        if m.linear_solver == LinearSolverKind::Gmres {
+        // GMRES takes difference-quotient products unless `analytic` says
+        // otherwise; IDA has no band preconditioner.
+        if m.linear_solver == LinearSolverKind::Gmres && !analytic_named {
             m.jacobian = JacobianKind::Dq;
         }
         if m.integrator == Integrator::Ida && m.linear_solver == LinearSolverKind::Gmres {
@@ -176,6 +178,9 @@ impl MethodChoice {
         let mut s = format!("{i}-{ls}");
         if self.jacobian == JacobianKind::Dq && self.linear_solver != LinearSolverKind::Gmres {
             s.push_str("-dq");
+        }
+        if self.jacobian == JacobianKind::Analytic && self.linear_solver == LinearSolverKind::Gmres {
+            s.push_str("-analytic");
         }
         if self.linear_solver == LinearSolverKind::Gmres
             && self.preconditioner == PreconditionerKind::None
@@ -393,10 +398,14 @@ impl MethodChoice {
                 "the band preconditioner is CVODE's; with integrator = \"ida\" and linear_solver = \"gmres\" use preconditioner = \"none\"",
             ));
         }
-        if self.jacobian == JacobianKind::Analytic && self.linear_solver == LinearSolverKind::Gmres && self.nonlinear == NonlinearKind::Newton {
+        if self.jacobian == JacobianKind::Analytic
+            && self.linear_solver == LinearSolverKind::Gmres
+            && self.nonlinear == NonlinearKind::Newton
+            && self.integrator == Integrator::Ida
+        {
             return Err(OptionError::new(
                 "jacobian",
-                "linear_solver = \"gmres\" is matrix-free (difference-quotient Jacobian-vector products): set jacobian = \"dq\"",
+                "with integrator = \"ida\", linear_solver = \"gmres\" takes difference-quotient Jacobian-vector products: set jacobian = \"dq\"",
             ));
         }
         if self.jacobian == JacobianKind::Dq && self.linear_solver == LinearSolverKind::Klu {
@@ -417,7 +426,7 @@ mod tests {
     fn method_names_round_trip() {
         for n in [
             "bdf-band", "bdf-band-dq", "bdf-klu", "bdf-dense", "bdf-gmres", "bdf-gmres-noprec", "adams-band",
-            "adams-fixedpoint", "ida-band", "ida-klu", "ida-dense-dq", "ida-gmres",
+            "adams-fixedpoint", "ida-band", "ida-klu", "ida-dense-dq", "ida-gmres", "bdf-gmres-analytic", "bdf-gmres-analytic-noprec",
         ] {
             assert_eq!(MethodChoice::parse(n).unwrap().name(), n);
         }
@@ -435,9 +444,9 @@ mod tests {
         assert_eq!(bad("bdf-klu-dq", false), "jacobian");
         assert_eq!(bad("ida-fixedpoint", false), "nonlinear");
         assert_eq!(bad("bdf-band", true), "integrator");
-        let mut gmres_analytic = MethodChoice::parse("bdf-gmres").unwrap();
-        gmres_analytic.jacobian = JacobianKind::Analytic;
-        assert_eq!(gmres_analytic.validate(false).unwrap_err().key, "jacobian");
+        assert_eq!(bad("ida-gmres-analytic", false), "jacobian");
+        assert_eq!(MethodChoice::parse("bdf-gmres").unwrap().jacobian, JacobianKind::Dq);
+        MethodChoice::parse("bdf-gmres-analytic").unwrap().validate(false).unwrap();
         let mut ida_prec = MethodChoice::parse("ida-gmres").unwrap();
         ida_prec.preconditioner = PreconditionerKind::Band;
         assert_eq!(ida_prec.validate(false).unwrap_err().key, "preconditioner");

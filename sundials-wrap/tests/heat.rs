@@ -20,11 +20,29 @@ enum Jac {
 /// relative to the peak of the solution, and the statistics.
 fn run(ls: LinearSolver, jac: Jac) -> (f64, Stats) {
     let p = Heat { n: N };
+    let ls_is_gmres = matches!(ls, LinearSolver::Spgmr { .. });
     let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
     cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
     cv.set_linear_solver(ls).unwrap();
-    if let Jac::User = jac {
-        cv.set_jacobian(p.jac()).unwrap();
+    match (jac, ls_is_gmres) {
+        (Jac::User, false) => cv.set_jacobian(p.jac()).unwrap(),
+        (Jac::User, true) => {
+            // J v of the discrete Laplacian, the product GMRES needs.
+            let c = 1.0 / (p.h() * p.h());
+            cv.set_jac_times(
+                |_t, _y, _fy| Ok(()),
+                move |_t, _y, _fy, v, jv| {
+                    for i in 0..N {
+                        let l = if i > 0 { v[i - 1] } else { 0.0 };
+                        let r = if i + 1 < N { v[i + 1] } else { 0.0 };
+                        jv[i] = c * (l - 2.0 * v[i] + r);
+                    }
+                    Ok(())
+                },
+            )
+            .unwrap()
+        }
+        (Jac::Dq, _) => {}
     }
     let mut err: f64 = 0.0;
     for &t in &TIMES {
@@ -105,6 +123,21 @@ fn gmres_unpreconditioned_and_band_preconditioned() {
     // An exact (tridiagonal) preconditioner leaves about one Krylov
     // iteration per Newton iteration.
     assert!(band.lin_iters < none.lin_iters, "{} vs {}", band.lin_iters, none.lin_iters);
+    // Difference-quotient products cost a right-hand side each; the user's J v none.
+    assert!(none.rhs_evals_jac > 0, "{none:?}");
+    let user = check(
+        "gmres none, user J v",
+        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::None },
+        Jac::User,
+    );
+    assert_eq!(user.rhs_evals_jac, 0, "{user:?}");
+    assert!(user.lin_iters > 0);
+    let user_band = check(
+        "gmres band, user J v",
+        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::Band { upper: 1, lower: 1 } },
+        Jac::User,
+    );
+    assert_eq!(user_band.rhs_evals_jac, 0, "{user_band:?}");
 }
 
 #[test]
