@@ -167,17 +167,17 @@ fn nothing_points_outside_the_repository_and_model_citations_resolve() {
     for f in tracked_text_files() {
         let text = std::fs::read_to_string(&f).unwrap();
         let name = f.strip_prefix(ROOT).unwrap().display().to_string();
-        if name == "tests/architecture.rs" {
-            continue;
-        }
-        for bad in ["../shared", "MODEL.md"] {
+        // Spelt in pieces, so that this file does not name them itself.
+        let (shared, model) = ([".", ".", "/shared"].concat(), ["MODEL", ".md"].concat());
+        for bad in [shared.as_str(), model.as_str()] {
             assert!(!text.contains(bad), "{name} points outside the repository (`{bad}`)");
         }
-        for (k, _) in text.match_indices("docs/model.md §") {
-            let rest = &text[k + "docs/model.md §".len()..];
+        let cite = ["docs/model.md", " §"].concat();
+        for (k, _) in text.match_indices(cite.as_str()) {
+            let rest = &text[k + cite.len()..];
             let label: String = rest.chars().take_while(|c| c.is_ascii_digit() || *c == '.').collect();
             let label = label.trim_end_matches('.');
-            assert!(sections.contains(label), "{name} cites docs/model.md §{label}, which is not a section");
+            assert!(sections.contains(label), "{name} cites {cite}{label}, which is not a section");
             citations += 1;
         }
     }

@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_granstokes"))
@@ -49,16 +49,16 @@ fn long_run(dir: &Path, name: &str) -> Child {
 /// Waits until the run in `dir` is integrating (run.json says running, the
 /// initial profile is written).
 fn wait_running(dir: &Path) {
-    let t0 = Instant::now();
-    loop {
+    // At most a minute, in steps of 20 ms.
+    for _ in 0..3000 {
         let ready = std::fs::read_to_string(dir.join("run.json")).ok().is_some_and(|t| t.contains("\"running\""))
             && std::fs::metadata(dir.join("profiles.csv")).is_ok_and(|m| m.len() > 1000);
         if ready {
             return;
         }
-        assert!(t0.elapsed() < Duration::from_secs(60), "the run did not start");
         std::thread::sleep(Duration::from_millis(20));
     }
+    panic!("the run in {} did not start", dir.display());
 }
 
 #[test]
