@@ -53,7 +53,7 @@ impl GridAxis {
         if log && (from <= 0.0 || to <= 0.0) {
             return Err(bad("a log axis needs positive ends".into()));
         }
-        let kind = case_value(case, &key);
+        let kind = case.value(&key);
         let integer = matches!(kind, Some(toml::Value::Integer(_)));
         if let Some(v) = &kind {
             if !matches!(v, toml::Value::Integer(_) | toml::Value::Float(_)) {
@@ -93,15 +93,6 @@ pub fn spaced(from: f64, to: f64, count: usize, log: bool) -> Vec<f64> {
         })
         .map(round)
         .collect()
-}
-
-/// The value of a dotted key in a case (`None` when the key is unset or unknown).
-pub fn case_value(case: &Case, key: &str) -> Option<toml::Value> {
-    let mut v = toml::Value::try_from(case).ok()?;
-    for part in key.split('.') {
-        v = v.as_table()?.get(part)?.clone();
-    }
-    Some(v)
 }
 
 /// Tolerances `FROM..TO` (one per decade) or `FROM..TO:COUNT` (log-spaced).
@@ -207,9 +198,9 @@ pub fn run_streaming<T: Sync, R: Send>(
     let (tx, rx) = std::sync::mpsc::channel::<(usize, R)>();
     std::thread::scope(|scope| {
         let f = &f;
+        let numbered: Vec<(usize, &T)> = items.iter().enumerate().collect();
         scope.spawn(move || {
-            run_all(items, jobs, what, |it| {
-                let k = index_of(items, it);
+            run_all(&numbered, jobs, what, |&(k, it)| {
                 // The receiver stops listening only after an error; the
                 // remaining results are dropped then.
                 let _ = tx.send((k, f(it)));
@@ -286,12 +277,6 @@ pub fn run_points<P: Sync, R: Send + serde::Serialize + for<'de> serde::Deserial
 /// A row that carries a failure flag (empty when the point succeeded).
 pub trait Flagged {
     fn flag(&self) -> &str;
-}
-
-/// The position of `it` in `items` (an element of the slice, by address).
-fn index_of<T>(items: &[T], it: &T) -> usize {
-    let size = std::mem::size_of::<T>().max(1);
-    (it as *const T as usize - items.as_ptr() as usize) / size
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sundials_wrap::SolverOptions;
 
-use crate::error::InputError;
+use crate::error::{InputError, SOLVER_FIELDS};
 use crate::fv::Model;
 use crate::initial::{read_profile, InitialKind, InitialProfile};
 use crate::params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
@@ -297,6 +297,11 @@ fn estimated_profile_bytes(cells: u64, times: u64) -> u64 {
     cells.saturating_mul(times + 1).saturating_mul(170)
 }
 
+/// The value of a dotted key in a case's TOML tree (`None` when unset or unknown).
+pub fn value_at<'a>(tree: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+    key.split('.').try_fold(tree, |v, part| v.as_table()?.get(part))
+}
+
 /// A case's name is a directory name under `out/`: a plain file name.
 fn check_name(name: &str) -> Result<(), InputError> {
     let plain = !name.is_empty()
@@ -462,8 +467,7 @@ impl Case {
     pub fn validate(&self) -> Result<(), InputError> {
         let tree = toml::Value::try_from(self).map_err(|e| InputError::new("CASE", format!("cannot re-read the case: {e}")))?;
         for (key, range) in NUMERIC_RANGES {
-            let value = key.split('.').try_fold(&tree, |v, part| v.as_table()?.get(part));
-            let number = match value {
+            let number = match value_at(&tree, key) {
                 Some(toml::Value::Float(v)) => *v,
                 Some(toml::Value::Integer(v)) => *v as f64,
                 _ => continue,
@@ -513,8 +517,8 @@ impl Case {
         }
         self.solver
             .options
-            .validate(self.resolved_model() == Model::QuasiStatic)
-            .map_err(|e| InputError::from_solver_option(&e))?;
+            .validate_in(&SOLVER_FIELDS, (self.resolved_model() == Model::QuasiStatic).then_some(crate::scene::QUASI_STATIC))
+            .map_err(InputError::from_solver_option)?;
         let t = &self.output.times;
         if t.is_empty() {
             return Err(InputError::new("output.times", "needs at least one time"));
@@ -525,20 +529,26 @@ impl Case {
         if let Some(w) = t.windows(2).find(|w| w[1] <= w[0]) {
             return Err(InputError::new("output.times", format!("must increase strictly, but {} is followed by {}", w[0], w[1])));
         }
-        let bytes = estimated_profile_bytes(self.grid.cells.max(0) as u64, self.output.expanded().len() as u64);
+        let times = self.output.expanded().len();
+        let bytes = estimated_profile_bytes(self.grid.cells.max(0) as u64, times as u64);
         if bytes > MAX_PROFILE_BYTES {
             return Err(InputError::new(
                 "grid.cells",
                 format!(
                     "{} cells at {} output times would write about {:.1} GB of profiles.csv (at most {:.0} GB): use fewer cells or output times",
                     self.grid.cells,
-                    self.output.expanded().len(),
+                    times,
                     bytes as f64 / 1e9,
                     MAX_PROFILE_BYTES as f64 / 1e9
                 ),
             ));
         }
         Ok(())
+    }
+
+    /// The value of a dotted key (`None` when unset or unknown).
+    pub fn value(&self, key: &str) -> Option<toml::Value> {
+        value_at(&toml::Value::try_from(self).ok()?, key).cloned()
     }
 
     /// The model this case solves, with `auto` resolved.

@@ -14,17 +14,15 @@ impl InputError {
         InputError { key: key.into(), reason: reason.into() }
     }
 
-    /// A bad solver option in a case's words: sundials-wrap names the
-    /// fields of `[solver]`, which in a case are `solver.*`, and a
-    /// differential-algebraic system is the quasi-static model.
-    pub fn from_solver_option(e: &sundials_wrap::OptionError) -> Self {
-        let r = e.reason.replace("the system is differential-algebraic", "model = \"quasi-static\" is a differential-algebraic system");
-        let reason = ["integrator", "linear_solver", "jacobian", "nonlinear", "preconditioner"]
-            .iter()
-            .fold(r, |r, k| r.replace(&format!("{k} = "), &format!("solver.{k} = ")));
-        InputError::new(format!("solver.{}", e.key), reason)
+    /// A bad solver option of a case (its key is a case key: the options
+    /// were checked with [`SOLVER_FIELDS`]).
+    pub fn from_solver_option(e: sundials_wrap::OptionError) -> Self {
+        InputError::new(e.key, e.reason)
     }
 }
+
+/// How solver-option errors name their fields: as the case's `[solver]` keys.
+pub const SOLVER_FIELDS: sundials_wrap::Fields<'static> = sundials_wrap::Fields { prefix: "solver." };
 
 /// Any failure of a run.
 #[derive(Debug, thiserror::Error)]

@@ -7,10 +7,14 @@
 
 use sundials_wrap::{MethodChoice, SolverOptions};
 
-use crate::error::InputError;
+use crate::error::{InputError, SOLVER_FIELDS};
 use crate::fv::Model;
 use crate::initial::InitialProfile;
 use crate::params::Params;
+
+/// What makes a system differential-algebraic, in a case's words (the
+/// quasi-static model is the one that is).
+pub const QUASI_STATIC: &str = "model = \"quasi-static\"";
 
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -52,8 +56,8 @@ impl Scene {
     /// pairing is an input error naming `--methods`.
     pub fn with_method(&self, m: &MethodChoice) -> Result<Scene, InputError> {
         let solver = self.solver.with_method(m);
-        solver.validate(self.is_dae()).map_err(|e| {
-            let e = InputError::from_solver_option(&e);
+        solver.validate_in(&SOLVER_FIELDS, self.is_dae().then_some(QUASI_STATIC)).map_err(|e| {
+            let e = InputError::from_solver_option(e);
             InputError::new("--methods", format!("{}: `{}`: {}", m.name(), e.key, e.reason))
         })?;
         Ok(Scene { solver, ..self.clone() })

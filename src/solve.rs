@@ -138,6 +138,18 @@ fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
     }
 }
 
+/// What every right-hand side and residual evaluation at `t` first does:
+/// stop the integration after a signal (`interrupt`), and tell the progress
+/// bar where it is.
+#[inline]
+fn watched(t: f64) -> sundials_wrap::CallbackResult {
+    if crate::interrupt::received().is_some() {
+        return Err(CallbackError::Fatal);
+    }
+    crate::progress::note(t);
+    Ok(())
+}
+
 /// SUNDIALS' band storage as the discretisation's [`JacobianSink`]: entries
 /// through the band's bounds-checked index, whole columns where the model
 /// writes them.
@@ -185,10 +197,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
     };
     let d = disc.clone();
     let mut cv = Cvode::with_kernels(s.kernels, method, 0.0, y0, move |t, y, ydot| {
-        if crate::interrupt::received().is_some() {
-            return Err(CallbackError::Fatal);
-        }
-        crate::progress::note(t);
+        watched(t)?;
         d.rhs(y, ydot);
         finite(ydot)
     })?;
@@ -259,10 +268,13 @@ impl BandArray {
         BandArray { n, upper, lower, data: vec![0.0; n * (upper + lower + 1)] }
     }
 
-    /// The analytic Jacobian at `y`.
+    /// The analytic Jacobian at `y`, through the same band path as CVODE's
+    /// band matrix (this array is SUNDIALS' band layout without fill-in rows).
     fn fill(&mut self, disc: &Discretisation, y: &[f64]) {
         self.data.fill(0.0);
-        disc.jacobian(y, self);
+        let (n, upper, lower) = (self.n, self.upper, self.lower);
+        let mut m = JacMatrix::Band { data: &mut self.data, n, ldim: upper + lower + 1, smu: upper, upper, lower };
+        fill_jacobian(disc, y, &mut m);
     }
 
     /// `jv = J v`.
@@ -276,14 +288,6 @@ impl BandArray {
                 jv[i] += col[i + self.upper - j] * vj;
             }
         }
-    }
-}
-
-impl JacobianSink for BandArray {
-    #[inline]
-    fn add(&mut self, row: usize, col: usize, v: f64) {
-        let w = self.upper + self.lower + 1;
-        self.data[col * w + row + self.upper - col] += v;
     }
 }
 
@@ -322,10 +326,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     }
     let (d, mask) = (disc.clone(), id.clone());
     let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |t, y, yp, r| {
-        if crate::interrupt::received().is_some() {
-            return Err(CallbackError::Fatal);
-        }
-        crate::progress::note(t);
+        watched(t)?;
         d.rhs(y, r);
         for k in 0..r.len() {
             r[k] = mask[k] * yp[k] - r[k];

@@ -51,7 +51,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         case.solver.options.atol
     );
     let scene = case.scene()?;
-    let _claimed = OutputDir::claim(&dir, RUN_FILES)?;
+    let _claimed = OutputDir::claim(&dir, &[RUN_FILES, steady::STEADY_FILES].concat())?;
     crate::interrupt::install()?;
     let bar = crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
     let result = run_case(&case, &scene, &dir);
@@ -126,15 +126,12 @@ struct Derived {
     cells: usize,
 }
 
-/// The files `run` (with `--plot`) writes: a new run into a directory
-/// replaces all of them.
-pub const RUN_FILES: &[&str] = &[
+/// The files `run` writes; with `--plot` also `steady`'s and the charts.
+/// A new run into a directory replaces all of them.
+const RUN_FILES: &[&str] = &[
     "profiles.csv",
     "history.csv",
     "run.json",
-    "steady.csv",
-    "rhomboid.csv",
-    "scales.json",
     "profiles.svg",
     "profiles.png",
     "spacetime.svg",

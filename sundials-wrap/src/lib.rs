@@ -47,7 +47,7 @@ pub use ida::Ida;
 pub use matrix::{BandAdder, JacMatrix, SparsePattern};
 pub use options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
 pub use solver_options::{
-    parse_method_list, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
+    parse_method_list, Fields, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
     SolverOptions,
 };
 pub use stats::Stats;

@@ -88,12 +88,6 @@ pub struct OptionError {
     pub reason: String,
 }
 
-impl OptionError {
-    fn new(key: &str, reason: impl Into<String>) -> Self {
-        OptionError { key: key.to_string(), reason: reason.into() }
-    }
-}
-
 /// The five choices a method name spells: `bdf-band`, `ida-klu-dq`, …
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MethodChoice {
@@ -335,8 +329,14 @@ impl SolverOptions {
     /// Every check of values and pairings. `dae`: the system has algebraic
     /// equations (only IDA takes it). Keys are the field names.
     pub fn validate(&self, dae: bool) -> Result<(), OptionError> {
+        self.validate_in(&Fields::PLAIN, dae.then_some("the system"))
+    }
+
+    /// [`SolverOptions::validate`] in the caller's words ([`Fields`]; `dae`
+    /// says what makes the system differential-algebraic, if it is).
+    pub fn validate_in(&self, at: &Fields, dae: Option<&str>) -> Result<(), OptionError> {
         if !(self.rtol > 0.0 && self.rtol < 1.0) {
-            return Err(OptionError::new("rtol", format!("must satisfy 0 < rtol < 1, got {}", self.rtol)));
+            return Err(at.error("rtol", format!("must satisfy 0 < rtol < 1, got {}", self.rtol)));
         }
         for (k, v) in [
             ("atol", Some(self.atol)),
@@ -346,7 +346,7 @@ impl SolverOptions {
         ] {
             if let Some(v) = v {
                 if !(v > 0.0 && v.is_finite()) {
-                    return Err(OptionError::new(k, format!("must be > 0 and finite, got {v}")));
+                    return Err(at.error(k, format!("must be > 0 and finite, got {v}")));
                 }
             }
         }
@@ -355,47 +355,62 @@ impl SolverOptions {
         for (k, v) in [("nonlin_conv_coef", self.nonlin_conv_coef), ("eps_lin", self.eps_lin)] {
             if let Some(v) = v {
                 if v >= 1.0 {
-                    return Err(OptionError::new(k, format!("must be below 1 (a fraction of the nonlinear tolerance), got {v}")));
+                    return Err(at.error(k, format!("must be below 1 (a fraction of the nonlinear tolerance), got {v}")));
                 }
             }
         }
         if self.max_steps < 1 {
-            return Err(OptionError::new("max_steps", format!("must be >= 1, got {}", self.max_steps)));
+            return Err(at.error("max_steps", format!("must be >= 1, got {}", self.max_steps)));
         }
         if !(self.delta_gamma_max > 0.0 && self.delta_gamma_max.is_finite()) {
-            return Err(OptionError::new("delta_gamma_max", format!("must be a finite fraction > 0, got {}", self.delta_gamma_max)));
+            return Err(at.error("delta_gamma_max", format!("must be a finite fraction > 0, got {}", self.delta_gamma_max)));
         }
         for (k, v) in [("lsetup_frequency", self.lsetup_frequency), ("jac_eval_frequency", self.jac_eval_frequency)] {
             if v < 1 {
-                return Err(OptionError::new(k, format!("must be >= 1 (steps), got {v}")));
+                return Err(at.error(k, format!("must be >= 1 (steps), got {v}")));
             }
         }
         if let Some(q) = self.max_order {
             let top = if self.integrator == Integrator::Adams { 12 } else { 5 };
             if !(1..=top).contains(&q) {
-                return Err(OptionError::new("max_order", format!("must be 1..={top} for {:?}, got {q}", self.integrator)));
+                return Err(at.error("max_order", format!("must be 1..={top} for {:?}, got {q}", self.integrator)));
             }
         }
-        self.method().validate(dae)
+        self.method().validate_in(at, dae)
     }
 }
 
 impl MethodChoice {
-    /// The pairing rules.
+    /// The pairing rules; `dae`: the system has algebraic equations.
     pub fn validate(&self, dae: bool) -> Result<(), OptionError> {
-        if dae && self.integrator != Integrator::Ida {
-            return Err(OptionError::new("integrator", "the system is differential-algebraic: it needs integrator = \"ida\""));
+        self.validate_in(&Fields::PLAIN, dae.then_some("the system"))
+    }
+
+    /// The pairing rules, in the caller's words: `at` names the fields,
+    /// `dae` what makes the system differential-algebraic (if it is).
+    pub fn validate_in(&self, at: &Fields, dae: Option<&str>) -> Result<(), OptionError> {
+        let f = |name: &str| at.name(name);
+        if let (Some(why), false) = (dae, self.integrator == Integrator::Ida) {
+            return Err(at.error("integrator", format!("{why} is differential-algebraic: it needs {} = \"ida\"", f("integrator"))));
         }
         if self.integrator == Integrator::Ida && self.nonlinear == NonlinearKind::FixedPoint {
-            return Err(OptionError::new("nonlinear", "nonlinear = \"fixed-point\" is a CVODE option; integrator = \"ida\" uses Newton"));
+            return Err(at.error(
+                "nonlinear",
+                format!("{} = \"fixed-point\" is a CVODE option; {} = \"ida\" uses Newton", f("nonlinear"), f("integrator")),
+            ));
         }
         if self.integrator == Integrator::Ida
             && self.linear_solver == LinearSolverKind::Gmres
             && self.preconditioner == PreconditionerKind::Band
         {
-            return Err(OptionError::new(
+            return Err(at.error(
                 "preconditioner",
-                "the band preconditioner is CVODE's; with integrator = \"ida\" and linear_solver = \"gmres\" use preconditioner = \"none\"",
+                format!(
+                    "the band preconditioner is CVODE's; with {} = \"ida\" and {} = \"gmres\" use {} = \"none\"",
+                    f("integrator"),
+                    f("linear_solver"),
+                    f("preconditioner")
+                ),
             ));
         }
         if self.jacobian == JacobianKind::Analytic
@@ -403,18 +418,46 @@ impl MethodChoice {
             && self.nonlinear == NonlinearKind::Newton
             && self.integrator == Integrator::Ida
         {
-            return Err(OptionError::new(
+            return Err(at.error(
                 "jacobian",
-                "with integrator = \"ida\", linear_solver = \"gmres\" takes difference-quotient Jacobian-vector products: set jacobian = \"dq\"",
+                format!(
+                    "with {} = \"ida\", {} = \"gmres\" takes difference-quotient Jacobian-vector products: set {} = \"dq\"",
+                    f("integrator"),
+                    f("linear_solver"),
+                    f("jacobian")
+                ),
             ));
         }
         if self.jacobian == JacobianKind::Dq && self.linear_solver == LinearSolverKind::Klu {
-            return Err(OptionError::new(
+            return Err(at.error(
                 "jacobian",
-                "jacobian = \"dq\" cannot be used with linear_solver = \"klu\" (SUNDIALS has no difference-quotient sparse Jacobian)",
+                format!(
+                    "{} = \"dq\" cannot be used with {} = \"klu\" (SUNDIALS has no difference-quotient sparse Jacobian)",
+                    f("jacobian"),
+                    f("linear_solver")
+                ),
             ));
         }
         Ok(())
+    }
+}
+
+/// How errors name the option fields: bare (`rtol`), or below a caller's
+/// section (`solver.rtol` for a case file's `[solver]`).
+pub struct Fields<'a> {
+    pub prefix: &'a str,
+}
+
+impl Fields<'_> {
+    /// The fields by their own names.
+    pub const PLAIN: Fields<'static> = Fields { prefix: "" };
+
+    fn name(&self, field: &str) -> String {
+        format!("{}{field}", self.prefix)
+    }
+
+    fn error(&self, field: &str, reason: impl Into<String>) -> OptionError {
+        OptionError { key: self.name(field), reason: reason.into() }
     }
 }
 
