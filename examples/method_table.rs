@@ -29,7 +29,7 @@ fn main() {
     reference.extend(["solver.max_steps=500000".into(), "solver.rtol=1e-10".into(), "solver.atol=1e-12".into(), "solver.integrator=bdf".into(), "solver.linear_solver=band".into(), "solver.jacobian=analytic".into()]);
     let (_, r) = run(&name, &reference);
     assert!(r.ok(), "reference failed: {:?}", r.error);
-    let matrix: [(&str, &str, &str); 7] = [
+    let matrix: [(&str, &str, &str); 9] = [
         ("band", "analytic", ""),
         ("band", "dq", ""),
         ("dense", "analytic", ""),
@@ -37,6 +37,8 @@ fn main() {
         ("klu", "analytic", ""),
         ("gmres", "dq", "band"),
         ("gmres", "dq", "none"),
+        ("gmres", "analytic", "band"),
+        ("gmres", "analytic", "none"),
     ];
     println!("| integrator | nonlinear | linear solver | Jacobian | steps | RHS evals (+ for Jacobians) | Jacobian evals | wall time (s) | max error vs reference |");
     println!("|---|---|---|---|---|---|---|---|---|");

@@ -268,6 +268,7 @@ pub const NUMERIC_RANGES: &[(&str, Range)] = &[
     ("rheology.i1", Range::Positive),
     ("rheology.a_reg", Range::Positive),
     ("rheology.i_min", Range::Positive),
+    ("rheology.blend", Range::NonNegative),
     ("mixture.d_large", Range::Positive),
     ("mixture.size_ratio", Range::AtLeastOne),
     ("mixture.chi_mu", Range::UnitOpen),

@@ -467,6 +467,16 @@ impl Discretisation {
         }
     }
 
+    /// The wall friction reached, `mubar p / p_w` at the plate
+    /// (`-sigma / p_w` on face 0; `mu_w` itself for a stress plate); NaN
+    /// when the model has no velocity.
+    pub fn wall_friction(&self, y: &[f64]) -> f64 {
+        if self.iu(0).is_none() {
+            return f64::NAN;
+        }
+        -self.face::<false>(y, 0).sigma / self.p.p_w
+    }
+
     /// Cell-centred velocity, concentration, shear rate, I and mubar.
     pub fn cells(&self, y: &[f64]) -> Vec<CellState> {
         let mut faces: Vec<f64> = (0..=self.n).map(|f| self.face::<false>(y, f).g).collect();

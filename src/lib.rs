@@ -21,6 +21,7 @@ pub mod batch;
 pub mod case;
 pub mod chart;
 pub mod commands;
+pub mod diagnosis;
 pub mod error;
 pub mod fv;
 pub mod initial;

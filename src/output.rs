@@ -50,6 +50,11 @@ pub struct Summary {
     pub phi_min: f64,
     pub phi_max: f64,
     pub steps: i64,
+    /// The wall friction reached, `mubar p / p_w` at the plate.
+    pub wall_friction: f64,
+    /// The fraction of the layer creeping, with `I < 10 I_min`
+    /// ([`crate::diagnosis::creeping_fraction`]).
+    pub creeping_fraction: f64,
 }
 
 impl Summary {
@@ -71,6 +76,8 @@ impl Summary {
             phi_min: phis.iter().cloned().fold(f64::INFINITY, f64::min),
             phi_max: phis.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
             steps: s.steps,
+            wall_friction: disc.wall_friction(&s.y),
+            creeping_fraction: crate::diagnosis::creeping_fraction(disc, &s.y),
         }
     }
 }

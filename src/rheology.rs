@@ -81,7 +81,19 @@ pub struct RheologyConstants {
     /// How: `smooth` (default) or `chord`.
     #[serde(default = "d_joint")]
     pub joint: Joint,
+    /// Half-width, in `ln I`, of the blend of the two branches around `I1`
+    /// (docs/model.md §2); default [`AUTO_BLEND`] where the branches do not
+    /// meet continuously (an overridden `a_reg`), else none; 0 turns it off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blend: Option<f64>,
 }
+
+/// The blend's half-width in `ln I` when the branches jump at `I1`: `I`
+/// from `0.905 I1` to `1.105 I1`.
+pub const AUTO_BLEND: f64 = 0.1;
+
+/// A jump of mu at `I1` below this is continuity (rounding of `A_reg`).
+const CONTINUOUS_JUMP: f64 = 1e-12;
 
 impl Default for RheologyConstants {
     fn default() -> Self {
@@ -96,6 +108,7 @@ impl Default for RheologyConstants {
             a_reg: None,
             i_min: d_i_min(),
             joint: d_joint(),
+            blend: None,
         }
     }
 }
@@ -142,6 +155,8 @@ pub struct Rheology {
     pub a_reg: f64,
     pub i_min: f64,
     pub joint: Joint,
+    /// The blend's half-width in `ln I` around `I1` (0: none).
+    pub blend: f64,
     mu_min: f64,
     /// `ln A_reg` (the low branch's `ln(A_reg / I) = ln A_reg - ln I`).
     #[serde(skip)]
@@ -162,13 +177,63 @@ impl Rheology {
             a_reg: 0.0,
             i_min: c.i_min,
             joint: c.joint,
+            blend: 0.0,
             mu_min: 0.0,
             ln_a_reg: 0.0,
         };
         r.a_reg = c.a_reg.unwrap_or_else(|| r.continuous_a_reg());
         r.ln_a_reg = r.a_reg.ln();
+        let regularised = r.law == Law::Regularised;
+        r.blend = match c.blend {
+            Some(w) if regularised => w,
+            None if regularised && r.branch_jump().abs() > CONTINUOUS_JUMP => AUTO_BLEND,
+            _ => 0.0,
+        };
         r.mu_min = r.mu_law(r.i_min);
         r
+    }
+
+    /// `mu_upper(I1) - mu_low(I1)`: the jump of the unblended law at `I1`
+    /// (0 to rounding with the continuous `A_reg`).
+    pub fn branch_jump(&self) -> f64 {
+        self.mu_upper(self.i1) - self.low(self.i1)
+    }
+
+    /// Whether some lane of `x` is inside the blend's window.
+    #[inline(always)]
+    fn in_blend<T: Real>(&self, x: T) -> bool {
+        self.blend > 0.0
+            && T::any(
+                (x - T::splat(self.i1))
+                    .abs()
+                    .le(T::splat(self.i1 * (self.blend.exp() - 1.0))),
+            )
+    }
+
+    /// The blend's correction to the unblended law at `x > 0` and its slope:
+    /// inside `|ln(x/I1)| <= w` the law is `(1 - b) low + b upper` with the
+    /// smoothstep `b = 3t^2 - 2t^3`, `t = (ln(x/I1) + w) / 2w`, so the
+    /// correction is `(b - H)(upper - low)`, `H = 1` on the upper branch;
+    /// outside, 0. Continuous with a continuous slope at both ends.
+    #[inline(always)]
+    fn blend_correction<T: Real>(&self, x: T) -> (T, T) {
+        let w = self.blend;
+        let lx = ln(x) - T::splat(self.i1.ln());
+        let inside = lx.abs().le(T::splat(w));
+        let t = (lx + T::splat(w)) * T::splat(0.5 / w);
+        let b = t * t * (T::splat(3.0) - T::splat(2.0) * t);
+        let db_dx = t * (T::splat(1.0) - t) * T::splat(3.0 / w) / x;
+        let h = T::select(self.low_branch(x), T::splat(0.0), T::splat(1.0));
+        let inv_x = T::splat(1.0) / x;
+        let (up, dup) = self.upper_and_slope(x);
+        let (lo, dlo) = self.low_and_slope(x, inv_x);
+        let gap = up - lo;
+        let c = (b - h) * gap;
+        let dc = db_dx * gap + (b - h) * (dup - dlo);
+        (
+            T::select(inside, c, T::splat(0.0)),
+            T::select(inside, dc, T::splat(0.0)),
+        )
     }
 
     /// `A_reg` that makes the regularised law continuous at `I1`.
@@ -220,6 +285,15 @@ impl Rheology {
     /// some lane is on (a scalar evaluates one).
     #[inline(always)]
     fn law_value<T: Real>(&self, i: T) -> T {
+        let v = self.unblended_value(i);
+        if self.in_blend(i) {
+            return v + self.blend_correction(i).0;
+        }
+        v
+    }
+
+    #[inline(always)]
+    fn unblended_value<T: Real>(&self, i: T) -> T {
         let on_low = self.low_branch(i);
         if !T::any(on_low) {
             return self.mu_upper(i);
@@ -253,6 +327,18 @@ impl Rheology {
     /// mu_inf s^2) / (s (s + I0))` with `s = sqrt(s^2)`.
     #[inline(always)]
     fn smooth_law<T: Real>(&self, i: T, s2: T) -> T {
+        let v = self.smooth_unblended(i, s2);
+        if self.blend > 0.0 {
+            let s = s2.sqrt();
+            if self.in_blend(s) {
+                return v + i / s * self.blend_correction(s).0;
+            }
+        }
+        v
+    }
+
+    #[inline(always)]
+    fn smooth_unblended<T: Real>(&self, i: T, s2: T) -> T {
         let on_low = self.low_branch_sq(s2);
         if !T::any(on_low) {
             return i * self.scaled_upper(s2.sqrt());
@@ -278,6 +364,21 @@ impl Rheology {
     /// r`, `dr/dI = (1 - r^2)/s`.
     #[inline(always)]
     fn smooth_law_and_slope<T: Real>(&self, i: T, s2: T) -> (T, T) {
+        let (m, dm) = self.smooth_unblended_and_slope(i, s2);
+        if self.blend > 0.0 {
+            let s = s2.sqrt();
+            if self.in_blend(s) {
+                // d/dI [r c(s)] with r = I/s, ds/dI = r, dr/dI = (1 - r^2)/s.
+                let (c, dc) = self.blend_correction(s);
+                let r = i / s;
+                return (m + r * c, dm + (T::splat(1.0) - r * r) / s * c + r * r * dc);
+            }
+        }
+        (m, dm)
+    }
+
+    #[inline(always)]
+    fn smooth_unblended_and_slope<T: Real>(&self, i: T, s2: T) -> (T, T) {
         let on_low = self.low_branch_sq(s2);
         if !T::any(on_low) {
             return self.smooth_upper_and_slope(i, s2);
@@ -310,6 +411,16 @@ impl Rheology {
     /// [`Rheology::law_value`]), each with one division.
     #[inline(always)]
     fn law_and_slope<T: Real>(&self, i: T, inv_i: T) -> (T, T) {
+        let (m, dm) = self.unblended_and_slope(i, inv_i);
+        if self.in_blend(i) {
+            let (c, dc) = self.blend_correction(i);
+            return (m + c, dm + dc);
+        }
+        (m, dm)
+    }
+
+    #[inline(always)]
+    fn unblended_and_slope<T: Real>(&self, i: T, inv_i: T) -> (T, T) {
         let on_low = self.low_branch(i);
         if !T::any(on_low) {
             return self.upper_and_slope(i);
@@ -380,13 +491,14 @@ impl Rheology {
     /// law above `mu2`).
     pub fn inverse(&self, mu: f64) -> f64 {
         let start = self.inverse_chord(mu);
-        if self.joint == Joint::Chord || mu <= 0.0 || !start.is_finite() {
+        if (self.joint == Joint::Chord && self.blend == 0.0) || mu <= 0.0 || !start.is_finite() {
             return start;
         }
         // The smooth law lies below the chorded one, so its inverse lies
-        // above `start`: bracket in ln I and refine by safeguarded Newton.
+        // above `start` (the blend moves it by at most its width either
+        // way): bracket in ln I and refine by safeguarded Newton.
         let f = |x: f64| self.mu(x.exp()) - mu;
-        let mut lo = start.max(1e-300).ln();
+        let mut lo = start.max(1e-300).ln() - 2.0 * self.blend;
         let mut hi = lo + 0.5;
         let mut grow = 0.5;
         while f(hi) < 0.0 {
@@ -508,5 +620,78 @@ mod tests {
             assert!(rel < (s.i_min / i).powi(2), "I = {i}: {rel:e}");
         }
         assert!((s.dmu(0.0) - c.dmu(0.0)).abs() < 1e-12 * c.dmu(0.0));
+    }
+
+    /// The paper's printed A_reg, with both joints.
+    fn printed() -> [Rheology; 2] {
+        [Joint::Smooth, Joint::Chord].map(|joint| {
+            Rheology::new(&RheologyConstants {
+                a_reg: Some(15647.0),
+                joint,
+                ..Default::default()
+            })
+        })
+    }
+
+    /// With the printed A_reg the branches jump by 1.2e-4 at I1; the blend
+    /// turns on by itself and makes mu continuous with a continuous slope
+    /// (at I1 and at both ends of its window), increasing, and equal to the
+    /// unblended law outside the window; `dmu` is its derivative and
+    /// `inverse` its inverse.
+    #[test]
+    fn the_blend_joins_the_branches_where_they_jump() {
+        for r in printed() {
+            assert!(
+                (r.branch_jump() - 1.2e-4).abs() < 1e-5,
+                "{}",
+                r.branch_jump()
+            );
+            assert_eq!(r.blend, AUTO_BLEND);
+            let w = r.blend;
+            for x in [r.i1 * (-w).exp(), r.i1, r.i1 * w.exp()] {
+                // The law changes by about 3e-14 over this interval; the jump was 1.2e-4.
+                let (a, b) = (r.mu(x * (1.0 - 1e-12)), r.mu(x * (1.0 + 1e-12)));
+                assert!((b - a).abs() < 1e-12, "mu jumps by {:e} at {x}", b - a);
+                let (da, db) = (r.dmu(x * (1.0 - 1e-7)), r.dmu(x * (1.0 + 1e-7)));
+                assert!(
+                    (db - da).abs() < 1e-4 * da,
+                    "the slope jumps from {da} to {db} at {x}"
+                );
+            }
+            let mut last = 0.0;
+            for k in 0..2001 {
+                let i = r.i1 * (2.0 * w * (k as f64 / 1000.0 - 1.0)).exp();
+                let m = r.mu(i);
+                assert!(m > last, "not increasing at {i}");
+                last = m;
+                let h = i * 1e-6;
+                let fd = (r.mu(i + h) - r.mu(i - h)) / (2.0 * h);
+                assert!(
+                    (r.dmu(i) - fd).abs() < 1e-5 * fd,
+                    "I = {i}: {} against {fd}",
+                    r.dmu(i)
+                );
+                assert!((r.inverse(m) / i - 1.0).abs() < 1e-9, "inverse at {i}");
+            }
+            let plain = Rheology {
+                blend: 0.0,
+                ..r.clone()
+            };
+            for i in [1e-6, r.i1 * (-1.5 * w).exp(), r.i1 * (1.5 * w).exp(), 0.1] {
+                assert_eq!(
+                    r.mu(i),
+                    plain.mu(i),
+                    "the blend changed mu outside its window at {i}"
+                );
+            }
+        }
+        let continuous = Rheology::new(&RheologyConstants::default());
+        assert!(continuous.branch_jump().abs() < 1e-12 && continuous.blend == 0.0);
+        let off = Rheology::new(&RheologyConstants {
+            a_reg: Some(15647.0),
+            blend: Some(0.0),
+            ..Default::default()
+        });
+        assert_eq!(off.blend, 0.0);
     }
 }

@@ -11,6 +11,7 @@ use sundials_wrap::{
     Preconditioner, PreconditionerKind, SolverOptions, SparsePattern, Stats, Tolerance,
 };
 
+use crate::diagnosis::Locus;
 use crate::error::RunError;
 use crate::fv::{Discretisation, JacobianSink, Model};
 use crate::scene::Scene;
@@ -70,6 +71,11 @@ pub struct Outcome {
     pub stats: Stats,
     /// Why the run stopped early, if it did.
     pub error: Option<Failure>,
+    /// Where the integrator failed, when it did (the cell of the largest
+    /// weighted local error of the step it could not take).
+    pub failed_at: Option<Locus>,
+    /// The automatic recoveries, in order.
+    pub recoveries: Vec<Recovery>,
     pub t_hat_reached: f64,
     pub setup_seconds: f64,
     pub integrate_seconds: f64,
@@ -236,7 +242,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
     } else if s.jacobian == JacobianKind::Analytic {
         // GMRES with the exact product: the analytic Jacobian, formed at each
         // setup into a band array, times v.
-        let band = std::rc::Rc::new(std::cell::RefCell::new(BandArray::new(&disc)));
+        let band = Rc::new(std::cell::RefCell::new(BandArray::new(&disc)));
         let (d, b) = (disc, band.clone());
         cv.set_jac_times(
             move |_t, y, _fy| {
@@ -351,6 +357,24 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     if let Some(e) = s.eps_lin {
         ida.set_eps_lin(e)?;
     }
+    if s.jacobian == JacobianKind::Analytic && !has_matrix {
+        // GMRES with the exact product (cj M - J) v, J formed at each setup.
+        let band = Rc::new(std::cell::RefCell::new(BandArray::new(&disc)));
+        let (d, b, mask) = (disc.clone(), band.clone(), id.clone());
+        ida.set_jac_times(
+            move |_t, _cj, y, _yp| {
+                b.borrow_mut().fill(&d, y);
+                Ok(())
+            },
+            move |_t, cj, _y, _yp, v, jv| {
+                band.borrow().times(v, jv);
+                for k in 0..jv.len() {
+                    jv[k] = cj * mask[k] * v[k] - jv[k];
+                }
+                Ok(())
+            },
+        )?;
+    }
     if s.jacobian == JacobianKind::Analytic && has_matrix {
         let (d, mask) = (disc.clone(), id);
         ida.set_jacobian(move |_t, cj, y, _yp, _r, jac| {
@@ -401,18 +425,85 @@ impl Stepper {
             Stepper::Ida(i) => i.stats(),
         }
     }
+    fn weighted_local_errors(&self) -> Option<Vec<f64>> {
+        match self {
+            Stepper::Cvode(c) => c.weighted_local_errors().ok(),
+            Stepper::Ida(i) => i.weighted_local_errors().ok(),
+        }
+    }
+    /// Restarts from the last accepted state (order 1, a fresh first step)
+    /// with at most `max_order` and the relative tolerance `rtol`.
+    fn restart(
+        &mut self,
+        max_order: i32,
+        rtol: f64,
+        atol: &Tolerance,
+    ) -> Result<(), sundials_wrap::Error> {
+        let (t, y) = (self.t(), self.y().to_vec());
+        match self {
+            Stepper::Cvode(c) => {
+                c.reinit(t, &y)?;
+                c.set_max_order(max_order)?;
+                c.set_tolerances(rtol, atol)
+            }
+            Stepper::Ida(i) => {
+                let yp = i.yp().to_vec();
+                i.reinit(t, &y, &yp)?;
+                i.set_max_order(max_order)?;
+                i.set_tolerances(rtol, atol)
+            }
+        }
+    }
+}
+
+/// An automatic recovery: where the integrator failed, and what it went
+/// on with (docs/numerics.md, "Automatic recovery").
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Recovery {
+    pub t_hat: f64,
+    pub flag: String,
+    /// Where the failed step's weighted local error was largest.
+    pub at: Option<Locus>,
+    /// The maximum order and the relative tolerance from then on.
+    pub max_order: i32,
+    pub rtol: f64,
+}
+
+/// Failures that a restart from the last accepted state can get past: too
+/// much work, and repeated error-test or convergence failures (CVODE's and
+/// IDA's flags -1, -3 and -4).
+fn recoverable(e: &sundials_wrap::Error) -> bool {
+    matches!(e.flag(), Some(-1 | -3 | -4))
+}
+
+/// The next rung of the recovery ladder: one order lower, down to 2 (BDF2
+/// is A-stable), then a tenfold tighter rtol, down to 1e-12.
+fn next_rung(order: i32, rtol: f64) -> (i32, f64) {
+    if order > 2 {
+        (order.min(5) - 1, rtol)
+    } else {
+        (order, (rtol * 0.1).max(1e-12))
+    }
 }
 
 /// Integrates `problem` through its output times, calling `on_output` with
 /// the initial state and each output state as soon as it is reached (so a
-/// writer keeps everything computed before a failure).
-pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
+/// writer keeps everything computed before a failure). A recoverable
+/// failure restarts the integrator from the last accepted state one rung
+/// down the recovery ladder ([`next_rung`]), at most
+/// `solver.recoveries` times; each restart is kept in
+/// [`Outcome::recoveries`].
+pub fn simulate(
+    problem: &Problem,
+    on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>,
+) -> Result<Outcome, RunError> {
     let start = Instant::now();
     let disc = Rc::new(problem.disc.clone());
-    let built = if problem.scene.solver.integrator == Integrator::Ida {
-        build_ida(disc, &problem.y0, &problem.scene).map(Stepper::Ida)
+    let scene = &problem.scene;
+    let built = if scene.solver.integrator == Integrator::Ida {
+        build_ida(disc, &problem.y0, scene).map(Stepper::Ida)
     } else {
-        build_integrator(disc, &problem.y0, &problem.scene).map(Stepper::Cvode)
+        build_integrator(disc, &problem.y0, scene).map(Stepper::Cvode)
     };
     let mut cv = built.map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
     let setup_seconds = start.elapsed().as_secs_f64();
@@ -421,36 +512,104 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
     on_output(&first)?;
     let mut snapshots = vec![first];
     let mut error = None;
+    let mut failed_at = None;
+    let mut recoveries: Vec<Recovery> = Vec::new();
+    // The counters of the segments before the last restart.
+    let mut before = Stats::default();
+    let total = |before: &Stats, cv: &Stepper| {
+        let mut s = before.clone();
+        s.accumulate(&cv.stats());
+        s
+    };
+    let top = if scene.solver.integrator == Integrator::Adams {
+        12
+    } else {
+        5
+    };
+    let (mut order, mut rtol) = (
+        scene.solver.max_order.map_or(top, |q| q as i32),
+        scene.solver.rtol,
+    );
     let t0 = Instant::now();
-    for &t in &problem.scene.times {
-        match cv.solve(t) {
-            Ok(_) => {
-                if let Some(k) = cv.y().iter().position(|v| !v.is_finite()) {
-                    let (kind, cell) = (if problem.disc.is_velocity(k) { "u_hat" } else { "phi" }, problem.disc.cell_of(k));
-                    let what = format!("{kind} = {} in cell {cell}", cv.y()[k]);
-                    error = Some(Failure::NonFinite { t_hat: t, what });
+    'times: for &t in &scene.times {
+        loop {
+            match cv.solve(t) {
+                Ok(_) => {
+                    if let Some(k) = cv.y().iter().position(|v| !v.is_finite()) {
+                        let (kind, cell) = (
+                            if problem.disc.is_velocity(k) {
+                                "u_hat"
+                            } else {
+                                "phi"
+                            },
+                            problem.disc.cell_of(k),
+                        );
+                        let what = format!("{kind} = {} in cell {cell}", cv.y()[k]);
+                        error = Some(Failure::NonFinite { t_hat: t, what });
+                        break 'times;
+                    }
+                    let snap = Snapshot {
+                        t_hat: t,
+                        y: cv.y().to_vec(),
+                        steps: total(&before, &cv).steps,
+                    };
+                    on_output(&snap)?;
+                    snapshots.push(snap);
                     break;
                 }
-                let snap = Snapshot { t_hat: t, y: cv.y().to_vec(), steps: cv.stats().steps };
-                on_output(&snap)?;
-                snapshots.push(snap);
-            }
-            Err(e) => {
-                error = Some(match crate::interrupt::received() {
-                    Some(signal) => Failure::Interrupted { t_hat: cv.t(), signal },
-                    None => Failure::Solver(e),
-                });
-                break;
+                Err(e) => {
+                    if let Some(signal) = crate::interrupt::received() {
+                        error = Some(Failure::Interrupted {
+                            t_hat: cv.t(),
+                            signal,
+                        });
+                        break 'times;
+                    }
+                    let at = cv
+                        .weighted_local_errors()
+                        .and_then(|w| crate::diagnosis::locus(&problem.disc, cv.y(), &w));
+                    if recoverable(&e) && (recoveries.len() as i64) < scene.solver.recoveries {
+                        (order, rtol) = next_rung(order, rtol);
+                        before.accumulate(&cv.stats());
+                        let flag = e.flag_name().unwrap_or("?").to_string();
+                        recoveries.push(Recovery {
+                            t_hat: cv.t(),
+                            flag,
+                            at: at.clone(),
+                            max_order: order,
+                            rtol,
+                        });
+                        crate::progress::note(cv.t());
+                        if cv
+                            .restart(order, rtol, &atol_vector(&problem.disc, scene))
+                            .is_ok()
+                        {
+                            continue;
+                        }
+                    }
+                    failed_at = at;
+                    error = Some(Failure::Solver(e));
+                    break 'times;
+                }
             }
         }
     }
     let integrate_seconds = t0.elapsed().as_secs_f64();
-    let stats = cv.stats();
+    let stats = total(&before, &cv);
     let t_hat_reached = match &error {
         Some(Failure::NonFinite { .. }) => snapshots.last().map_or(0.0, |s| s.t_hat),
         e => e.as_ref().and_then(|e| e.t()).unwrap_or_else(|| cv.t()),
     };
-    Ok(Outcome { snapshots, stats, error, t_hat_reached, setup_seconds, integrate_seconds })
+    Ok(Outcome {
+        snapshots,
+        stats,
+        error,
+        failed_at,
+        recoveries,
+        t_hat_reached,
+        setup_seconds,
+        integrate_seconds,
+    })
 }
 
 /// [`simulate`] without output callbacks.

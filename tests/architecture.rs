@@ -104,7 +104,7 @@ fn the_physics_imports_no_case_no_integration_layer_and_no_sundials() {
     let (edges, texts) = graph();
     for m in PHYSICS {
         let deps = &edges[m];
-        for forbidden in ["case", "scene", "solve", "oracle", "batch", "output", "chart"] {
+        for forbidden in ["case", "scene", "solve", "oracle", "diagnosis", "batch", "output", "chart"] {
             assert!(!deps.contains(forbidden), "the physics module `{m}` imports `{forbidden}`: {deps:?}");
         }
         assert!(!deps.iter().any(|d| d.starts_with("commands")), "the physics module `{m}` imports a command: {deps:?}");

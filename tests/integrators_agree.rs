@@ -105,6 +105,7 @@ fn ida_every_linear_solver() {
     let v = with("solver.integrator=ida", &MATRIX[..5]);
     let mut v: Vec<Vec<&str>> = v;
     v.push(vec!["solver.integrator=ida", "solver.linear_solver=gmres", "solver.jacobian=dq", "solver.preconditioner=none"]);
+    v.push(vec!["solver.integrator=ida", "solver.linear_solver=gmres", "solver.jacobian=analytic", "solver.preconditioner=none"]);
     check(&v.iter().map(|c| c.as_slice()).collect::<Vec<_>>());
 }
 
@@ -125,19 +126,26 @@ fn analytic_and_difference_quotient_band_jacobians_agree() {
 }
 
 /// GMRES with the analytic Jacobian's product (`solver.jacobian =
-/// "analytic"`, CVODE's Jacobian-times-vector function) reaches the
-/// reference as the other methods do, and spends no right-hand side on
+/// "analytic"`, CVODE's and IDA's Jacobian-times-vector functions) reaches
+/// the reference as the other methods do, and spends no right-hand side on
 /// products, where the difference-quotient products cost one each.
 #[test]
 fn gmres_with_the_analytic_jacobian_times_vector() {
+    for integrator in ["solver.integrator=bdf", "solver.integrator=ida"] {
+        gmres_analytic(integrator);
+    }
+}
+
+fn gmres_analytic(integrator: &str) {
     let (_, r) = reference();
     let rtol = format!("solver.rtol={RTOL:e}");
     let atol = format!("solver.atol={:e}", RTOL * 1e-2);
-    let (p, a) = run(&["solver.linear_solver=gmres", "solver.jacobian=analytic", &rtol, &atol]);
-    let (_, q) = run(&["solver.linear_solver=gmres", "solver.jacobian=dq", &rtol, &atol]);
+    let pre = if integrator.ends_with("ida") { "solver.preconditioner=none" } else { "solver.preconditioner=band" };
+    let (p, a) = run(&[integrator, pre, "solver.linear_solver=gmres", "solver.jacobian=analytic", &rtol, &atol]);
+    let (_, q) = run(&[integrator, pre, "solver.linear_solver=gmres", "solver.jacobian=dq", &rtol, &atol]);
     assert!(a.ok() && q.ok(), "{:?} {:?}", a.error, q.error);
     let e = max_error(&p, &a, &r);
-    assert!(e < C * RTOL, "gmres with J v: error {e:e}");
+    assert!(e < C * RTOL, "{integrator}, gmres with J v: error {e:e}");
     assert_eq!(a.stats.rhs_evals_jac, 0, "{:?}", a.stats);
     assert!(a.stats.lin_iters > 0);
     assert!(q.stats.rhs_evals_jac >= q.stats.lin_iters, "{:?}", q.stats);

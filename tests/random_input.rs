@@ -12,7 +12,7 @@ use proptest::prelude::*;
 /// Every key of docs/cases.md.
 const KEYS: &[&str] = &[
     "model", "material.grain_density", "material.solid_fraction", "material.gravity", "rheology.law", "rheology.mu1",
-    "rheology.mu2", "rheology.i0", "rheology.mu_inf", "rheology.alpha", "rheology.i1", "rheology.a_reg", "rheology.i_min",
+    "rheology.mu2", "rheology.i0", "rheology.mu_inf", "rheology.alpha", "rheology.i1", "rheology.a_reg", "rheology.i_min", "rheology.blend", "solver.recoveries",
     "rheology.joint", "mixture.d_large", "mixture.size_ratio", "mixture.chi_mu", "segregation.diffusion", "segregation.b",
     "segregation.e", "wall.condition", "wall.pressure", "wall.velocity", "wall.friction", "pressure.profile", "domain.depth",
     "initial.kind", "initial.phi", "initial.file", "grid.cells", "solver.integrator", "solver.linear_solver", "solver.jacobian",
@@ -23,7 +23,7 @@ const KEYS: &[&str] = &[
 ];
 
 /// Keys whose valid values can make a run long: only invalid values are drawn for them.
-const COSTLY: &[&str] = &["grid.cells", "output.times", "solver.max_steps", "output.per_decade", "solver.rtol", "solver.atol", "solver.atol_u", "solver.atol_phi", "solver.init_step", "domain.depth", "solver.max_order"];
+const COSTLY: &[&str] = &["grid.cells", "output.times", "solver.max_steps", "output.per_decade", "solver.rtol", "solver.atol", "solver.atol_u", "solver.atol_phi", "solver.init_step", "domain.depth", "solver.max_order", "solver.recoveries"];
 
 fn value() -> impl Strategy<Value = String> {
     prop_oneof![

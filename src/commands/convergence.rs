@@ -1,7 +1,9 @@
 //! `granstokes convergence`: the error of the time-stepped steady state
 //! against the exact one (docs/model.md §4) as the grid doubles, with the
 //! observed orders (second order expected). Writes `convergence.csv` and the
-//! log–log chart `convergence`.
+//! log–log chart `convergence`. With `--i-min`, instead, the sensitivity of
+//! the final state to the regularisation's `I_min` (docs/model.md §2), a
+//! decade at a time: `i_min.csv`.
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +31,11 @@ pub struct Args {
     /// run only the finer ones.
     #[arg(long)]
     pub resume: bool,
+    /// Instead of grids: rheology.i_min from FROM to TO a decade at a time
+    /// (e.g. 1e-7..1e-10), on the case's grid to its last output time; each
+    /// final state against the previous one and the exact steady state.
+    #[arg(long = "i-min", value_name = "FROM..TO")]
+    pub i_min: Option<String>,
 }
 
 /// Runs the command: the table of errors and orders goes to stderr.
@@ -40,6 +47,19 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
         .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
+    if let Some(range) = &args.i_min {
+        let values = decades(range)?;
+        let scenes = values
+            .iter()
+            .map(|v| {
+                case.with_sets(&[("rheology.i_min".to_string(), toml::Value::Float(*v))])
+                    .and_then(|c| c.scene())
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        i_min_sensitivity(&scenes, &dir)?;
+        eprintln!("wrote {}/i_min.csv", dir.display());
+        return Ok(());
+    }
     convergence(&case.scene()?, from, to, &dir, args.resume)?;
     eprintln!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
     Ok(())
@@ -120,4 +140,138 @@ pub fn chart(dir: &Path, rows: &[ConvergenceRow]) -> Result<Vec<PathBuf>, RunErr
     }
     let c = LineChart::new("error against the exact steady state", Axis::log("cells N"), Axis::log("max-norm error"), series);
     Ok(save(&dir.join("convergence"), &[Panel::Line(c)], W, H)?)
+}
+
+/// `FROM..TO` as the decades from one to the other (`1e-7..1e-10`: 1e-7,
+/// 1e-8, 1e-9, 1e-10).
+fn decades(range: &str) -> Result<Vec<f64>, InputError> {
+    let bad = |why: &str| {
+        InputError::new(
+            "--i-min",
+            format!("{why}, got `{range}` (e.g. 1e-7..1e-10)"),
+        )
+    };
+    let (a, b) = range
+        .split_once("..")
+        .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)))
+        .ok_or_else(|| bad("expected FROM..TO"))?;
+    if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) {
+        return Err(bad("both ends must be positive"));
+    }
+    let count = (a / b).log10().abs().round() as usize + 1;
+    if count > 8 {
+        return Err(bad("at most 8 decades"));
+    }
+    Ok((0..count)
+        .map(|k| {
+            if b < a {
+                a / 10f64.powi(k as i32)
+            } else {
+                a * 10f64.powi(k as i32)
+            }
+        })
+        .collect())
+}
+
+/// One row of `i_min.csv`.
+#[derive(Clone, Debug, Serialize)]
+pub struct IMinRow {
+    pub i_min: f64,
+    /// `ok` or the flag the run stopped with.
+    pub status: String,
+    pub t_hat_reached: f64,
+    /// Max-norm differences of the final state from the previous row's.
+    pub change_phi: f64,
+    pub change_u_hat: f64,
+    /// Max-norm distances of the final state from the exact steady state.
+    pub steady_error_phi: f64,
+    pub steady_error_u_hat: f64,
+    pub phi_com_z_hat: f64,
+    pub creeping_fraction: f64,
+    pub wall_friction: f64,
+    pub steps: i64,
+    pub recoveries: usize,
+}
+
+/// Runs each scene (the same case at each `I_min`) to its last output
+/// time and compares the final states; a run that fails is a row with
+/// its flag. Writes `i_min.csv`.
+pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow>, RunError> {
+    let _claimed = OutputDir::claim(out_dir, &["i_min.csv"])?;
+    crate::interrupt::install()?;
+    let mut stream = RowStream::open(&out_dir.join("i_min.csv"), true, false)?;
+    eprintln!(
+        "{:>8} {:>16} {:>11} {:>11} {:>11} {:>11} {:>8} {:>7} {:>8}",
+        "I_min",
+        "status",
+        "change phi",
+        "change u",
+        "steady phi",
+        "steady u",
+        "phi com",
+        "creep",
+        "steps"
+    );
+    let mut rows = Vec::new();
+    let mut previous: Option<Vec<f64>> = None;
+    for scene in scenes {
+        let problem = crate::solve::Problem::new(scene);
+        let bar =
+            crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
+        let o = crate::solve::simulate_quiet(&problem);
+        drop(bar);
+        let o = o?;
+        if let Some(crate::error::Failure::Interrupted { t_hat, signal }) = &o.error {
+            return Err(RunError::Solver {
+                t_hat: *t_hat,
+                source: crate::error::Failure::Interrupted {
+                    t_hat: *t_hat,
+                    signal: *signal,
+                },
+            });
+        }
+        let y = &o.last().y;
+        let sum = crate::output::Summary::of(&problem.disc, o.last());
+        let (cu, cp) = match (&previous, o.ok()) {
+            (Some(prev), true) => crate::oracle::state_difference(&problem, y, prev),
+            _ => (f64::NAN, f64::NAN),
+        };
+        let (ep, eu) = if o.ok() {
+            crate::oracle::steady_distance(&problem, y)
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        let r = IMinRow {
+            i_min: scene.params.rheology.i_min,
+            status: o.error.as_ref().map_or("ok".into(), |e| {
+                e.flag_name().unwrap_or("failed").to_string()
+            }),
+            t_hat_reached: o.t_hat_reached,
+            change_phi: cp,
+            change_u_hat: cu,
+            steady_error_phi: ep,
+            steady_error_u_hat: eu,
+            phi_com_z_hat: sum.phi_com_z_hat,
+            creeping_fraction: sum.creeping_fraction,
+            wall_friction: sum.wall_friction,
+            steps: o.stats.steps,
+            recoveries: o.recoveries.len(),
+        };
+        eprintln!(
+            "{:>8.1e} {:>16} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>8.4} {:>6.1}% {:>8}",
+            r.i_min,
+            r.status,
+            r.change_phi,
+            r.change_u_hat,
+            r.steady_error_phi,
+            r.steady_error_u_hat,
+            r.phi_com_z_hat,
+            100.0 * r.creeping_fraction,
+            r.steps
+        );
+        previous = o.ok().then(|| y.clone());
+        stream.write(&r)?;
+        rows.push(r);
+    }
+    Ok(rows)
 }

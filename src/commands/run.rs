@@ -39,10 +39,15 @@ pub struct Args {
 pub fn execute(args: &Args) -> Result<(), RunError> {
     let case = args.case.load()?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
+    let scene = case.scene()?;
     eprintln!(
-        "granstokes run {}: {} cells, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
+        "granstokes run {}: {} cells, {} wall, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
         case.name,
         case.grid.cells,
+        match scene.params.wall {
+            crate::params::WallCondition::Velocity => "velocity",
+            crate::params::WallCondition::Stress => "stress",
+        },
         case.resolved_model(),
         case.solver.options.integrator,
         case.solver.options.linear_solver,
@@ -50,7 +55,6 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         case.solver.options.rtol,
         case.solver.options.atol
     );
-    let scene = case.scene()?;
     let _claimed = OutputDir::claim(&dir, &[RUN_FILES, steady::STEADY_FILES].concat())?;
     crate::interrupt::install()?;
     let bar = crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
@@ -61,8 +65,19 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     match &result {
         Ok(rep) => {
             print_history(&rep.history);
-            print_stats(&rep.outcome.stats, rep.outcome.setup_seconds, rep.outcome.integrate_seconds);
-            eprintln!("wrote {}/{{profiles.csv,history.csv,run.json}}", dir.display());
+            print_recoveries(&rep.outcome.recoveries);
+            print_stats(
+                &rep.outcome.stats,
+                rep.outcome.setup_seconds,
+                rep.outcome.integrate_seconds,
+            );
+            for w in &rep.warnings {
+                eprintln!("warning: {w}");
+            }
+            eprintln!(
+                "wrote {}/{{profiles.csv,history.csv,run.json}}",
+                dir.display()
+            );
         }
         Err(RunError::Solver { source, .. }) => {
             eprintln!("kept the output written so far in {} (run.json has status \"{}\")", dir.display(), status_of(Some(source)));
@@ -113,6 +128,10 @@ struct RunRecord<'a> {
     status: &'static str,
     t_hat_reached: f64,
     failure: Option<FailureRecord>,
+    /// Where the integrator failed (see solve::Outcome::failed_at).
+    failed_at: Option<crate::diagnosis::Locus>,
+    recoveries: Vec<crate::solve::Recovery>,
+    warnings: Vec<String>,
     stats: &'a sundials_wrap::Stats,
     wall_time_s: WallTime,
     history: Vec<Summary>,
@@ -155,6 +174,7 @@ pub struct RunReport {
     pub problem: Problem,
     pub out_dir: PathBuf,
     pub history: Vec<Summary>,
+    pub warnings: Vec<String>,
 }
 
 /// Integrates a scene into `out_dir` (claimed by the caller): `run.json`
@@ -186,6 +206,9 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
         status: "running",
         t_hat_reached: 0.0,
         failure: None,
+        failed_at: None,
+        recoveries: Vec::new(),
+        warnings: Vec::new(),
         stats: &no_stats,
         wall_time_s: WallTime { setup: 0.0, integration: 0.0, total: 0.0 },
         history: Vec::new(),
@@ -227,15 +250,83 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
         flag_name: e.flag_name().map(str::to_string),
         message: e.to_string(),
     });
+    record.failed_at = outcome.failed_at.clone();
+    record.recoveries = outcome.recoveries.clone();
+    record.warnings = creep_warning(&summaries, problem.disc.p.rheology.i_min)
+        .into_iter()
+        .collect();
     record.stats = &outcome.stats;
     record.wall_time_s =
         WallTime { setup: outcome.setup_seconds, integration: outcome.integrate_seconds, total: started.elapsed().as_secs_f64() };
     record.history = summaries.clone();
     write_json(&json, &record)?;
     if let Some(e) = &outcome.error {
-        return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
+        print_recoveries(&outcome.recoveries);
+        if let Some(at) = &outcome.failed_at {
+            eprintln!("failed at {}", describe(at));
+        }
+        return Err(RunError::Solver {
+            t_hat: outcome.t_hat_reached,
+            source: e.clone(),
+        });
     }
-    Ok(RunReport { outcome, problem, out_dir: out_dir.to_path_buf(), history: summaries })
+    let warnings = record.warnings.clone();
+    Ok(RunReport {
+        outcome,
+        problem,
+        out_dir: out_dir.to_path_buf(),
+        history: summaries,
+        warnings,
+    })
+}
+
+/// A creeping fraction of the layer above this, after [`CREEP_AFTER`], is
+/// material: the run warns.
+pub const CREEP_MATERIAL: f64 = 0.05;
+
+/// The momentum transient is over by this `t_hat` in every built-in case
+/// (docs/numerics.md, "I_min and the results").
+pub const CREEP_AFTER: f64 = 10.0;
+
+/// The warning for a run whose layer creeps, below `10 I_min`, over more
+/// than [`CREEP_MATERIAL`] of its depth at an output time from
+/// [`CREEP_AFTER`] on: there `rheology.i_min`, not mu(I), sets the shear
+/// rate and the segregation.
+pub fn creep_warning(history: &[Summary], i_min: f64) -> Option<String> {
+    let worst = history
+        .iter()
+        .filter(|s| s.t_hat >= CREEP_AFTER)
+        .max_by(|a, b| a.creeping_fraction.total_cmp(&b.creeping_fraction))?;
+    (worst.creeping_fraction > CREEP_MATERIAL).then(|| {
+        format!(
+            "{:.0} % of the layer creeps (I < 10 I_min) at t_hat = {:.3e}: there the regularisation, rheology.i_min = {i_min:e}, \
+             not mu(I), sets the shear rate and the segregation; `granstokes convergence CASE --i-min` measures how much the result depends on it",
+            100.0 * worst.creeping_fraction,
+            worst.t_hat
+        )
+    })
+}
+
+/// A place in the layer: cell, depth, state and class.
+fn describe(at: &crate::diagnosis::Locus) -> String {
+    format!(
+        "cell {} (z_hat = {:.4}): phi = {:.4}, u_hat = {:.4e}, I = {:.3e}, {}",
+        at.cell, at.z_hat, at.phi, at.u_hat, at.inertial_number, at.class
+    )
+}
+
+/// The automatic recoveries, one line each.
+fn print_recoveries(r: &[crate::solve::Recovery]) {
+    for r in r {
+        let place =
+            r.at.as_ref()
+                .map(describe)
+                .unwrap_or_else(|| "no local error estimate".into());
+        eprintln!(
+            "recovered from {} at t_hat = {:.6e} ({place}): restarted with max order {}, rtol {:e}",
+            r.flag, r.t_hat, r.max_order, r.rtol
+        );
+    }
 }
 
 /// The history table; with many output times, only the decades and the last.
@@ -243,11 +334,30 @@ fn print_history(h: &[Summary]) {
     let decade = |t: f64| t > 0.0 && (t.log10() - t.log10().round()).abs() < 1e-9;
     let rows: Vec<&Summary> =
         h.iter().enumerate().filter(|(k, s)| h.len() <= 12 || decade(s.t_hat) || *k + 1 == h.len()).map(|(_, s)| s).collect();
-    eprintln!("{:>10} {:>12} {:>14} {:>12} {:>12} {:>12} {:>9}", "t_hat", "t (s)", "u_hat(cell 0)", "mean phi", "phi com", "phi min", "steps");
+    eprintln!(
+        "{:>10} {:>12} {:>14} {:>12} {:>10} {:>11} {:>9} {:>7} {:>9}",
+        "t_hat",
+        "t (s)",
+        "u_hat(cell 0)",
+        "mean phi",
+        "phi com",
+        "phi min",
+        "wall mu",
+        "creep",
+        "steps"
+    );
     for s in rows {
         eprintln!(
-            "{:>10.3e} {:>12.4e} {:>14.6} {:>12.9} {:>12.6} {:>12.3e} {:>9}",
-            s.t_hat, s.t, s.u_hat_wall_cell, s.phi_mean, s.phi_com_z_hat, s.phi_min, s.steps
+            "{:>10.3e} {:>12.4e} {:>14.6} {:>12.9} {:>10.6} {:>11.3e} {:>9.5} {:>6.1}% {:>9}",
+            s.t_hat,
+            s.t,
+            s.u_hat_wall_cell,
+            s.phi_mean,
+            s.phi_com_z_hat,
+            s.phi_min,
+            s.wall_friction,
+            100.0 * s.creeping_fraction,
+            s.steps
         );
     }
 }

@@ -116,6 +116,17 @@ pub struct StabilityRow {
     pub steps: i64,
     pub rhs_evals: i64,
     pub wall_seconds: f64,
+    /// Automatic recoveries the run needed (`solver.recoveries`).
+    pub recoveries: usize,
+    /// Where the run failed (the cell of the largest weighted local error
+    /// of the step it could not take) or, for a run that finished, where it
+    /// first recovered; NaN and empty when neither.
+    pub where_t_hat: f64,
+    pub where_cell: f64,
+    pub where_z_hat: f64,
+    pub where_phi: f64,
+    pub where_inertial_number: f64,
+    pub where_class: String,
 }
 
 /// The options of a stability map besides the case.
@@ -168,6 +179,13 @@ fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), 
         steps: 0,
         rhs_evals: 0,
         wall_seconds: 0.0,
+        recoveries: 0,
+        where_t_hat: f64::NAN,
+        where_cell: f64::NAN,
+        where_z_hat: f64::NAN,
+        where_phi: f64::NAN,
+        where_inertial_number: f64::NAN,
+        where_class: String::new(),
     };
     let mut sets = vec![axes[0].set(at.0)];
     if let Some(a) = axes.get(1) {
@@ -197,6 +215,20 @@ fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), 
     row.t_hat_reached = o.t_hat_reached;
     row.steps = o.stats.steps;
     row.rhs_evals = o.stats.rhs_evals;
+    row.recoveries = o.recoveries.len();
+    let place = match (&o.failed_at, o.recoveries.first()) {
+        (Some(at), _) => Some((o.t_hat_reached, at)),
+        (None, Some(r)) => r.at.as_ref().map(|at| (r.t_hat, at)),
+        _ => None,
+    };
+    if let Some((t, at)) = place {
+        row.where_t_hat = t;
+        row.where_cell = at.cell as f64;
+        row.where_z_hat = at.z_hat;
+        row.where_phi = at.phi;
+        row.where_inertial_number = at.inertial_number;
+        row.where_class = at.class.to_string();
+    }
     let d = &problem.disc;
     let (mut lo, mut hi, mut finite) = (f64::INFINITY, f64::NEG_INFINITY, true);
     for s in &o.snapshots {

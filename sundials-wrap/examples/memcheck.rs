@@ -74,5 +74,42 @@ fn main() {
     ida.set_id(&[1.0, 0.0]).unwrap();
     ida.calc_ic(0.1).unwrap();
     ida.solve(1.0).unwrap();
-    println!("ida ok, steps {}", ida.stats().steps);
+    let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+    ida.reinit(1.0, &y, &yp).unwrap();
+    ida.solve(1.5).unwrap();
+    println!("ida ok, steps {} after a reinit", ida.stats().steps);
+    // IDA's GMRES with a product closure (owned by the callback box).
+    let mut f = p.rhs();
+    let y0 = p.initial();
+    let mut yp0 = vec![0.0; 20];
+    f(0.0, &y0, &mut yp0).unwrap();
+    let mut rhs = p.rhs();
+    let mut ida = Ida::new(0.0, &y0, &yp0, move |t, y, yp, r| {
+        rhs(t, y, r)?;
+        for k in 0..r.len() {
+            r[k] = yp[k] - r[k];
+        }
+        Ok(())
+    })
+    .unwrap();
+    ida.set_linear_solver(LinearSolver::Spgmr {
+        max_krylov: 10,
+        preconditioner: Preconditioner::None,
+    })
+    .unwrap();
+    let scale = vec![21.0 * 21.0; 20];
+    ida.set_jac_times(
+        |_t, _cj, _y, _yp| Ok(()),
+        move |_t, cj, _y, _yp, v, jv| {
+            for i in 0..v.len() {
+                let l = if i > 0 { v[i - 1] } else { 0.0 };
+                let r = if i + 1 < v.len() { v[i + 1] } else { 0.0 };
+                jv[i] = cj * v[i] - scale[i] * (l - 2.0 * v[i] + r);
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
+    ida.solve(0.05).unwrap();
+    println!("ida gmres ok, steps {}", ida.stats().steps);
 }

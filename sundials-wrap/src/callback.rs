@@ -27,6 +27,12 @@ pub type JacTimesSetupFn = dyn FnMut(f64, &[f64], &[f64]) -> CallbackResult;
 /// CVODE's Jacobian-times-vector product `jv = J v` at `(t, y, fy)`.
 pub type JacTimesFn = dyn FnMut(f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult;
 
+/// IDA's Jacobian-times-vector setup at `(t, y, y')` with the iteration
+/// coefficient `cj`: arguments `(t, cj, y, yp)`.
+pub type IdaJacTimesSetupFn = dyn FnMut(f64, f64, &[f64], &[f64]) -> CallbackResult;
+/// IDA's product `jv = (dF/dy + cj dF/dy') v`: arguments `(t, cj, y, yp, v, jv)`.
+pub type IdaJacTimesFn = dyn FnMut(f64, f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult;
+
 /// A panic caught in a callback: the time and the message.
 pub(crate) type CaughtPanic = Option<(f64, String)>;
 
@@ -57,6 +63,9 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     /// CVODE with an iterative linear solver: the user's `J v` (and its setup).
     pub(crate) jt_setup: Option<Box<JacTimesSetupFn>>,
     pub(crate) jt_times: Option<Box<JacTimesFn>>,
+    /// IDA with an iterative linear solver: the user's product and its setup.
+    pub(crate) ida_jt_setup: Option<Box<IdaJacTimesSetupFn>>,
+    pub(crate) ida_jt_times: Option<Box<IdaJacTimesFn>>,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
@@ -74,6 +83,8 @@ impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
             jac_fills_band: false,
             jt_setup: None,
             jt_times: None,
+            ida_jt_setup: None,
+            ida_jt_times: None,
         })
     }
 }

@@ -77,6 +77,54 @@ unsafe extern "C" fn ida_jac(
     })
 }
 
+unsafe extern "C" fn ida_jt_setup(
+    t: f64,
+    y: ffi::N_Vector,
+    yp: ffi::N_Vector,
+    _r: ffi::N_Vector,
+    cj: f64,
+    ud: *mut c_void,
+) -> c_int {
+    // SAFETY: as ida_res.
+    let d = &mut *(ud as *mut IdaData);
+    let n = d.n;
+    let Some(setup) = d.ida_jt_setup.as_mut() else {
+        return 0;
+    };
+    guarded(&mut d.panic, t, || setup(t, cj, slice(y, n), slice(yp, n)))
+}
+
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn ida_jt_times(
+    t: f64,
+    y: ffi::N_Vector,
+    yp: ffi::N_Vector,
+    _r: ffi::N_Vector,
+    v: ffi::N_Vector,
+    jv: ffi::N_Vector,
+    cj: f64,
+    ud: *mut c_void,
+    _t1: ffi::N_Vector,
+    _t2: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as ida_res; v and jv are serial vectors of length n.
+    let d = &mut *(ud as *mut IdaData);
+    let n = d.n;
+    let Some(times) = d.ida_jt_times.as_mut() else {
+        return -1;
+    };
+    guarded(&mut d.panic, t, || {
+        times(
+            t,
+            cj,
+            slice(y, n),
+            slice(yp, n),
+            slice(v, n),
+            slice_mut(jv, n),
+        )
+    })
+}
+
 impl Ida {
     /// Creates IDA for `F(t, y, y') = 0` from `(t0, y0, yp0)`; tolerances
     /// rtol 1e-6, atol 1e-10 until changed.
@@ -204,6 +252,86 @@ impl Ida {
         self.data.jac = Some(Box::new(jac));
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::IdaLs, unsafe { ffi::IDASetJacFn(self.mem.0, Some(ida_jac)) }, "IDASetJacFn").map(drop)
+    }
+
+    /// Gives an iterative linear solver (GMRES) the product
+    /// `jv = (dF/dy + cj dF/dy') v` at `(t, y, y')` instead of IDA's
+    /// difference quotients of the residual; `setup` is called at each
+    /// linear-solver setup, so `times` may use data it prepared.
+    pub fn set_jac_times(
+        &mut self,
+        setup: impl FnMut(f64, f64, &[f64], &[f64]) -> CallbackResult + 'static,
+        times: impl FnMut(f64, f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        match &self.linear {
+            Some(LinearSolver::Spgmr { .. }) => {}
+            Some(l) => {
+                return Err(Error::Invalid(format!(
+                    "a Jacobian-times-vector function is for GMRES; linear solver {} has a matrix",
+                    l.name()
+                )))
+            }
+            None => {
+                return Err(Error::Invalid(
+                    "attach a linear solver before the Jacobian-times-vector function".into(),
+                ))
+            }
+        }
+        self.data.ida_jt_setup = Some(Box::new(setup));
+        self.data.ida_jt_times = Some(Box::new(times));
+        // SAFETY: mem is live with an iterative linear solver; the closures
+        // live in the callback box, which outlives mem's use of them.
+        check(
+            Package::IdaLs,
+            unsafe { ffi::IDASetJacTimes(self.mem.0, Some(ida_jt_setup), Some(ida_jt_times)) },
+            "IDASetJacTimes",
+        )
+        .map(drop)
+    }
+
+    /// Restarts from `(t0, y0, yp0)` with the same options (order 1, a new
+    /// first step); resets the counters.
+    pub fn reinit(&mut self, t0: f64, y0: &[f64], yp0: &[f64]) -> Result<()> {
+        if y0.len() != self.n || yp0.len() != self.n {
+            return Err(Error::Invalid(format!(
+                "y0 has {} and yp0 {} components, the system {}",
+                y0.len(),
+                yp0.len(),
+                self.n
+            )));
+        }
+        self.y.as_mut_slice().copy_from_slice(y0);
+        self.yp.as_mut_slice().copy_from_slice(yp0);
+        // SAFETY: mem, y and yp are live.
+        check(
+            Package::Ida,
+            unsafe { ffi::IDAReInit(self.mem.0, t0, self.y.raw, self.yp.raw) },
+            "IDAReInit",
+        )?;
+        self.t = t0;
+        Ok(())
+    }
+
+    /// The weighted local error estimate of the last step, per component
+    /// (`IDAGetEstLocalErrors` times `IDAGetErrWeights`).
+    pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+        let mut e = NVector::from_slice(&self.ctx, &vec![0.0; self.n])?;
+        let mut w = NVector::from_slice(&self.ctx, &vec![0.0; self.n])?;
+        // SAFETY: mem, e and w are live vectors of length n.
+        unsafe {
+            check(
+                Package::Ida,
+                ffi::IDAGetEstLocalErrors(self.mem.0, e.raw),
+                "IDAGetEstLocalErrors",
+            )?;
+            check(
+                Package::Ida,
+                ffi::IDAGetErrWeights(self.mem.0, w.raw),
+                "IDAGetErrWeights",
+            )?;
+        }
+        let w = w.as_mut_slice().to_vec();
+        Ok(e.as_mut_slice().iter().zip(w).map(|(a, b)| a * b).collect())
     }
 
     setters! { Package::Ida;

@@ -211,7 +211,7 @@ defaults! {
     d_lsetup_frequency: i64 = 5, d_jac_eval_frequency: i64 = 1, d_delta_gamma_max: f64 = 1.0,
     d_integrator: Integrator = Integrator::Bdf, d_ls: LinearSolverKind = LinearSolverKind::Band,
     d_jac: JacobianKind = JacobianKind::Analytic, d_nonlinear: NonlinearKind = NonlinearKind::Newton,
-    d_prec: PreconditionerKind = PreconditionerKind::Band,
+    d_prec: PreconditionerKind = PreconditionerKind::Band, d_recoveries: i64 = 4,
 }
 
 /// Everything that says how a system is integrated.
@@ -272,6 +272,12 @@ pub struct SolverOptions {
     /// sundials-wrap's optimised kernels (default) or SUNDIALS' own.
     #[serde(default)]
     pub kernels: Kernels,
+    /// At most this many automatic recoveries per run: after a recoverable
+    /// failure (too much work, repeated convergence or error-test
+    /// failures) the caller restarts from the last accepted state with a
+    /// lower maximum order, then a tighter rtol. 0 turns them off.
+    #[serde(default = "d_recoveries")]
+    pub recoveries: i64,
 }
 
 impl Default for SolverOptions {
@@ -293,6 +299,7 @@ impl Default for SolverOptions {
             nonlin_conv_coef: None,
             eps_lin: None,
             kernels: Kernels::Optimised,
+            recoveries: d_recoveries(),
         }
     }
 }
@@ -362,6 +369,9 @@ impl SolverOptions {
         if self.max_steps < 1 {
             return Err(at.error("max_steps", format!("must be >= 1, got {}", self.max_steps)));
         }
+        if !(0..=20).contains(&self.recoveries) {
+            return Err(at.error("recoveries", format!("must be from 0 (none) to 20, got {}", self.recoveries)));
+        }
         if !(self.delta_gamma_max > 0.0 && self.delta_gamma_max.is_finite()) {
             return Err(at.error("delta_gamma_max", format!("must be a finite fraction > 0, got {}", self.delta_gamma_max)));
         }
@@ -410,21 +420,6 @@ impl MethodChoice {
                     f("integrator"),
                     f("linear_solver"),
                     f("preconditioner")
-                ),
-            ));
-        }
-        if self.jacobian == JacobianKind::Analytic
-            && self.linear_solver == LinearSolverKind::Gmres
-            && self.nonlinear == NonlinearKind::Newton
-            && self.integrator == Integrator::Ida
-        {
-            return Err(at.error(
-                "jacobian",
-                format!(
-                    "with {} = \"ida\", {} = \"gmres\" takes difference-quotient Jacobian-vector products: set {} = \"dq\"",
-                    f("integrator"),
-                    f("linear_solver"),
-                    f("jacobian")
                 ),
             ));
         }
@@ -487,13 +482,12 @@ mod tests {
         assert_eq!(bad("bdf-klu-dq", false), "jacobian");
         assert_eq!(bad("ida-fixedpoint", false), "nonlinear");
         assert_eq!(bad("bdf-band", true), "integrator");
-        assert_eq!(bad("ida-gmres-analytic", false), "jacobian");
         assert_eq!(MethodChoice::parse("bdf-gmres").unwrap().jacobian, JacobianKind::Dq);
         MethodChoice::parse("bdf-gmres-analytic").unwrap().validate(false).unwrap();
         let mut ida_prec = MethodChoice::parse("ida-gmres").unwrap();
         ida_prec.preconditioner = PreconditionerKind::Band;
         assert_eq!(ida_prec.validate(false).unwrap_err().key, "preconditioner");
-        for ok in ["bdf-band", "ida-band", "ida-klu", "bdf-gmres", "adams-fixedpoint"] {
+        for ok in ["bdf-band", "ida-band", "ida-klu", "bdf-gmres", "adams-fixedpoint", "ida-gmres-analytic"] {
             MethodChoice::parse(ok).unwrap().validate(ok.starts_with("ida")).unwrap();
         }
     }

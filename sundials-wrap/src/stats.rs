@@ -71,6 +71,29 @@ pub struct Stats {
 }
 
 impl Stats {
+    /// Adds the counters of a later segment of the same run (after a
+    /// reinitialisation, which resets SUNDIALS' counters); the last step,
+    /// order and time are the later segment's.
+    pub fn accumulate(&mut self, later: &Stats) {
+        self.steps += later.steps;
+        self.rhs_evals += later.rhs_evals;
+        self.rhs_evals_jac += later.rhs_evals_jac;
+        self.rhs_evals_precond += later.rhs_evals_precond;
+        self.jac_evals += later.jac_evals;
+        self.lin_setups += later.lin_setups;
+        self.lin_iters += later.lin_iters;
+        self.lin_conv_fails += later.lin_conv_fails;
+        self.prec_evals += later.prec_evals;
+        self.prec_solves += later.prec_solves;
+        self.nonlin_iters += later.nonlin_iters;
+        self.nonlin_conv_fails += later.nonlin_conv_fails;
+        self.err_test_fails += later.err_test_fails;
+        self.backtracks += later.backtracks;
+        self.last_step = later.last_step;
+        self.last_order = later.last_order;
+        self.current_time = later.current_time;
+    }
+
     /// All right-hand side (residual) evaluations, including those spent
     /// on difference-quotient Jacobians and preconditioners.
     pub fn total_rhs_evals(&self) -> i64 {

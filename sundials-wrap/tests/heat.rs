@@ -190,3 +190,90 @@ fn jacobian_entry_outside_the_band_is_reported_not_crashing() {
     assert!(matches!(e, sundials_wrap::Error::CallbackPanic { .. }), "{e}");
     assert!(e.to_string().contains("outside the band"), "{e}");
 }
+
+/// The Laplacian's product `c (v[i-1] - 2 v[i] + v[i+1])`.
+fn laplacian_times(c: f64, v: &[f64], jv: &mut [f64]) {
+    let n = v.len();
+    for i in 0..n {
+        let l = if i > 0 { v[i - 1] } else { 0.0 };
+        let r = if i + 1 < n { v[i + 1] } else { 0.0 };
+        jv[i] = c * (l - 2.0 * v[i] + r);
+    }
+}
+
+/// IDA on the residual `y' - f(y)` with GMRES and the user's product
+/// `(cj I - J) v`: the exact solution to the same bound as CVODE, and no
+/// residual evaluations spent on products.
+#[test]
+fn ida_gmres_with_the_users_product() {
+    let p = Heat { n: N };
+    let mut f = p.rhs();
+    let y0 = p.initial();
+    let mut yp0 = vec![0.0; N];
+    f(0.0, &y0, &mut yp0).unwrap();
+    let mut rhs = p.rhs();
+    let mut ida = sundials_wrap::Ida::new(0.0, &y0, &yp0, move |t, y, yp, r| {
+        rhs(t, y, r)?;
+        for k in 0..r.len() {
+            r[k] = yp[k] - r[k];
+        }
+        Ok(())
+    })
+    .unwrap();
+    ida.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
+    ida.set_linear_solver(LinearSolver::Spgmr {
+        max_krylov: 30,
+        preconditioner: Preconditioner::None,
+    })
+    .unwrap();
+    let c = 1.0 / (p.h() * p.h());
+    ida.set_jac_times(
+        |_t, _cj, _y, _yp| Ok(()),
+        move |_t, cj, _y, _yp, v, jv| {
+            laplacian_times(c, v, jv);
+            for k in 0..v.len() {
+                jv[k] = cj * v[k] - jv[k];
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
+    let mut err: f64 = 0.0;
+    for &t in &TIMES {
+        ida.solve(t).unwrap();
+        let exact = p.exact(t);
+        err = err.max(max_diff(ida.y(), &exact) / exact.iter().cloned().fold(0.0, f64::max));
+    }
+    let s = ida.stats();
+    assert!(
+        err < BOUND,
+        "IDA + GMRES with the user's product: error {err:e}"
+    );
+    assert_eq!(s.rhs_evals_jac, 0, "{s:?}");
+    assert!(s.lin_iters > 0);
+}
+
+/// A restart from a state reached (`reinit`) goes on to the exact solution,
+/// with the counters starting again; [`Stats::accumulate`] adds the two
+/// segments.
+#[test]
+fn reinit_goes_on_from_the_state_reached() {
+    let p = Heat { n: N };
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
+    cv.set_linear_solver(LinearSolver::Band { upper: 1, lower: 1 })
+        .unwrap();
+    cv.set_jacobian(p.jac()).unwrap();
+    cv.solve(TIMES[0]).unwrap();
+    let mut total = cv.stats();
+    let y = cv.y().to_vec();
+    cv.reinit(TIMES[0], &y).unwrap();
+    assert_eq!(cv.stats().steps, 0, "reinit resets the counters");
+    cv.solve(TIMES[2]).unwrap();
+    let exact = p.exact(TIMES[2]);
+    let err = max_diff(cv.y(), &exact) / exact.iter().cloned().fold(0.0, f64::max);
+    assert!(err < BOUND, "after reinit: {err:e}");
+    let later = cv.stats();
+    total.accumulate(&later);
+    assert!(total.steps > later.steps && total.rhs_evals > later.rhs_evals);
+}
