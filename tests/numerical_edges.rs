@@ -169,68 +169,41 @@ fn wall_friction_is_reported_truthfully() {
 #[test]
 fn the_regularisation_reports_itself() {
     let dir = tmpdir("creep");
-    let out = dir.join("creeping");
-    let (code, err) = granstokes(&[
-        "run",
-        "fig3-rd2",
-        "--set",
-        "mixture.size_ratio=4.66",
-        "--set",
-        "mixture.chi_mu=0.5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, Some(0), "{err}");
-    assert!(
-        err.contains("warning:") && err.contains("rheology.i_min"),
-        "{err}"
-    );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
-    assert!(json["warnings"][0]
-        .as_str()
-        .unwrap()
-        .contains("rheology.i_min"));
-    let last = json["history"].as_array().unwrap().last().unwrap().clone();
-    let creep = last["creeping_fraction"].as_f64().unwrap();
+    // `run` into `dir/tag`: its stderr and run.json.
+    let run = |tag: &str, sets: &[&str]| {
+        let out = dir.join(tag);
+        let mut args = vec!["run", "fig3-rd2", "--out", out.to_str().unwrap()];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let (code, err) = granstokes(&args);
+        assert_eq!(code, Some(0), "{err}");
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        (err, json)
+    };
+    let (err, json) = run("creeping", &["mixture.size_ratio=4.66", "mixture.chi_mu=0.5"]);
+    assert!(err.contains("warning:") && err.contains("rheology.i_min"), "{err}");
+    assert!(json["warnings"][0].as_str().unwrap().contains("rheology.i_min"));
+    let creep = json["history"].as_array().unwrap().last().unwrap()["creeping_fraction"].as_f64().unwrap();
     assert!(creep > 0.2 && creep < 1.0, "{creep}");
 
-    let out = dir.join("shearing");
-    let (code, err) = granstokes(&["run", "fig3-rd2", "--out", out.to_str().unwrap()]);
-    assert_eq!(code, Some(0), "{err}");
+    let (err, json) = run("shearing", &[]);
     assert!(!err.contains("warning:"), "{err}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(json["warnings"].as_array().unwrap().len(), 0);
-    assert!(
-        err.contains("velocity wall"),
-        "the header names the wall condition: {err}"
-    );
+    assert!(err.contains("velocity wall"), "the header names the wall condition: {err}");
 
     // The sensitivity to I_min: the centre of mass moves by more than 0.1
     // between 1e-7 and 1e-8 where the large grains creep.
     let out = dir.join("i_min");
     let (code, err) = granstokes(&[
-        "convergence",
-        "fig3-rd2",
-        "--quiet",
-        "--i-min",
-        "1e-7..1e-8",
-        "--set",
-        "mixture.size_ratio=4.66",
-        "--set",
-        "mixture.chi_mu=0.5",
-        "--out",
-        out.to_str().unwrap(),
+        "convergence", "fig3-rd2", "--quiet", "--i-min", "1e-7..1e-8", "--set", "mixture.size_ratio=4.66", "--set", "mixture.chi_mu=0.5",
+        "--out", out.to_str().unwrap(),
     ]);
     assert_eq!(code, Some(0), "{err}");
     let (head, rows) = common::read_csv(&out.join("i_min.csv"));
     let col = |k: &str| head.iter().position(|h| h == k).unwrap();
     assert_eq!(rows.len(), 2);
-    let com: Vec<f64> = rows
-        .iter()
-        .map(|r| r[col("phi_com_z_hat")].parse().unwrap())
-        .collect();
+    let com: Vec<f64> = rows.iter().map(|r| r[col("phi_com_z_hat")].parse().unwrap()).collect();
     assert!((com[0] - com[1]).abs() > 0.1, "{com:?}");
     assert!(rows[1][col("change_phi")].parse::<f64>().unwrap() > 0.1);
 }
