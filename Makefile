@@ -20,9 +20,11 @@ run: deps
 	$(CARGO) run --release --bin granstokes -- run fig3-rd2 --set output.per_decade=10 --plot
 
 test: deps
+	@scripts/deps.sh python3-venv
 	$(CARGO) test --release --workspace
 	scripts/memcheck.sh
 	scripts/vectorised.sh
+	scripts/python_test.sh
 
 memcheck: deps
 	scripts/memcheck.sh

@@ -1,0 +1,263 @@
+//! `granstokes._native`: the Python package's native half. Cases go in as
+//! a built-in name or a path (`spec`) or as the JSON of a case table, with
+//! `--set`-style overrides as the JSON of `{dotted key: value}`; results come
+//! back as dicts of plain values, the arrays as little-endian `f64` bytes
+//! (`numpy.frombuffer`), and errors as an `"error"` entry that the Python
+//! half (`granstokes/__init__.py`) raises as `InputError`, `SolverError` or
+//! `KeyboardInterrupt`. Every solve runs with the GIL released.
+
+use std::path::Path;
+
+use granstokes::case::Case;
+use granstokes::error::{Failure, InputError, RunError};
+use granstokes::scene::Scene;
+use granstokes::solve::{simulate_quiet, Outcome, Problem};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+use rayon::prelude::*;
+
+/// A case to resolve: a name or path, or a case table (JSON), with overrides (JSON object).
+#[derive(Clone, Debug)]
+struct Spec {
+    spec: Option<String>,
+    table: Option<String>,
+    sets: String,
+}
+
+fn json_to_toml(v: serde_json::Value, key: &str) -> Result<toml::Value, InputError> {
+    serde_json::from_value::<toml::Value>(v).map_err(|e| InputError::new(key, format!("cannot be a TOML value: {e}")))
+}
+
+impl Spec {
+    fn case(&self) -> Result<Case, InputError> {
+        let sets: serde_json::Map<String, serde_json::Value> =
+            serde_json::from_str(&self.sets).map_err(|e| InputError::new("set", format!("expected {{dotted key: value}}: {e}")))?;
+        let mut pairs = Vec::new();
+        for (k, v) in sets {
+            if v.is_null() {
+                return Err(InputError::new(k, "None is not a value; leave the key out for its default"));
+            }
+            let t = json_to_toml(v, &k)?;
+            pairs.push((k, t));
+        }
+        match (&self.spec, &self.table) {
+            (Some(spec), _) => Case::load(spec, &pairs),
+            (None, Some(table)) => {
+                let v: serde_json::Value = serde_json::from_str(table).map_err(|e| InputError::new("case", format!("not a case table: {e}")))?;
+                let mut t = match json_to_toml(v, "case")? {
+                    toml::Value::Table(t) => t,
+                    _ => return Err(InputError::new("case", "a case is a dict of sections")),
+                };
+                t.entry("name").or_insert_with(|| toml::Value::String("python".into()));
+                Case::from_table(t, &pairs, Path::new("."))
+            }
+            (None, None) => Err(InputError::new("case", "give a built-in name, a path or a dict")),
+        }
+    }
+
+    fn scene(&self) -> Result<(Case, Scene), InputError> {
+        let c = self.case()?;
+        let s = c.scene()?;
+        Ok((c, s))
+    }
+}
+
+/// The error entry of a result dict.
+fn input_error(py: Python<'_>, e: &InputError) -> PyResult<PyObject> {
+    let d = PyDict::new(py);
+    d.set_item("kind", "input")?;
+    d.set_item("key", &e.key)?;
+    d.set_item("reason", &e.reason)?;
+    d.set_item("message", e.to_string())?;
+    Ok(d.into_any().unbind())
+}
+
+fn bytes(py: Python<'_>, v: &[f64]) -> PyObject {
+    let mut b = Vec::with_capacity(v.len() * 8);
+    for x in v {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    PyBytes::new(py, &b).into_any().unbind()
+}
+
+/// What one solve produced (built without the GIL).
+struct Solved {
+    case: Case,
+    problem: Problem,
+    outcome: Outcome,
+}
+
+fn solve(spec: &Spec) -> Result<Solved, RunError> {
+    let (case, scene) = spec.scene()?;
+    let problem = Problem::new(&scene);
+    let outcome = simulate_quiet(&problem)?;
+    Ok(Solved { case, problem, outcome })
+}
+
+/// A result dict: the arrays (rows are output times, columns cells), the
+/// status, the statistics, the resolved case, and an `"error"` entry when
+/// the run failed (with what was computed up to the failure).
+fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
+    let d = PyDict::new(py);
+    let s = match r {
+        Ok(s) => s,
+        Err(RunError::Input(e)) => {
+            d.set_item("error", input_error(py, &e)?)?;
+            return Ok(d.into_any().unbind());
+        }
+        Err(e) => {
+            let err = PyDict::new(py);
+            err.set_item("kind", "solver")?;
+            err.set_item("flag", py.None())?;
+            err.set_item("t_hat", 0.0)?;
+            err.set_item("message", e.to_string())?;
+            d.set_item("error", err)?;
+            return Ok(d.into_any().unbind());
+        }
+    };
+    let disc = &s.problem.disc;
+    let n = disc.n;
+    let snaps = &s.outcome.snapshots;
+    let t_hat: Vec<f64> = snaps.iter().map(|x| x.t_hat).collect();
+    let mut u = Vec::with_capacity(snaps.len() * n);
+    let mut phi = Vec::with_capacity(snaps.len() * n);
+    for x in snaps {
+        u.extend((0..n).map(|i| disc.u(&x.y, i)));
+        phi.extend((0..n).map(|i| disc.phi(&x.y, i)));
+    }
+    let z_hat: Vec<f64> = (0..n).map(|i| disc.z(i) / disc.p.depth).collect();
+    d.set_item("t_hat", bytes(py, &t_hat))?;
+    d.set_item("z_hat", bytes(py, &z_hat))?;
+    d.set_item("u_hat", bytes(py, &u))?;
+    d.set_item("phi", bytes(py, &phi))?;
+    d.set_item("cells", n)?;
+    d.set_item("depth", disc.p.depth)?;
+    d.set_item("u_w", disc.p.u_w)?;
+    d.set_item("status", if s.outcome.ok() { "ok" } else { "failed" })?;
+    let stats = serde_json::json!({
+        "solver": s.outcome.stats,
+        "recoveries": s.outcome.recoveries,
+        "setup_seconds": s.outcome.setup_seconds,
+        "integrate_seconds": s.outcome.integrate_seconds,
+        "t_hat_reached": s.outcome.t_hat_reached,
+    });
+    d.set_item("stats", stats.to_string())?;
+    let mut resolved = s.case.clone();
+    resolved.model = s.problem.scene.model.into();
+    d.set_item("case", serde_json::to_string(&resolved).map_err(to_py)?)?;
+    if let Some(f) = &s.outcome.error {
+        let err = PyDict::new(py);
+        err.set_item("kind", if matches!(f, Failure::Interrupted { .. }) { "interrupted" } else { "solver" })?;
+        err.set_item("flag", f.flag_name())?;
+        err.set_item("t_hat", s.outcome.t_hat_reached)?;
+        err.set_item("message", f.to_string())?;
+        err.set_item("failed_at", s.outcome.failed_at.as_ref().map(|a| serde_json::to_string(a).unwrap_or_default()))?;
+        d.set_item("error", err)?;
+    }
+    Ok(d.into_any().unbind())
+}
+
+fn to_py(e: impl std::fmt::Display) -> PyErr {
+    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
+}
+
+/// The names of the built-in cases.
+#[pyfunction]
+fn cases() -> Vec<String> {
+    granstokes::case::builtin_cases()
+}
+
+/// The resolved case (JSON), or an error dict.
+#[pyfunction]
+#[pyo3(signature = (spec, table, sets))]
+fn case(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
+    match (Spec { spec, table, sets }).case() {
+        Ok(c) => Ok(serde_json::to_string(&c).map_err(to_py)?.into_pyobject(py)?.into_any().unbind()),
+        Err(e) => {
+            let d = PyDict::new(py);
+            d.set_item("error", input_error(py, &e)?)?;
+            Ok(d.into_any().unbind())
+        }
+    }
+}
+
+/// Integrates one case in time (the GIL released).
+#[pyfunction]
+#[pyo3(signature = (spec, table, sets))]
+fn run(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
+    granstokes::interrupt::install_flag().map_err(to_py)?;
+    granstokes::interrupt::clear();
+    let s = Spec { spec, table, sets };
+    let r = py.allow_threads(|| solve(&s));
+    run_dict(py, r)
+}
+
+/// Integrates many cases in parallel on `jobs` threads (default: all
+/// cores), in the order given (the GIL released).
+#[pyfunction]
+#[pyo3(signature = (items, jobs=None))]
+fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>, jobs: Option<usize>) -> PyResult<Vec<PyObject>> {
+    granstokes::interrupt::install_flag().map_err(to_py)?;
+    granstokes::interrupt::clear();
+    let specs: Vec<Spec> = items.into_iter().map(|(spec, table, sets)| Spec { spec, table, sets }).collect();
+    if jobs == Some(0) {
+        return Err(pyo3::exceptions::PyValueError::new_err("jobs must be at least 1"));
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.unwrap_or(0)).build().map_err(to_py)?;
+    let results: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| specs.par_iter().map(solve).collect()));
+    results.into_iter().map(|r| run_dict(py, r)).collect()
+}
+
+/// The exact steady state of docs/model.md §4 on the case's grid.
+#[pyfunction]
+#[pyo3(signature = (spec, table, sets))]
+fn steady(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
+    let d = PyDict::new(py);
+    let (case, scene) = match (Spec { spec, table, sets }).scene() {
+        Ok(x) => x,
+        Err(e) => {
+            d.set_item("error", input_error(py, &e)?)?;
+            return Ok(d.into_any().unbind());
+        }
+    };
+    let s = py.allow_threads(|| granstokes::oracle::steady_state(&scene));
+    let p = &scene.params;
+    let hat = |v: &[f64], k: f64| v.iter().map(|x| x / k).collect::<Vec<f64>>();
+    d.set_item("z_hat", bytes(py, &hat(&s.z, p.depth)))?;
+    d.set_item("z", bytes(py, &s.z))?;
+    d.set_item("phi", bytes(py, &s.phi))?;
+    d.set_item("u_hat", bytes(py, &hat(&s.u, p.u_w)))?;
+    d.set_item("u_hat_paper34", bytes(py, &hat(&s.u_paper34, p.u_w)))?;
+    d.set_item("wall_friction", s.mu_c)?;
+    d.set_item("case", serde_json::to_string(&case).map_err(to_py)?)?;
+    Ok(d.into_any().unbind())
+}
+
+/// The time scales and numbers of docs/model.md §5 (JSON).
+#[pyfunction]
+#[pyo3(signature = (spec, table, sets))]
+fn scales(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
+    match (Spec { spec, table, sets }).scene() {
+        Ok((_, scene)) => {
+            let sc = granstokes::scales::Scales::new(&scene.params, scene.phibar());
+            Ok(serde_json::to_string(&sc).map_err(to_py)?.into_pyobject(py)?.into_any().unbind())
+        }
+        Err(e) => {
+            let d = PyDict::new(py);
+            d.set_item("error", input_error(py, &e)?)?;
+            Ok(d.into_any().unbind())
+        }
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(cases, m)?)?;
+    m.add_function(wrap_pyfunction!(case, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(run_many, m)?)?;
+    m.add_function(wrap_pyfunction!(steady, m)?)?;
+    m.add_function(wrap_pyfunction!(scales, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

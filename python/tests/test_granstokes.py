@@ -1,0 +1,104 @@
+"""The Python package against the exact steady state, the conservation of
+the small grains, its errors and its parallel runner (run by `make test`)."""
+
+import math
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import granstokes as g
+
+
+def steady_errors(n):
+    r = g.run("fig3-rd2", {"grid.cells": n})
+    s = g.steady("fig3-rd2", {"grid.cells": n})
+    assert r.status == "ok" and r.t_hat[-1] == 1e5
+    return np.abs(r.phi[-1] - s.phi).max(), np.abs(r.u_hat[-1] - s.u_hat).max()
+
+
+def test_run_reaches_the_exact_steady_state_to_second_order():
+    # The scheme is second order in space (docs/model.md §7): at t_hat = 1e5
+    # the time-stepped state is the discrete steady state, whose distance
+    # from the exact one falls by about 4 per doubling (measured 3.6-3.9,
+    # with 3.1e-5 in phi and 4.3e-6 in u_hat at N = 100).
+    e50, e100 = steady_errors(50), steady_errors(100)
+    for coarse, fine in zip(e50, e100):
+        assert math.log2(coarse / fine) > 1.7, (e50, e100)
+    assert e100[0] < 1e-4 and e100[1] < 2e-5, e100
+
+
+def test_shapes_units_and_the_resolved_case():
+    r = g.run("fig3-rd2", {"grid.cells": 100}, times=[1.0, 10.0])
+    assert r.phi.shape == (3, 100) and r.u_hat.shape == (3, 100)
+    assert list(r.t_hat) == [0.0, 1.0, 10.0]
+    assert np.allclose(r.z_hat, (np.arange(100) + 0.5) / 100)
+    # The depth defaults to the sheared-layer depth h of docs/model.md §1.
+    depth, u_w = g.scales("fig3-rd2")["h"], r.case["wall"]["velocity"]
+    assert np.allclose(r.z, r.z_hat * depth) and np.allclose(r.t, r.t_hat * depth / u_w)
+    assert r.case["grid"]["cells"] == 100 and r.case["output"]["times"] == [1.0, 10.0]
+    assert r.stats["solver"]["steps"] > 0 and r.stats["integrate_seconds"] >= 0
+    assert "fig3-rd2" in g.cases() and len(g.cases()) == 21
+    c = g.case("fig3-rd2", grid__cells=40, mixture={"chi_mu": 0.01})
+    assert c["grid"]["cells"] == 40 and c["mixture"]["chi_mu"] == 0.01
+    # A dict is a case as well: the resolved one runs as its name does.
+    again = g.run(r.case)
+    assert np.array_equal(again.phi, r.phi)
+    assert g.scales("fig3-rd2")["h"] > 0
+
+
+def test_mean_phi_is_conserved():
+    r = g.run("fig3-rd2", {"grid.cells": 100, "mixture.size_ratio": 3.33})
+    drift = np.abs(r.phi.mean(axis=1) - r.phi[0].mean()).max()
+    assert drift < 1e-12, drift
+
+
+def test_input_error_names_the_key():
+    with pytest.raises(g.InputError) as e:
+        g.run("fig3-rd2", {"mixture.chi_mu": 2})
+    assert e.value.key == "mixture.chi_mu" and "(-1, 1)" in e.value.reason
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(g.InputError) as e:
+        g.run("fig3-rd2", {"grid.bogus": 1})
+    assert "grid.bogus" in e.value.key
+    with pytest.raises(g.InputError) as e:
+        g.steady("no-such-case")
+    assert e.value.key == "CASE"
+
+
+def test_solver_error_keeps_the_rows_computed():
+    # chi_mu = -0.5 with a velocity wall stops with CV_CONV_FAILURE at
+    # t_hat 440 without the automatic restart (docs/numerics.md).
+    with pytest.raises(g.SolverError) as e:
+        g.run("fig5-chimu0.00", {"mixture.chi_mu": -0.5, "solver.recoveries": 0})
+    err = e.value
+    assert err.flag == "CV_CONV_FAILURE" and 100 < err.t_hat < 1e3
+    assert list(err.partial.t_hat) == [0.0, 1.0, 10.0, 100.0]
+    assert err.partial.phi.shape == (4, 200) and err.partial.status == "failed"
+    assert isinstance(err, RuntimeError)
+
+
+def test_run_many_equals_sequential_runs():
+    items = [("fig3-rd2", {"grid.cells": 50}), ("fig3-rd1.25", {"grid.cells": 50}), ("fig3-rd3.33", {"grid.cells": 50})]
+    together = g.run_many(items, jobs=2)
+    for (c, s), r in zip(items, together):
+        alone = g.run(c, s)
+        assert np.array_equal(alone.phi, r.phi) and np.array_equal(alone.u_hat, r.u_hat)
+    with pytest.raises(g.InputError):
+        g.run_many([("fig3-rd2", {"grid.cells": 1})])
+
+
+def test_ctrl_c_stops_a_solve():
+    # About 3 s of integration; SIGINT after 0.3 s stops it at the next
+    # right-hand side, and the call raises KeyboardInterrupt.
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.time()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        g.run("fig3-rd2", {"grid.cells": 2000, "solver.rtol": 1e-10})
+    assert time.time() - start < 2.0
+    # The next solve is not interrupted.
+    assert g.run("fig3-rd2", {"grid.cells": 20}).status == "ok"
