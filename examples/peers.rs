@@ -87,6 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "reference": &rec,
         "reference_states": refo.snapshots.iter().map(|s| &s.y).collect::<Vec<_>>(),
         "check": { "y": y, "f": f, "v": v, "jv": jv },
+        "paths": paths(),
     });
     std::fs::write(out.join("problem.json"), serde_json::to_string(&problem_json)?)?;
 
@@ -142,4 +143,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(out.join("granstokes.json"), serde_json::to_string_pretty(&rows)?)?;
     eprintln!("peers: wrote {}/problem.json and granstokes.json", out.display());
     Ok(())
+}
+
+/// Which of granstokes' fast paths this machine ran: the AVX2/FMA face loops
+/// (x86-64 with both) and sundials-wrap's kernels.
+fn paths() -> serde_json::Value {
+    #[cfg(target_arch = "x86_64")]
+    let simd = granstokes::lanes::avx2_fma();
+    #[cfg(not(target_arch = "x86_64"))]
+    let simd = false;
+    json!({ "avx2_fma_face_loops": simd, "kernels": format!("{:?}", sundials_wrap::Kernels::Optimised.effective()) })
 }

@@ -83,6 +83,9 @@ def main():
         problem["reference"]["method"], problem["reference"]["rtol"], problem["reference"]["check_method"],
         problem["reference"]["difference_u_hat"], problem["reference"]["difference_phi"]))
     print("machine: %s, %d cores; %s" % (cpu(), os.cpu_count(), platform.platform()))
+    paths = problem.get("paths", {})
+    print("granstokes' fast paths: AVX2/FMA face loops %s; sundials-wrap kernels %s" % (
+        "ran" if paths.get("avx2_fma_face_loops") else "not available (scalar loops)", paths.get("kernels", "?")))
     print()
     head = "%-11s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (
         "solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS", "fit (s)", "x fit")
@@ -119,6 +122,19 @@ def main():
     print("to granstokes' fastest variant by that fit.")
     for n in notes:
         print("not in the table: " + n)
+    # Each peer's fastest variant against granstokes' fastest: the ratios that matter.
+    if base:
+        print()
+        print("each peer's fastest variant at the target (median wall time), as a multiple of granstokes %s (%.4f s):" % (base["variant"], base["wall_seconds"]))
+        for peer in dict.fromkeys(p for p, _ in variants):
+            if peer == "granstokes":
+                continue
+            timed = [r for r in rows if r["peer"] == peer and r.get("timed")]
+            if timed:
+                best = min(timed, key=lambda r: r["wall_seconds"])
+                print("  %-10s %-28s %9.4f s  %6.1fx" % (peer, best["variant"], best["wall_seconds"], best["wall_seconds"] / base["wall_seconds"]))
+            else:
+                print("  %-10s no variant reached the target" % peer)
 
 
 if __name__ == "__main__":
