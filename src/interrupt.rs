@@ -3,8 +3,8 @@
 //! keeps what it wrote); a second ends the process at once. Only commands
 //! that install the handler ([`install`]) are affected; without it the
 //! signals keep their default action. A host process with its own SIGINT
-//! handler (the Python package) installs only the flag ([`install_flag`]):
-//! signal-hook then calls the host's handler too, and nothing exits.
+//! handler (the Python package) makes only the flag ([`init_flag`]) and sets
+//! it from a handler of its own ([`note`]), which then calls the host's.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -29,18 +29,19 @@ pub fn install() -> std::io::Result<()> {
     Ok(())
 }
 
-/// Installs only the flag for SIGINT (once per process; not with
-/// [`install`]): the integration stops at the next right-hand side, and the
-/// host's own handler, which signal-hook chains to, still runs. [`clear`]
-/// resets the flag before the next solve.
-pub fn install_flag() -> std::io::Result<()> {
-    if SIGNAL.get().is_some() {
-        return Ok(());
+/// Makes the flag without installing any handler, for a host that
+/// installs its own and calls [`note`] from it (the Python package, whose
+/// handler chains to Python's). Not with [`install`].
+pub fn init_flag() {
+    SIGNAL.get_or_init(|| Arc::new(AtomicUsize::new(0)));
+}
+
+/// Records the signal `sig` (async-signal-safe: one atomic store; nothing
+/// happens before [`init_flag`] or [`install`]).
+pub fn note(sig: i32) {
+    if let Some(s) = SIGNAL.get() {
+        s.store(sig as usize, Ordering::Relaxed);
     }
-    let signal = Arc::new(AtomicUsize::new(0));
-    signal_hook::flag::register_usize(signal_hook::consts::SIGINT, signal.clone(), signal_hook::consts::SIGINT as usize)?;
-    let _ = SIGNAL.set(signal);
-    Ok(())
 }
 
 /// Forgets a signal received (for a host that handled it).

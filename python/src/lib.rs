@@ -16,6 +16,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use rayon::prelude::*;
 
+mod sigint;
+
 /// A case to resolve: a name or path, or a case table (JSON), with overrides (JSON object).
 #[derive(Clone, Debug)]
 struct Spec {
@@ -185,10 +187,10 @@ fn case(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: Strin
 #[pyfunction]
 #[pyo3(signature = (spec, table, sets))]
 fn run(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
-    granstokes::interrupt::install_flag().map_err(to_py)?;
-    granstokes::interrupt::clear();
     let s = Spec { spec, table, sets };
+    let guard = sigint::Guard::new();
     let r = py.allow_threads(|| solve(&s));
+    drop(guard);
     run_dict(py, r)
 }
 
@@ -197,14 +199,14 @@ fn run(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String
 #[pyfunction]
 #[pyo3(signature = (items, jobs=None))]
 fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>, jobs: Option<usize>) -> PyResult<Vec<PyObject>> {
-    granstokes::interrupt::install_flag().map_err(to_py)?;
-    granstokes::interrupt::clear();
     let specs: Vec<Spec> = items.into_iter().map(|(spec, table, sets)| Spec { spec, table, sets }).collect();
     if jobs == Some(0) {
         return Err(pyo3::exceptions::PyValueError::new_err("jobs must be at least 1"));
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.unwrap_or(0)).build().map_err(to_py)?;
+    let guard = sigint::Guard::new();
     let results: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| specs.par_iter().map(solve).collect()));
+    drop(guard);
     results.into_iter().map(|r| run_dict(py, r)).collect()
 }
 

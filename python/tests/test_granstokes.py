@@ -5,7 +5,6 @@ import math
 import os
 import signal
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -92,13 +91,21 @@ def test_run_many_equals_sequential_runs():
 
 
 def test_ctrl_c_stops_a_solve():
-    # About 3 s of integration; SIGINT after 0.3 s stops it at the next
-    # right-hand side, and the call raises KeyboardInterrupt.
-    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
-    start = time.time()
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        g.run("fig3-rd2", {"grid.cells": 2000, "solver.rtol": 1e-10})
-    assert time.time() - start < 2.0
+    # A solve of about 3 s; SIGINT after 0.3 s stops it at the next
+    # right-hand side. With a Python handler that only records the signal
+    # (so that Python itself raises nothing), the KeyboardInterrupt is
+    # granstokes' own, raised because the solve stopped before its end.
+    seen = []
+    previous = signal.signal(signal.SIGINT, lambda *_: seen.append(1))
+    try:
+        timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        with pytest.raises(KeyboardInterrupt) as e:
+            g.run("fig3-rd2", {"grid.cells": 2000, "solver.rtol": 1e-10})
+        timer.join()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert seen, "Python's own handler still ran (signal-hook chains to it)"
+    assert str(e.value).startswith("granstokes: the solve stopped at t_hat")
     # The next solve is not interrupted.
     assert g.run("fig3-rd2", {"grid.cells": 20}).status == "ok"
