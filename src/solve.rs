@@ -579,7 +579,6 @@ pub fn simulate(
                             max_order: order,
                             rtol,
                         });
-                        crate::progress::note(cv.t());
                         if cv
                             .restart(order, rtol, &atol_vector(&problem.disc, scene))
                             .is_ok()

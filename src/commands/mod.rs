@@ -47,7 +47,8 @@ impl CaseArgs {
 #[derive(clap::Args, Debug)]
 pub struct BatchArgs {
     /// solver.max_steps of each run (CVODE/IDA steps per output interval):
-    /// a run that needs more reports TOO_MUCH_WORK instead of running on.
+    /// a run that needs more restarts (solver.recoveries, default 4, each
+    /// with this many steps again) and then reports TOO_MUCH_WORK.
     #[arg(long, default_value_t = 50_000)]
     pub max_steps: i64,
     /// Parallel runs (default: all cores). Timings are cleanest with 1.
