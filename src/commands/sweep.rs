@@ -31,7 +31,8 @@ pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
     /// Comma-separated methods: words bdf|adams|ida, band|dense|klu|gmres|fixedpoint,
-    /// dq, noprec (e.g. bdf-band,bdf-klu,ida-band,bdf-gmres-noprec), or `default`
+    /// dq, analytic (GMRES's exact J v), noprec (e.g. bdf-band,bdf-klu,ida-band,bdf-gmres-noprec,
+    /// ida-gmres-analytic), or `default`
     /// (bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band).
     #[arg(long, default_value = "default")]
     pub methods: String,

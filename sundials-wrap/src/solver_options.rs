@@ -105,7 +105,9 @@ impl MethodChoice {
     /// Parses a name made of `-`-separated words, in any order: an
     /// integrator `bdf | adams | ida`; a linear solver `band | dense | klu |
     /// gmres` (default band) or `fixedpoint` (no linear solver, CVODE only);
-    /// `dq` for difference-quotient Jacobians (GMRES always uses them);
+    /// `dq` for difference-quotient Jacobians (GMRES's products are
+    /// difference quotients unless `analytic` is named: then the exact
+    /// product from the analytic Jacobian, CVODE and IDA);
     /// `noprec` for GMRES without the band preconditioner.
     pub fn parse(name: &str) -> Result<MethodChoice, String> {
         let mut m = SolverOptions::default().method();
