@@ -89,6 +89,34 @@ pub fn creeping_fraction(disc: &Discretisation, y: &[f64]) -> f64 {
     cells.iter().filter(|s| s.inertial_number < limit).count() as f64 / cells.len().max(1) as f64
 }
 
+/// A creeping fraction of the layer above this, from [`CREEP_AFTER`] on, is
+/// material: the run warns.
+pub const CREEP_MATERIAL: f64 = 0.05;
+
+/// The momentum transient is over by this `t_hat` in every built-in case
+/// (docs/numerics.md, "I_min and the results").
+pub const CREEP_AFTER: f64 = 10.0;
+
+/// The warning for a run whose layer creeps, below `10 I_min`, over more
+/// than [`CREEP_MATERIAL`] of its depth at an output time from
+/// [`CREEP_AFTER`] on: there `rheology.i_min`, not mu(I), sets the shear
+/// rate and the segregation. `states` are the output times and states.
+pub fn creep_warning<'a>(disc: &Discretisation, states: impl IntoIterator<Item = (f64, &'a [f64])>) -> Option<String> {
+    let (t, worst) = states
+        .into_iter()
+        .filter(|(t, _)| *t >= CREEP_AFTER)
+        .map(|(t, y)| (t, creeping_fraction(disc, y)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    (worst > CREEP_MATERIAL).then(|| {
+        format!(
+            "{:.0} % of the layer creeps (I < 10 I_min) at t_hat = {t:.3e}: there the regularisation, rheology.i_min = {:e}, \
+             not mu(I), sets the shear rate and the segregation; `granstokes convergence CASE --i-min` measures how much the result depends on it",
+            100.0 * worst,
+            disc.p.rheology.i_min
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

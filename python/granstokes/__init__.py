@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
@@ -158,6 +159,8 @@ def _run_of(d: Mapping[str, Any]) -> Run:
         case=json.loads(d["case"]),
         error=err,
     )
+    for w in r.stats.get("warnings", []):
+        warnings.warn(w, RuntimeWarning, stacklevel=3)
     if err is not None:
         if err["kind"] == "interrupted":
             raise KeyboardInterrupt(f"granstokes: the solve stopped at t_hat = {err['t_hat']:e}")

@@ -142,6 +142,7 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
         "setup_seconds": s.outcome.setup_seconds,
         "integrate_seconds": s.outcome.integrate_seconds,
         "t_hat_reached": s.outcome.t_hat_reached,
+        "warnings": granstokes::diagnosis::creep_warning(disc, snaps.iter().map(|x| (x.t_hat, x.y.as_slice()))).into_iter().collect::<Vec<_>>(),
     });
     d.set_item("stats", stats.to_string())?;
     let mut resolved = s.case.clone();

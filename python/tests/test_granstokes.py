@@ -55,6 +55,15 @@ def test_mean_phi_is_conserved():
     assert drift < 1e-12, drift
 
 
+def test_a_creeping_layer_warns():
+    # At R_d 4.66, chi_mu 0.5 a third of the layer creeps: the result
+    # depends on rheology.i_min (docs/numerics.md); fig3-rd2 does not warn.
+    with pytest.warns(RuntimeWarning, match="rheology.i_min"):
+        r = g.run("fig3-rd2", {"mixture.size_ratio": 4.66, "mixture.chi_mu": 0.5, "grid.cells": 100})
+    assert r.stats["warnings"]
+    assert not g.run("fig3-rd2", {"grid.cells": 100}).stats["warnings"]
+
+
 def test_input_error_names_the_key():
     with pytest.raises(g.InputError) as e:
         g.run("fig3-rd2", {"mixture.chi_mu": 2})
@@ -68,6 +77,7 @@ def test_input_error_names_the_key():
     assert e.value.key == "CASE"
 
 
+@pytest.mark.filterwarnings("ignore:.*of the layer creeps")
 def test_solver_error_keeps_the_rows_computed():
     # chi_mu = -0.5 with a velocity wall stops with CV_CONV_FAILURE at
     # t_hat 440 without the automatic restart (docs/numerics.md).

@@ -252,9 +252,7 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
     });
     record.failed_at = outcome.failed_at.clone();
     record.recoveries = outcome.recoveries.clone();
-    record.warnings = creep_warning(&summaries, problem.disc.p.rheology.i_min)
-        .into_iter()
-        .collect();
+    record.warnings = crate::diagnosis::creep_warning(&problem.disc, outcome.snapshots.iter().map(|s| (s.t_hat, s.y.as_slice()))).into_iter().collect();
     record.stats = &outcome.stats;
     record.wall_time_s =
         WallTime { setup: outcome.setup_seconds, integration: outcome.integrate_seconds, total: started.elapsed().as_secs_f64() };
@@ -277,33 +275,6 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
         out_dir: out_dir.to_path_buf(),
         history: summaries,
         warnings,
-    })
-}
-
-/// A creeping fraction of the layer above this, after [`CREEP_AFTER`], is
-/// material: the run warns.
-pub const CREEP_MATERIAL: f64 = 0.05;
-
-/// The momentum transient is over by this `t_hat` in every built-in case
-/// (docs/numerics.md, "I_min and the results").
-pub const CREEP_AFTER: f64 = 10.0;
-
-/// The warning for a run whose layer creeps, below `10 I_min`, over more
-/// than [`CREEP_MATERIAL`] of its depth at an output time from
-/// [`CREEP_AFTER`] on: there `rheology.i_min`, not mu(I), sets the shear
-/// rate and the segregation.
-pub fn creep_warning(history: &[Summary], i_min: f64) -> Option<String> {
-    let worst = history
-        .iter()
-        .filter(|s| s.t_hat >= CREEP_AFTER)
-        .max_by(|a, b| a.creeping_fraction.total_cmp(&b.creeping_fraction))?;
-    (worst.creeping_fraction > CREEP_MATERIAL).then(|| {
-        format!(
-            "{:.0} % of the layer creeps (I < 10 I_min) at t_hat = {:.3e}: there the regularisation, rheology.i_min = {i_min:e}, \
-             not mu(I), sets the shear rate and the segregation; `granstokes convergence CASE --i-min` measures how much the result depends on it",
-            100.0 * worst.creeping_fraction,
-            worst.t_hat
-        )
     })
 }
 
