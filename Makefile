@@ -34,9 +34,11 @@ bench: deps
 	$(CARGO) bench --bench solver
 
 # granstokes against SciPy's solve_ivp (BDF, Radau, LSODA; in a local virtual
-# environment) and diffsol's BDF, on fig3-rd2 with N = 200, at the same error.
+# environment) and diffsol's BDF, at the same error, on each of PEER_CASES with
+# N = PEER_CELLS: a table per case (bench/out/peers/CASE/peers.txt) and the summary
+# of each peer's fastest variant (bench/out/peers.txt).
 VENV := bench/peers/.venv
-PEER_CASE ?= fig3-rd2
+PEER_CASES ?= fig3-rd2 fig2b-lithostatic fig4-phi0.5 fig8-base
 PEER_CELLS ?= 200
 PEER_TARGET ?= 1e-6
 bench-peers:
@@ -45,10 +47,14 @@ bench-peers:
 	$(CARGO) build --release --manifest-path bench/diffsol-peer/Cargo.toml
 	test -x $(VENV)/bin/python || python3 -m venv $(VENV)
 	$(VENV)/bin/pip install -q -r bench/peers/requirements.txt
-	$(CARGO) run --release --example peers -- $(PEER_CASE) $(PEER_CELLS) bench/out $(PEER_TARGET)
-	bench/diffsol-peer/target/release/diffsol-peer bench/out
-	$(VENV)/bin/python bench/peers/scipy_peer.py bench/out
-	$(VENV)/bin/python bench/peers/table.py bench/out | tee bench/out/peers.txt
+	set -e; for c in $(PEER_CASES); do \
+	    d=bench/out/peers/$$c; \
+	    target/release/examples/peers $$c $(PEER_CELLS) $$d $(PEER_TARGET); \
+	    bench/diffsol-peer/target/release/diffsol-peer $$d; \
+	    $(VENV)/bin/python bench/peers/scipy_peer.py $$d; \
+	    $(VENV)/bin/python bench/peers/table.py $$d | tee $$d/peers.txt; \
+	done
+	$(VENV)/bin/python bench/peers/table.py --summary $(addprefix bench/out/peers/,$(PEER_CASES)) | tee bench/out/peers.txt
 
 # Wall time against N for band, KLU and dense: whole solves to N = 100 000 (dense to 400), the cost of
 # 300 steps to N = 100 000, with the fitted exponents.

@@ -13,6 +13,7 @@ those. Variants that never reach the target, or fail, are listed
 with how and where.
 
     python table.py OUT_DIR
+    python table.py --summary OUT_DIR...   (one line per case: each peer's fastest variant)
 """
 
 import json
@@ -126,16 +127,46 @@ def main():
     if base:
         print()
         print("each peer's fastest variant at the target (median wall time), as a multiple of granstokes %s (%.4f s):" % (base["variant"], base["wall_seconds"]))
-        for peer in dict.fromkeys(p for p, _ in variants):
+        for peer, best in fastest(rows).items():
             if peer == "granstokes":
                 continue
-            timed = [r for r in rows if r["peer"] == peer and r.get("timed")]
-            if timed:
-                best = min(timed, key=lambda r: r["wall_seconds"])
+            if best:
                 print("  %-10s %-28s %9.4f s  %6.1fx" % (peer, best["variant"], best["wall_seconds"], best["wall_seconds"] / base["wall_seconds"]))
             else:
                 print("  %-10s no variant reached the target" % peer)
 
 
+def fastest(rows):
+    """Each peer's fastest timed variant at the target (None when none reached it), in the order of the rows."""
+    out = {}
+    for peer in dict.fromkeys(r["peer"] for r in rows):
+        timed = [r for r in rows if r["peer"] == peer and r.get("timed")]
+        out[peer] = min(timed, key=lambda r: r["wall_seconds"]) if timed else None
+    return out
+
+
+def summary(dirs):
+    """One line per case: granstokes' fastest variant and each other peer's fastest as a multiple of it."""
+    print("each peer's fastest variant at the target error, as a multiple of granstokes' fastest (median wall times)")
+    print("machine: %s, %d cores" % (cpu(), os.cpu_count()))
+    lines = []
+    for d in dirs:
+        problem = json.load(open(os.path.join(d, "problem.json")))
+        best = fastest(load(d, "granstokes") + load(d, "diffsol") + load(d, "scipy"))
+        base = best.get("granstokes")
+        cells = ["%-18s N = %-5d target %.0e" % (problem["case"], problem["cells"], problem["target_error"])]
+        cells.append("granstokes %s %.4f s" % (base["variant"], base["wall_seconds"]) if base else "granstokes -")
+        for peer, r in best.items():
+            if peer == "granstokes":
+                continue
+            cells.append("%s %s %.1fx" % (peer, r["variant"], r["wall_seconds"] / base["wall_seconds"]) if r and base else "%s -" % peer)
+        lines.append(" | ".join(cells))
+    for line in lines:
+        print(line)
+
+
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) > 1 and sys.argv[1] == "--summary":
+        summary(sys.argv[2:])
+    else:
+        main()
