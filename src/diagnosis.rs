@@ -69,11 +69,7 @@ pub fn classify(cells: &[CellState], c: usize, i_min: f64) -> &'static str {
         return "creep";
     }
     let around = &cells[c.saturating_sub(1)..(c + 2).min(cells.len())];
-    let (lo, hi) = around
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
-            (a.min(s.phi), b.max(s.phi))
-        });
+    let (lo, hi) = around.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| (a.min(s.phi), b.max(s.phi)));
     if hi - lo > FRONT_JUMP {
         "front"
     } else {
@@ -100,19 +96,15 @@ pub const CREEP_AFTER: f64 = 10.0;
 /// The warning for a run whose layer creeps, below `10 I_min`, over more
 /// than [`CREEP_MATERIAL`] of its depth at an output time from
 /// [`CREEP_AFTER`] on: there `rheology.i_min`, not mu(I), sets the shear
-/// rate and the segregation. `states` are the output times and states.
-pub fn creep_warning<'a>(disc: &Discretisation, states: impl IntoIterator<Item = (f64, &'a [f64])>) -> Option<String> {
-    let (t, worst) = states
-        .into_iter()
-        .filter(|(t, _)| *t >= CREEP_AFTER)
-        .map(|(t, y)| (t, creeping_fraction(disc, y)))
-        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+/// rate and the segregation. `fractions` are the output times with their
+/// [`creeping_fraction`].
+pub fn creep_warning(i_min: f64, fractions: impl IntoIterator<Item = (f64, f64)>) -> Option<String> {
+    let (t, worst) = fractions.into_iter().filter(|(t, _)| *t >= CREEP_AFTER).max_by(|a, b| a.1.total_cmp(&b.1))?;
     (worst > CREEP_MATERIAL).then(|| {
         format!(
-            "{:.0} % of the layer creeps (I < 10 I_min) at t_hat = {t:.3e}: there the regularisation, rheology.i_min = {:e}, \
+            "{:.0} % of the layer creeps (I < 10 I_min) at t_hat = {t:.3e}: there the regularisation, rheology.i_min = {i_min:e}, \
              not mu(I), sets the shear rate and the segregation; `granstokes convergence CASE --i-min` measures how much the result depends on it",
-            100.0 * worst,
-            disc.p.rheology.i_min
+            100.0 * worst
         )
     })
 }

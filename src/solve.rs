@@ -433,12 +433,7 @@ impl Stepper {
     }
     /// Restarts from the last accepted state (order 1, a fresh first step)
     /// with at most `max_order` and the relative tolerance `rtol`.
-    fn restart(
-        &mut self,
-        max_order: i32,
-        rtol: f64,
-        atol: &Tolerance,
-    ) -> Result<(), sundials_wrap::Error> {
+    fn restart(&mut self, max_order: i32, rtol: f64, atol: &Tolerance) -> Result<(), sundials_wrap::Error> {
         let (t, y) = (self.t(), self.y().to_vec());
         match self {
             Stepper::Cvode(c) => {
@@ -493,10 +488,7 @@ fn next_rung(order: i32, rtol: f64) -> (i32, f64) {
 /// down the recovery ladder ([`next_rung`]), at most
 /// `solver.recoveries` times; each restart is kept in
 /// [`Outcome::recoveries`].
-pub fn simulate(
-    problem: &Problem,
-    on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>,
-) -> Result<Outcome, RunError> {
+pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
     let start = Instant::now();
     let disc = Rc::new(problem.disc.clone());
     let scene = &problem.scene;
@@ -521,68 +513,39 @@ pub fn simulate(
         s.accumulate(&cv.stats());
         s
     };
-    let top = if scene.solver.integrator == Integrator::Adams {
-        12
-    } else {
-        5
-    };
-    let (mut order, mut rtol) = (
-        scene.solver.max_order.map_or(top, |q| q as i32),
-        scene.solver.rtol,
-    );
+    let top = if scene.solver.integrator == Integrator::Adams { 12 } else { 5 };
+    let (mut order, mut rtol) = (scene.solver.max_order.map_or(top, |q| q as i32), scene.solver.rtol);
     let t0 = Instant::now();
     'times: for &t in &scene.times {
         loop {
             match cv.solve(t) {
                 Ok(_) => {
                     if let Some(k) = cv.y().iter().position(|v| !v.is_finite()) {
-                        let (kind, cell) = (
-                            if problem.disc.is_velocity(k) {
-                                "u_hat"
-                            } else {
-                                "phi"
-                            },
-                            problem.disc.cell_of(k),
-                        );
+                        let (kind, cell) = (if problem.disc.is_velocity(k) { "u_hat" } else { "phi" }, problem.disc.cell_of(k));
                         let what = format!("{kind} = {} in cell {cell}", cv.y()[k]);
                         error = Some(Failure::NonFinite { t_hat: t, what });
                         break 'times;
                     }
-                    let snap = Snapshot {
-                        t_hat: t,
-                        y: cv.y().to_vec(),
-                        steps: total(&before, &cv).steps,
-                    };
+                    let snap = Snapshot { t_hat: t, y: cv.y().to_vec(), steps: total(&before, &cv).steps };
                     on_output(&snap)?;
                     snapshots.push(snap);
                     break;
                 }
                 Err(e) => {
                     if let Some(signal) = crate::interrupt::received() {
-                        error = Some(Failure::Interrupted {
-                            t_hat: cv.t(),
-                            signal,
-                        });
+                        error = Some(Failure::Interrupted { t_hat: cv.t(), signal });
                         break 'times;
                     }
-                    let at = cv
-                        .weighted_local_errors()
-                        .and_then(|w| crate::diagnosis::locus(&problem.disc, cv.y(), &w));
+                    let at = cv.weighted_local_errors().and_then(|w| crate::diagnosis::locus(&problem.disc, cv.y(), &w));
                     if recoverable(&e) && (recoveries.len() as i64) < scene.solver.recoveries {
-                        (order, rtol) = next_rung(order, rtol);
-                        before.accumulate(&cv.stats());
-                        let flag = e.flag_name().unwrap_or("?").to_string();
-                        recoveries.push(Recovery {
-                            t_hat: cv.t(),
-                            flag,
-                            at: at.clone(),
-                            max_order: order,
-                            rtol,
-                        });
-                        if cv
-                            .restart(order, rtol, &atol_vector(&problem.disc, scene))
-                            .is_ok()
-                        {
+                        // Counted and recorded only once the restart has happened.
+                        let (segment, t_failed) = (cv.stats(), cv.t());
+                        let (o, r) = next_rung(order, rtol);
+                        if cv.restart(o, r, &atol_vector(&problem.disc, scene)).is_ok() {
+                            (order, rtol) = (o, r);
+                            before.accumulate(&segment);
+                            let flag = e.flag_name().unwrap_or("?").to_string();
+                            recoveries.push(Recovery { t_hat: t_failed, flag, at, max_order: order, rtol });
                             continue;
                         }
                     }
@@ -599,16 +562,7 @@ pub fn simulate(
         Some(Failure::NonFinite { .. }) => snapshots.last().map_or(0.0, |s| s.t_hat),
         e => e.as_ref().and_then(|e| e.t()).unwrap_or_else(|| cv.t()),
     };
-    Ok(Outcome {
-        snapshots,
-        stats,
-        error,
-        failed_at,
-        recoveries,
-        t_hat_reached,
-        setup_seconds,
-        integrate_seconds,
-    })
+    Ok(Outcome { snapshots, stats, error, failed_at, recoveries, t_hat_reached, setup_seconds, integrate_seconds })
 }
 
 /// [`simulate`] without output callbacks.

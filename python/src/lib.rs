@@ -64,13 +64,15 @@ impl Spec {
     }
 }
 
-/// The error entry of a result dict.
+/// The result dict of bad input: `{"error": {kind, key, reason, message}}`.
 fn input_error(py: Python<'_>, e: &InputError) -> PyResult<PyObject> {
+    let err = PyDict::new(py);
+    err.set_item("kind", "input")?;
+    err.set_item("key", &e.key)?;
+    err.set_item("reason", &e.reason)?;
+    err.set_item("message", e.to_string())?;
     let d = PyDict::new(py);
-    d.set_item("kind", "input")?;
-    d.set_item("key", &e.key)?;
-    d.set_item("reason", &e.reason)?;
-    d.set_item("message", e.to_string())?;
+    d.set_item("error", err)?;
     Ok(d.into_any().unbind())
 }
 
@@ -103,10 +105,7 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
     let d = PyDict::new(py);
     let s = match r {
         Ok(s) => s,
-        Err(RunError::Input(e)) => {
-            d.set_item("error", input_error(py, &e)?)?;
-            return Ok(d.into_any().unbind());
-        }
+        Err(RunError::Input(e)) => return input_error(py, &e),
         Err(e) => {
             let err = PyDict::new(py);
             err.set_item("kind", "solver")?;
@@ -142,7 +141,7 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
         "setup_seconds": s.outcome.setup_seconds,
         "integrate_seconds": s.outcome.integrate_seconds,
         "t_hat_reached": s.outcome.t_hat_reached,
-        "warnings": granstokes::diagnosis::creep_warning(disc, snaps.iter().map(|x| (x.t_hat, x.y.as_slice()))).into_iter().collect::<Vec<_>>(),
+        "warnings": granstokes::diagnosis::creep_warning(disc.p.rheology.i_min, snaps.iter().map(|x| (x.t_hat, granstokes::diagnosis::creeping_fraction(disc, &x.y)))).into_iter().collect::<Vec<_>>(),
     });
     d.set_item("stats", stats.to_string())?;
     let mut resolved = s.case.clone();
@@ -176,11 +175,7 @@ fn cases() -> Vec<String> {
 fn case(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
     match (Spec { spec, table, sets }).case() {
         Ok(c) => Ok(serde_json::to_string(&c).map_err(to_py)?.into_pyobject(py)?.into_any().unbind()),
-        Err(e) => {
-            let d = PyDict::new(py);
-            d.set_item("error", input_error(py, &e)?)?;
-            Ok(d.into_any().unbind())
-        }
+        Err(e) => input_error(py, &e),
     }
 }
 
@@ -215,14 +210,11 @@ fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>
 #[pyfunction]
 #[pyo3(signature = (spec, table, sets))]
 fn steady(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
-    let d = PyDict::new(py);
     let (case, scene) = match (Spec { spec, table, sets }).scene() {
         Ok(x) => x,
-        Err(e) => {
-            d.set_item("error", input_error(py, &e)?)?;
-            return Ok(d.into_any().unbind());
-        }
+        Err(e) => return input_error(py, &e),
     };
+    let d = PyDict::new(py);
     let s = py.allow_threads(|| granstokes::oracle::steady_state(&scene));
     let p = &scene.params;
     let hat = |v: &[f64], k: f64| v.iter().map(|x| x / k).collect::<Vec<f64>>();
@@ -245,11 +237,7 @@ fn scales(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: Str
             let sc = granstokes::scales::Scales::new(&scene.params, scene.phibar());
             Ok(serde_json::to_string(&sc).map_err(to_py)?.into_pyobject(py)?.into_any().unbind())
         }
-        Err(e) => {
-            let d = PyDict::new(py);
-            d.set_item("error", input_error(py, &e)?)?;
-            Ok(d.into_any().unbind())
-        }
+        Err(e) => input_error(py, &e),
     }
 }
 

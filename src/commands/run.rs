@@ -252,7 +252,7 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
     });
     record.failed_at = outcome.failed_at.clone();
     record.recoveries = outcome.recoveries.clone();
-    record.warnings = crate::diagnosis::creep_warning(&problem.disc, outcome.snapshots.iter().map(|s| (s.t_hat, s.y.as_slice()))).into_iter().collect();
+    record.warnings = crate::diagnosis::creep_warning(problem.disc.p.rheology.i_min, summaries.iter().map(|s| (s.t_hat, s.creeping_fraction))).into_iter().collect();
     record.stats = &outcome.stats;
     record.wall_time_s =
         WallTime { setup: outcome.setup_seconds, integration: outcome.integrate_seconds, total: started.elapsed().as_secs_f64() };
