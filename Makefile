@@ -41,6 +41,8 @@ VENV := bench/peers/.venv
 PEER_CASES ?= fig3-rd2 fig2b-lithostatic fig4-phi0.5 fig8-base
 PEER_CELLS ?= 200
 PEER_TARGET ?= 1e-6
+# SciPy's variants (scipy_peer.py --variants; `all` adds LSODA with a dense analytic Jacobian).
+PEER_SCIPY_VARIANTS ?=
 bench-peers:
 	@scripts/deps.sh python3-venv
 	$(CARGO) build --release --example peers
@@ -51,7 +53,7 @@ bench-peers:
 	    d=bench/out/peers/$$c; \
 	    target/release/examples/peers $$c $(PEER_CELLS) $$d $(PEER_TARGET); \
 	    bench/diffsol-peer/target/release/diffsol-peer $$d; \
-	    $(VENV)/bin/python bench/peers/scipy_peer.py $$d; \
+	    $(VENV)/bin/python bench/peers/scipy_peer.py $$d $(if $(PEER_SCIPY_VARIANTS),--variants $(PEER_SCIPY_VARIANTS)); \
 	    $(VENV)/bin/python bench/peers/table.py $$d | tee $$d/peers.txt; \
 	done
 	$(VENV)/bin/python bench/peers/table.py --summary $(addprefix bench/out/peers/,$(PEER_CASES)) | tee bench/out/peers.txt

@@ -32,10 +32,16 @@ const REPEATS: usize = 5;
 /// from problem.json), so that a fit of time against error brackets it.
 const EXTRA_RUNGS: usize = 2;
 
-/// The tolerance ladder: quarter decades from 1e-3 to 1e-11 (fine enough
-/// that every solver lands within a factor 1.8 of the target error).
-fn ladder() -> Vec<f64> {
-    (0..33).map(|k| 10f64.powf(-3.0 - 0.25 * k as f64)).collect()
+/// The tolerance ladder: quarter decades from a hundred times the target
+/// error (rounded to a quarter decade) down to 1e-11 — fine enough that every
+/// solver lands within a factor 1.8 of the target error, and starting where
+/// every solver here is still an order of magnitude or more off the target
+/// (the loosest rung any lands on is 1e-5 at target 1e-6), so that the walk
+/// spends nothing on rungs no fit uses.
+fn ladder(target: f64) -> Vec<f64> {
+    let top = (4.0 * (100.0 * target).log10()).round() / 4.0;
+    let rungs = (4.0 * (top + 11.0)).round().max(0.0) as usize + 1;
+    (0..rungs).map(|k| 10f64.powf(top - 0.25 * k as f64)).collect()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -81,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "phi_atol_factor": phi_af,
         "velocity_atol_cap": velocity_atol_cap(d),
         "target_error": target,
-        "ladder": ladder(),
+        "ladder": ladder(target),
         "repeats": REPEATS,
         "extra_rungs": EXTRA_RUNGS,
         "reference": &rec,
@@ -95,7 +101,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for m in ["bdf-band", "bdf-klu", "ida-band", "bdf-band-dq"] {
         let method = MethodChoice::parse(m)?;
         let (mut chosen, mut past) = (None, 0);
-        for rtol in ladder() {
+        for rtol in ladder(target) {
             if chosen.is_some() {
                 if past == EXTRA_RUNGS {
                     break;

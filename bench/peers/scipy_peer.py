@@ -8,15 +8,16 @@ and constant or lithostatic pressure, which covers the benchmark cases.
 
 Reads problem.json (written by `cargo run --release --example peers`),
 checks its right-hand side and Jacobian-vector product against granstokes'
-at the check state, then runs solve_ivp with BDF, Radau and LSODA, each with
-the analytic sparse Jacobian and with finite differences (BDF, Radau: the
-sparsity pattern; LSODA: the band), walking the tolerance ladder from loose
+at the check state, then runs solve_ivp with BDF and Radau, each with the
+analytic sparse Jacobian and with finite differences of the sparsity pattern,
+and LSODA with finite differences of the band (`--variants all` adds LSODA
+with the analytic Jacobian as a dense matrix), walking the tolerance ladder from loose
 to tight until the error against the reference reaches the target; the
 chosen tolerance is timed `repeats` times (at most 3; median), and
 problem.json's `extra_rungs` tighter rungs are run once each (for the fit of
 time against error in table.py). Writes scipy.json.
 
-    python scipy_peer.py OUT_DIR [--methods BDF,Radau,LSODA] [--timeout SECONDS]
+    python scipy_peer.py OUT_DIR [--variants V1,V2,...|all] [--timeout SECONDS]
 """
 
 import argparse
@@ -282,7 +283,10 @@ def run(model, pj, method, analytic, rtol, timeout):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out")
-    ap.add_argument("--methods", default="BDF,Radau,LSODA")
+    ap.add_argument("--variants", default="BDF-analytic,BDF-fd,Radau-analytic,Radau-fd,LSODA-fd",
+                    help="comma-separated METHOD-analytic / METHOD-fd, or 'all' (adds LSODA-analytic: solve_ivp gives LSODA "
+                         "an analytic Jacobian only as a dense matrix, a 2N x 2N LU per Jacobian; 8-250 times slower "
+                         "than LSODA-fd on the benchmark cases, docs/performance.md)")
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per run before it counts as failed")
     args = ap.parse_args()
     pj = json.load(open("%s/problem.json" % args.out))
@@ -297,8 +301,15 @@ def main():
     if not (ef < 1e-10 and ej < 1e-8):
         raise SystemExit("scipy peer: the discretisation does not match granstokes'; not timing it")
     target, rows = pj["target_error"], []
-    for method in args.methods.split(","):
+    every = ["%s-%s" % (m, j) for m in ("BDF", "Radau", "LSODA") for j in ("analytic", "fd")]
+    wanted = every if args.variants == "all" else args.variants.split(",")
+    unknown = [v for v in wanted if v not in every]
+    if unknown:
+        raise SystemExit("scipy peer: --variants: unknown %s (known: %s)" % (", ".join(unknown), ", ".join(every)))
+    for method in ("BDF", "Radau", "LSODA"):
         for analytic in (True, False):
+            if "%s-%s" % (method, "analytic" if analytic else "fd") not in wanted:
+                continue
             chosen, past = None, 0
             for rtol in pj["ladder"]:
                 if chosen is not None:

@@ -259,6 +259,14 @@ typedef struct {
   realtype *rdata, **rcols; /* R in band storage (widths 3/3, smu 6, ldim 10) */
   sunindextype *rpiv;
   realtype *rb;                       /* the reversed bottom part of b; scratch at setup */
+  /* The factors the solves' bulk loops read, packed row after row so that
+   * a sweep streams only what it uses (the band storage's columns are ten
+   * wide: either sweep would pull in every cache line of them):
+   * ft/fr: row k's three multipliers of L and 1/d_k (four per row);
+   * ut/ur: row k's entries of U' above the diagonal, six per row when the
+   * block's LU interchanged rows, else only the three within the original
+   * band (the fill-in rows are then zero). T's first, R's after them. */
+  realtype *pdata, *ft, *fr, *ut, *ur;
   realtype wt[SPLIT_W][6], wr[SPLIT_W][6]; /* W_T rows s-6 .. s-1, W_R rows nb-6 .. nb-1 */
   realtype sc[SPLIT_W][SPLIT_W];      /* the Schur complement's LU, sc[row][col] */
   int scp[SPLIT_W];
@@ -275,20 +283,44 @@ static inline void sweep_bwd_tail(realtype **a, sunindextype n, realtype *t, sun
   }
 }
 
+/* fwd3_step reading row k's multipliers and 1/d_k from the packed f (four
+ * per row) instead of the band storage: the same operations. */
+static inline __attribute__((always_inline)) void fwd3_packed(const realtype *f, const sunindextype *p,
+                                                               const realtype *src, realtype *b, sunindextype n,
+                                                               sunindextype k, realtype w[4]) {
+  sunindextype d = p ? p[k] - k : 0;
+  realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
+  w[1] = d == 1 ? w[0] : w[1];
+  w[2] = d == 2 ? w[0] : w[2];
+  w[3] = d == 3 ? w[0] : w[3];
+  w[0] = t;
+  const realtype *fk = f + 4 * k;
+  w[1] -= fk[0] * w[0];
+  w[2] -= fk[1] * w[0];
+  w[3] -= fk[2] * w[0];
+  b[k] = w[0] * fk[3];
+  w[0] = w[1];
+  w[1] = w[2];
+  w[2] = w[3];
+  w[3] = k + 4 < n ? src[k + 4] : 0.0;
+}
+
 /* The forward sweeps of T (size n1; right-hand side read from src1, the
- * result written to b1) and R (size n2, in place in b2) in one loop. */
-static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const sunindextype *p1, const realtype *src1,
-                                                           realtype *b1, sunindextype n1, realtype **a2,
-                                                           const sunindextype *p2, realtype *b2, sunindextype n2) {
+ * result written to b1) and R (size n2, in place in b2) in one loop, the
+ * bulk from the packed f1, f2, the last rows from the band storage. */
+static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const realtype *f1, const sunindextype *p1,
+                                                           const realtype *src1, realtype *b1, sunindextype n1,
+                                                           realtype **a2, const realtype *f2, const sunindextype *p2,
+                                                           realtype *b2, sunindextype n2) {
   sunindextype bulk1 = n1 - 3, bulk2 = n2 - 3, both = bulk1 < bulk2 ? bulk1 : bulk2;
   realtype w1[4] = {src1[0], src1[1], src1[2], src1[3]}, w2[4] = {b2[0], b2[1], b2[2], b2[3]};
   sunindextype k = 0;
   for (; k < both; k++) {
-    fwd3_step(a1, 6, p1, src1, b1, n1, k, w1);
-    fwd3_step(a2, 6, p2, b2, b2, n2, k, w2);
+    fwd3_packed(f1, p1, src1, b1, n1, k, w1);
+    fwd3_packed(f2, p2, b2, b2, n2, k, w2);
   }
-  for (sunindextype j = k; j < bulk1; j++) fwd3_step(a1, 6, p1, src1, b1, n1, j, w1);
-  for (sunindextype j = k; j < bulk2; j++) fwd3_step(a2, 6, p2, b2, b2, n2, j, w2);
+  for (sunindextype j = k; j < bulk1; j++) fwd3_packed(f1, p1, src1, b1, n1, j, w1);
+  for (sunindextype j = k; j < bulk2; j++) fwd3_packed(f2, p2, b2, b2, n2, j, w2);
   for (int r = 0; r < 3; r++) {
     b1[bulk1 + r] = w1[r];
     b2[bulk2 + r] = w2[r];
@@ -297,11 +329,31 @@ static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const s
   sweep_fwd_from(a2, n2, 6, 3, p2, b2, bulk2);
 }
 
-/* The backward sweeps of T and R in one loop; T's rows 6 .. n1-1 are
- * stored times scale (the caller scales the rest). */
-static inline __attribute__((always_inline)) void bwd_two(realtype **a1, realtype *b1, sunindextype n1,
-                                                           realtype **a2, realtype *b2, sunindextype n2,
-                                                           realtype scale) {
+/* bwd6_step reading column k of U' from the packed u: six entries per row
+ * (wide), or the three within the original band when the LU made no
+ * interchanges (the three fill-in entries above them are zero, and
+ * w - 0 w6 = w, so the result is the same). */
+static inline __attribute__((always_inline)) void bwd_packed(const realtype *u, int wide, realtype *b, sunindextype k,
+                                                              realtype w[7], realtype scale) {
+  b[k] = w[6] * scale;
+  if (wide) {
+    const realtype *uk = u + 6 * k;
+    for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
+  } else {
+    const realtype *uk = u + 3 * k;
+    for (int r = 0; r < 3; r++) w[3 + r] -= uk[r] * w[6];
+  }
+  for (int r = 6; r > 0; r--) w[r] = w[r - 1];
+  w[0] = k >= 7 ? b[k - 7] : 0.0;
+}
+
+/* The backward sweeps of T and R in one loop, the bulk from the packed u1,
+ * u2 (wide1, wide2: six entries per row), the first rows from the band
+ * storage; T's rows 6 .. n1-1 are stored times scale (the caller scales
+ * the rest). */
+static inline __attribute__((always_inline)) void bwd_two(realtype **a1, const realtype *u1, int wide1, realtype *b1,
+                                                           sunindextype n1, realtype **a2, const realtype *u2,
+                                                           int wide2, realtype *b2, sunindextype n2, realtype scale) {
   realtype w1[7], w2[7];
   for (int r = 0; r < 7; r++) {
     w1[r] = b1[n1 - 7 + r];
@@ -309,17 +361,36 @@ static inline __attribute__((always_inline)) void bwd_two(realtype **a1, realtyp
   }
   sunindextype k1 = n1 - 1, k2 = n2 - 1;
   for (; k1 >= 6 && k2 >= 6; k1--, k2--) {
-    bwd6_step(a1, b1, k1, w1, scale);
-    bwd6_step(a2, b2, k2, w2, 1.0);
+    bwd_packed(u1, wide1, b1, k1, w1, scale);
+    bwd_packed(u2, wide2, b2, k2, w2, 1.0);
   }
-  for (; k1 >= 6; k1--) bwd6_step(a1, b1, k1, w1, scale);
-  for (; k2 >= 6; k2--) bwd6_step(a2, b2, k2, w2, 1.0);
+  for (; k1 >= 6; k1--) bwd_packed(u1, wide1, b1, k1, w1, scale);
+  for (; k2 >= 6; k2--) bwd_packed(u2, wide2, b2, k2, w2, 1.0);
   for (int r = 0; r < 6; r++) {
     b1[r] = w1[r + 1];
     b2[r] = w2[r + 1];
   }
   sweep_bwd_top(a1, 6, b1, 6);
   sweep_bwd_top(a2, 6, b2, 6);
+}
+
+/* Packs the factors of a block (band storage a, n rows) for the solves'
+ * bulk loops: f four per row, u six (wide) or three per row. */
+static void pack_factors(realtype **a, sunindextype n, int wide, realtype *f, realtype *u) {
+  for (sunindextype k = 0; k < n; k++) {
+    const realtype *ak = a[k];
+    realtype *fk = f + 4 * k;
+    fk[0] = ak[7];
+    fk[1] = ak[8];
+    fk[2] = ak[9];
+    fk[3] = ak[6];
+  }
+  if (wide)
+    for (sunindextype k = 0; k < n; k++)
+      for (int r = 0; r < 6; r++) u[6 * k + r] = a[k][r];
+  else
+    for (sunindextype k = 0; k < n; k++)
+      for (int r = 0; r < 3; r++) u[3 * k + r] = a[k][3 + r];
 }
 
 /* A(i, j) of the band storage a (smu 6), 0 outside the band (|i - j| > 3). */
@@ -333,11 +404,13 @@ static int split_reserve(GsBand *c, sunindextype n) {
   free(c->rcols);
   free(c->rpiv);
   free(c->rb);
+  free(c->pdata);
+  c->pdata = malloc(sizeof(realtype) * 10 * n);
   c->rdata = malloc(sizeof(realtype) * 10 * n);
   c->rcols = malloc(sizeof(realtype *) * n);
   c->rpiv = malloc(sizeof(sunindextype) * n);
   c->rb = malloc(sizeof(realtype) * n);
-  c->cap = (c->rdata && c->rcols && c->rpiv && c->rb) ? n : 0;
+  c->cap = (c->rdata && c->rcols && c->rpiv && c->rb && c->pdata) ? n : 0;
   if (!c->cap) return -1;
   for (sunindextype j = 0; j < n; j++) c->rcols[j] = c->rdata + 10 * j;
   return 0;
@@ -371,6 +444,12 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
   if (e) return e;
   c->swaps_t = any_interchange(p, s);
   c->swaps_r = any_interchange(c->rpiv, nb);
+  c->ft = c->pdata;
+  c->fr = c->ft + 4 * s;
+  c->ut = c->fr + 4 * nb;
+  c->ur = c->ut + (c->swaps_t ? 6 : 3) * s;
+  pack_factors(a, s, c->swaps_t, c->ft, c->ut);
+  pack_factors(r, nb, c->swaps_r, c->fr, c->ur);
   /* The Schur complement, column by column. */
   realtype xt[SPLIT_W][3], xr[SPLIT_W][3];
   realtype *z = c->rb;
@@ -436,14 +515,15 @@ FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunin
   for (sunindextype k = 0; k < nb; k++) rb[k] = src[n - 1 - k];
   /* Most setups interchange no rows (about 80 % of fig3-rd2's): their
    * sweeps go without the selects (fwd_two inlined with NULL pivots). */
+  realtype **r = c->rcols;
   if (c->swaps_t && c->swaps_r)
-    fwd_two(a, p, src, b, s, c->rcols, c->rpiv, rb, nb);
+    fwd_two(a, c->ft, p, src, b, s, r, c->fr, c->rpiv, rb, nb);
   else if (c->swaps_t)
-    fwd_two(a, p, src, b, s, c->rcols, NULL, rb, nb);
+    fwd_two(a, c->ft, p, src, b, s, r, c->fr, NULL, rb, nb);
   else if (c->swaps_r)
-    fwd_two(a, NULL, src, b, s, c->rcols, c->rpiv, rb, nb);
+    fwd_two(a, c->ft, NULL, src, b, s, r, c->fr, c->rpiv, rb, nb);
   else
-    fwd_two(a, NULL, src, b, s, c->rcols, NULL, rb, nb);
+    fwd_two(a, c->ft, NULL, src, b, s, r, c->fr, NULL, rb, nb);
   /* The last rows of U'^-1 y in both blocks, and the separator's unknowns. */
   realtype tt[3] = {b[s - 3], b[s - 2], b[s - 1]}, tr[3] = {rb[nb - 3], rb[nb - 2], rb[nb - 1]};
   sweep_bwd_tail(a, s, tt, 3);
@@ -476,7 +556,15 @@ FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunin
     b[s - 6 + i] -= dt;
     rb[nb - 6 + i] -= dr;
   }
-  bwd_two(a, b, s, c->rcols, rb, nb, scale);
+  /* The same four cases for the backward sweeps' widths. */
+  if (c->swaps_t && c->swaps_r)
+    bwd_two(a, c->ut, 1, b, s, r, c->ur, 1, rb, nb, scale);
+  else if (c->swaps_t)
+    bwd_two(a, c->ut, 1, b, s, r, c->ur, 0, rb, nb, scale);
+  else if (c->swaps_r)
+    bwd_two(a, c->ut, 0, b, s, r, c->ur, 1, rb, nb, scale);
+  else
+    bwd_two(a, c->ut, 0, b, s, r, c->ur, 0, rb, nb, scale);
   for (int k = 0; k < 6; k++) b[k] *= scale;
   for (int k = 0; k < SPLIT_W; k++) b[s + k] = x[k] * scale;
   for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k] * scale;
@@ -540,6 +628,7 @@ static int fast_band_free(SUNLinearSolver S) {
     free(g->rcols);
     free(g->rpiv);
     free(g->rb);
+    free(g->pdata);
     free(g);
     S->content = NULL;
   }

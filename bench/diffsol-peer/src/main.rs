@@ -178,7 +178,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         if let Some((at, rtol, atol)) = chosen {
-            let mut walls: Vec<f64> = (0..repeats).map(|_| solve(&p, &times, rtol, &atol, fd).wall).collect();
+            // A run of over a second varies by a few per cent from run to run: three repeats
+            // (as SciPy's) are enough there.
+            let first = solve(&p, &times, rtol, &atol, fd).wall;
+            let n = if first > 1.0 { repeats.min(3) } else { repeats };
+            let mut walls: Vec<f64> = std::iter::once(first).chain((1..n).map(|_| solve(&p, &times, rtol, &atol, fd).wall)).collect();
             walls.sort_by(f64::total_cmp);
             let row = &mut rows[at];
             row["timed"] = json!(true);
