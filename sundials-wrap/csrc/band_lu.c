@@ -127,10 +127,11 @@ static inline __attribute__((always_inline)) void sweep_fwd_from(realtype **a, s
 /* One step k of the forward sweep for ml = 3 (k + 3 < n), rows k .. k + 3
  * held in w so that the chain of updates does not pass through memory; the
  * interchange (p[k] - k in 0 .. 3) by selects. The operations of
- * sweep_fwd_from, reading the right-hand side's rows from src and writing
- * the result's into b (src may be b: row k + 4 is read before it is
- * written). */
-static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunindextype smu, const sunindextype *p,
+ * sweep_fwd_from, with row k's three multipliers at lk and 1/d_k in dinv
+ * (from the band storage, or packed), reading the right-hand side's rows
+ * from src and writing the result's into b (src may be b: row k + 4 is read
+ * before it is written). */
+static inline __attribute__((always_inline)) void fwd3_rows(const realtype *lk, realtype dinv, const sunindextype *p,
                                                              const realtype *src, realtype *b, sunindextype n,
                                                              sunindextype k, realtype w[4]) {
   sunindextype d = p ? p[k] - k : 0; /* p NULL: no interchanges (the selects fold away) */
@@ -139,24 +140,35 @@ static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunind
   w[2] = d == 2 ? w[0] : w[2];
   w[3] = d == 3 ? w[0] : w[3];
   w[0] = t;
-  const realtype *lk = &a[k][smu + 1]; /* A(k + 1, k) */
   w[1] -= lk[0] * w[0];
   w[2] -= lk[1] * w[0];
   w[3] -= lk[2] * w[0];
-  b[k] = w[0] * a[k][smu]; /* y_k / d_k, for the unit-diagonal U' */
+  b[k] = w[0] * dinv; /* y_k / d_k, for the unit-diagonal U' */
   w[0] = w[1];
   w[1] = w[2];
   w[2] = w[3];
   w[3] = k + 4 < n ? src[k + 4] : 0.0;
 }
 
+/* fwd3_rows from the band storage (smu above the diagonal). */
+static inline __attribute__((always_inline)) void fwd3_step(realtype **a, sunindextype smu, const sunindextype *p,
+                                                             const realtype *src, realtype *b, sunindextype n,
+                                                             sunindextype k, realtype w[4]) {
+  fwd3_rows(&a[k][smu + 1], a[k][smu], p, src, b, n, k, w);
+}
+
 /* One step k >= 6 of the backward sweep for smu = 6, rows k-6 .. k held in
- * w (as fwd3_step). */
-static inline __attribute__((always_inline)) void bwd6_step(realtype **a, realtype *b, sunindextype k, realtype w[7],
-                                                             realtype scale) {
+ * w (as fwd3_rows), with column k of U' above the diagonal at uk: its six
+ * entries for rows k-6 .. k-1 (wide), or only the three for rows k-3 .. k-1
+ * when the LU made no interchanges (the fill-in above them is then zero,
+ * and w - 0 w6 = w: the same result). */
+static inline __attribute__((always_inline)) void bwd_rows(const realtype *uk, int wide, realtype *b, sunindextype k,
+                                                            realtype w[7], realtype scale) {
   b[k] = w[6] * scale; /* stored scaled (x 1.0 is exact); w[6] goes on unscaled */
-  const realtype *uk = a[k]; /* A(k - 6, k) */
-  for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
+  if (wide)
+    for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
+  else
+    for (int r = 0; r < 3; r++) w[3 + r] -= uk[r] * w[6];
   for (int r = 6; r > 0; r--) w[r] = w[r - 1];
   w[0] = k >= 7 ? b[k - 7] : 0.0;
 }
@@ -197,10 +209,10 @@ static inline __attribute__((always_inline)) void band_solve_w(realtype **a, sun
   sweep_fwd_from(a, n, smu, ml, p, b, bulk);
   sunindextype k1 = n - 1;
   if (smu == 6 && n > smu) {
-    /* The coupled model: rows k - 6 .. k in registers (bwd6_step). */
+    /* The coupled model: rows k - 6 .. k in registers (bwd_rows). */
     realtype w[7];
     for (int r = 0; r < 7; r++) w[r] = b[n - 7 + r];
-    for (sunindextype k = n - 1; k >= smu; k--) bwd6_step(a, b, k, w, 1.0);
+    for (sunindextype k = n - 1; k >= smu; k--) bwd_rows(a[k], 1, b, k, w, 1.0);
     for (int r = 0; r < 6; r++) b[r] = w[r + 1];
     k1 = smu - 1;
   }
@@ -283,28 +295,6 @@ static inline void sweep_bwd_tail(realtype **a, sunindextype n, realtype *t, sun
   }
 }
 
-/* fwd3_step reading row k's multipliers and 1/d_k from the packed f (four
- * per row) instead of the band storage: the same operations. */
-static inline __attribute__((always_inline)) void fwd3_packed(const realtype *f, const sunindextype *p,
-                                                               const realtype *src, realtype *b, sunindextype n,
-                                                               sunindextype k, realtype w[4]) {
-  sunindextype d = p ? p[k] - k : 0;
-  realtype t = d == 1 ? w[1] : d == 2 ? w[2] : d == 3 ? w[3] : w[0];
-  w[1] = d == 1 ? w[0] : w[1];
-  w[2] = d == 2 ? w[0] : w[2];
-  w[3] = d == 3 ? w[0] : w[3];
-  w[0] = t;
-  const realtype *fk = f + 4 * k;
-  w[1] -= fk[0] * w[0];
-  w[2] -= fk[1] * w[0];
-  w[3] -= fk[2] * w[0];
-  b[k] = w[0] * fk[3];
-  w[0] = w[1];
-  w[1] = w[2];
-  w[2] = w[3];
-  w[3] = k + 4 < n ? src[k + 4] : 0.0;
-}
-
 /* The forward sweeps of T (size n1; right-hand side read from src1, the
  * result written to b1) and R (size n2, in place in b2) in one loop, the
  * bulk from the packed f1, f2, the last rows from the band storage. */
@@ -316,35 +306,17 @@ static inline __attribute__((always_inline)) void fwd_two(realtype **a1, const r
   realtype w1[4] = {src1[0], src1[1], src1[2], src1[3]}, w2[4] = {b2[0], b2[1], b2[2], b2[3]};
   sunindextype k = 0;
   for (; k < both; k++) {
-    fwd3_packed(f1, p1, src1, b1, n1, k, w1);
-    fwd3_packed(f2, p2, b2, b2, n2, k, w2);
+    fwd3_rows(f1 + 4 * k, f1[4 * k + 3], p1, src1, b1, n1, k, w1);
+    fwd3_rows(f2 + 4 * k, f2[4 * k + 3], p2, b2, b2, n2, k, w2);
   }
-  for (sunindextype j = k; j < bulk1; j++) fwd3_packed(f1, p1, src1, b1, n1, j, w1);
-  for (sunindextype j = k; j < bulk2; j++) fwd3_packed(f2, p2, b2, b2, n2, j, w2);
+  for (sunindextype j = k; j < bulk1; j++) fwd3_rows(f1 + 4 * j, f1[4 * j + 3], p1, src1, b1, n1, j, w1);
+  for (sunindextype j = k; j < bulk2; j++) fwd3_rows(f2 + 4 * j, f2[4 * j + 3], p2, b2, b2, n2, j, w2);
   for (int r = 0; r < 3; r++) {
     b1[bulk1 + r] = w1[r];
     b2[bulk2 + r] = w2[r];
   }
   sweep_fwd_from(a1, n1, 6, 3, p1, b1, bulk1);
   sweep_fwd_from(a2, n2, 6, 3, p2, b2, bulk2);
-}
-
-/* bwd6_step reading column k of U' from the packed u: six entries per row
- * (wide), or the three within the original band when the LU made no
- * interchanges (the three fill-in entries above them are zero, and
- * w - 0 w6 = w, so the result is the same). */
-static inline __attribute__((always_inline)) void bwd_packed(const realtype *u, int wide, realtype *b, sunindextype k,
-                                                              realtype w[7], realtype scale) {
-  b[k] = w[6] * scale;
-  if (wide) {
-    const realtype *uk = u + 6 * k;
-    for (int r = 0; r < 6; r++) w[r] -= uk[r] * w[6];
-  } else {
-    const realtype *uk = u + 3 * k;
-    for (int r = 0; r < 3; r++) w[3 + r] -= uk[r] * w[6];
-  }
-  for (int r = 6; r > 0; r--) w[r] = w[r - 1];
-  w[0] = k >= 7 ? b[k - 7] : 0.0;
 }
 
 /* The backward sweeps of T and R in one loop, the bulk from the packed u1,
@@ -361,11 +333,11 @@ static inline __attribute__((always_inline)) void bwd_two(realtype **a1, const r
   }
   sunindextype k1 = n1 - 1, k2 = n2 - 1;
   for (; k1 >= 6 && k2 >= 6; k1--, k2--) {
-    bwd_packed(u1, wide1, b1, k1, w1, scale);
-    bwd_packed(u2, wide2, b2, k2, w2, 1.0);
+    bwd_rows(u1 + (wide1 ? 6 : 3) * k1, wide1, b1, k1, w1, scale);
+    bwd_rows(u2 + (wide2 ? 6 : 3) * k2, wide2, b2, k2, w2, 1.0);
   }
-  for (; k1 >= 6; k1--) bwd_packed(u1, wide1, b1, k1, w1, scale);
-  for (; k2 >= 6; k2--) bwd_packed(u2, wide2, b2, k2, w2, 1.0);
+  for (; k1 >= 6; k1--) bwd_rows(u1 + (wide1 ? 6 : 3) * k1, wide1, b1, k1, w1, scale);
+  for (; k2 >= 6; k2--) bwd_rows(u2 + (wide2 ? 6 : 3) * k2, wide2, b2, k2, w2, 1.0);
   for (int r = 0; r < 6; r++) {
     b1[r] = w1[r + 1];
     b2[r] = w2[r + 1];
