@@ -35,9 +35,9 @@ const EXTRA_RUNGS: usize = 2;
 /// The tolerance ladder: quarter decades from a hundred times the target
 /// error (rounded to a quarter decade) down to 1e-11 — fine enough that every
 /// solver lands within a factor 1.8 of the target error, and starting where
-/// every solver here is still an order of magnitude or more off the target
-/// (the loosest rung any lands on is 1e-5 at target 1e-6), so that the walk
-/// spends nothing on rungs no fit uses.
+/// every solver here is still off the target (by 3.2 times or more on the
+/// four cases of `make bench-peers`; the loosest rung any lands on is 1e-5
+/// at target 1e-6), so that the walk spends little on rungs no fit uses.
 fn ladder(target: f64) -> Vec<f64> {
     let top = (4.0 * (100.0 * target).log10()).round() / 4.0;
     let rungs = (4.0 * (top + 11.0)).round().max(0.0) as usize + 1;

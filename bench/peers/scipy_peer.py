@@ -306,33 +306,32 @@ def main():
     unknown = [v for v in wanted if v not in every]
     if unknown:
         raise SystemExit("scipy peer: --variants: unknown %s (known: %s)" % (", ".join(unknown), ", ".join(every)))
-    for method in ("BDF", "Radau", "LSODA"):
-        for analytic in (True, False):
-            if "%s-%s" % (method, "analytic" if analytic else "fd") not in wanted:
-                continue
-            chosen, past = None, 0
-            for rtol in pj["ladder"]:
-                if chosen is not None:
-                    if past == pj.get("extra_rungs", 0):
-                        break
-                    past += 1
-                row = run(model, pj, method, analytic, rtol, args.timeout)
-                rows.append(row)
-                print("scipy peer: %-16s rtol %.2e: %s, error u %.2e phi %.2e, %.2f s, %d RHS" % (
-                    row["variant"], rtol, "ok" if row["ok"] else "FAILED (%s)" % row["flag"], row["error_u_hat"], row["error_phi"],
-                    row["wall_seconds"], row["rhs_evals"]), file=sys.stderr)
-                if not row["ok"]:
-                    break  # tighter tolerances fail at least as surely and cost more
-                if chosen is None and max(row["error_u_hat"], row["error_phi"]) <= target:
-                    chosen = row
+    for variant in [v for v in every if v in wanted]:
+        method, jacobian = variant.split("-")
+        analytic = jacobian == "analytic"
+        chosen, past = None, 0
+        for rtol in pj["ladder"]:
             if chosen is not None:
-                walls = [chosen["wall_seconds"]]
-                for _ in range(max(0, min(pj["repeats"], 3) - 1)):
-                    walls.append(run(model, pj, method, analytic, chosen["rtol"], args.timeout)["wall_seconds"])
-                chosen["timed"] = True
-                chosen["wall_all"] = walls
-                chosen["wall_seconds"] = float(np.median(walls))
-            json.dump(rows, open("%s/scipy.json" % args.out, "w"), indent=1)
+                if past == pj.get("extra_rungs", 0):
+                    break
+                past += 1
+            row = run(model, pj, method, analytic, rtol, args.timeout)
+            rows.append(row)
+            print("scipy peer: %-16s rtol %.2e: %s, error u %.2e phi %.2e, %.2f s, %d RHS" % (
+                row["variant"], rtol, "ok" if row["ok"] else "FAILED (%s)" % row["flag"], row["error_u_hat"], row["error_phi"],
+                row["wall_seconds"], row["rhs_evals"]), file=sys.stderr)
+            if not row["ok"]:
+                break  # tighter tolerances fail at least as surely and cost more
+            if chosen is None and max(row["error_u_hat"], row["error_phi"]) <= target:
+                chosen = row
+        if chosen is not None:
+            walls = [chosen["wall_seconds"]]
+            for _ in range(max(0, min(pj["repeats"], 3) - 1)):
+                walls.append(run(model, pj, method, analytic, chosen["rtol"], args.timeout)["wall_seconds"])
+            chosen["timed"] = True
+            chosen["wall_all"] = walls
+            chosen["wall_seconds"] = float(np.median(walls))
+        json.dump(rows, open("%s/scipy.json" % args.out, "w"), indent=1)
     print("scipy peer: wrote %s/scipy.json" % args.out, file=sys.stderr)
 
 
