@@ -396,51 +396,67 @@ impl Discretisation {
     #[inline(always)]
     fn rhs_any<const V: bool>(&self, y: &[f64], ydot: &mut [f64]) {
         if self.len() == 2 * self.n {
-            // Both fields, interleaved: the wall faces through face(), the
-            // interior ones without the per-model index lookups (the same
-            // formulas: stress() and seg_flux()), a chunk of faces at a
-            // time: first every face's stress and flux, four faces at a
-            // time where the CPU has AVX2 and FMA, then each cell's two
-            // rates from the faces above and below it, written once. The
-            // sums are those of adding face by face into zeros (add_face,
-            // faces 0 and n first, then 1, 2, ...), in that order, so the
-            // bits are too: `0 - a + b` for u and `0 + a - b` for phi
-            // (`0 +` turns a -0 into +0, as the sum into zeros does).
-            let n = self.n;
-            let (top, bottom) = (self.face::<false>(y, 0), self.face::<false>(y, n));
-            // Slot 0: the face above the chunk (the last of the one before).
-            let (mut sigma, mut flux) = ([0.0; FACE_CHUNK + 1], [0.0; FACE_CHUNK + 1]);
-            (sigma[0], flux[0]) = (top.sigma, top.flux);
-            let (cu, cphi) = (self.cu, self.cphi);
-            for f0 in (1..n).step_by(FACE_CHUNK) {
-                let m = FACE_CHUNK.min(n - f0);
-                let mut j = 0;
-                #[cfg(target_arch = "x86_64")]
-                while V && j + 4 <= m {
-                    let (s, fl) = self.interior_values(self.face_inputs4(y, f0 + j));
-                    s.store(&mut sigma[j + 1..]);
-                    fl.store(&mut flux[j + 1..]);
-                    j += 4;
-                }
-                for j in j..m {
-                    (sigma[j + 1], flux[j + 1]) = self.interior_values(self.face_inputs(y, f0 + j));
-                }
-                // Cells f0 - 1 .. f0 + m - 2, each between faces j and j + 1.
-                for j in 0..m {
-                    let i = f0 - 1 + j;
-                    ydot[2 * i] = (0.0 - cu * sigma[j]) + cu * sigma[j + 1];
-                    ydot[2 * i + 1] = (0.0 + cphi * flux[j]) - cphi * flux[j + 1];
-                }
-                (sigma[0], flux[0]) = (sigma[m], flux[m]);
-            }
-            // The last cell, between face n - 1 (or the plate) and the bottom.
-            ydot[2 * n - 2] = (0.0 - cu * sigma[0]) + cu * bottom.sigma;
-            ydot[2 * n - 1] = (0.0 + cphi * flux[0]) - cphi * bottom.flux;
-            return;
+            return self.rhs_cells_any::<V>(y, ydot, 0, self.n);
         }
         ydot.fill(0.0);
         for f in 0..=self.n {
             self.add_face(f, &self.face::<false>(y, f), ydot);
+        }
+    }
+
+    /// The two-field models' rates of cells `c0 .. c1` into `out` (two per
+    /// cell, `out[0]` the rate of `u_c0`). The wall faces through face(),
+    /// the interior ones without the per-model index lookups (the same
+    /// formulas: stress() and seg_flux()), a chunk of faces at a time:
+    /// first every face's stress and flux, four faces at a time with `V`,
+    /// then each cell's two rates from the faces above and below it,
+    /// written once. A face's values do not depend on which chunk or lane
+    /// computed it, so any split of the cells gives the same bits. The sums
+    /// are those of adding face by face into zeros (add_face, faces 0 and
+    /// n first, then 1, 2, ...), in that order, so the bits are too:
+    /// `0 - a + b` for u and `0 + a - b` for phi (`0 +` turns a -0 into
+    /// +0, as the sum into zeros does).
+    #[inline(always)]
+    fn rhs_cells_any<const V: bool>(&self, y: &[f64], out: &mut [f64], c0: usize, c1: usize) {
+        let n = self.n;
+        // Slot 0: the face above the chunk (the last of the one before).
+        let (mut sigma, mut flux) = ([0.0; FACE_CHUNK + 1], [0.0; FACE_CHUNK + 1]);
+        (sigma[0], flux[0]) = if c0 == 0 {
+            let top = self.face::<false>(y, 0);
+            (top.sigma, top.flux)
+        } else {
+            self.interior_values(self.face_inputs(y, c0))
+        };
+        let (cu, cphi) = (self.cu, self.cphi);
+        // The interior faces below cells c0 .. c1 - 1: c0 + 1 ..= min(c1, n - 1).
+        let end = c1.min(n - 1) + 1;
+        for f0 in (c0 + 1..end).step_by(FACE_CHUNK) {
+            let m = FACE_CHUNK.min(end - f0);
+            let mut j = 0;
+            #[cfg(target_arch = "x86_64")]
+            while V && j + 4 <= m {
+                let (s, fl) = self.interior_values(self.face_inputs4(y, f0 + j));
+                s.store(&mut sigma[j + 1..]);
+                fl.store(&mut flux[j + 1..]);
+                j += 4;
+            }
+            for j in j..m {
+                (sigma[j + 1], flux[j + 1]) = self.interior_values(self.face_inputs(y, f0 + j));
+            }
+            // Cells f0 - 1 .. f0 + m - 2, each between faces j and j + 1.
+            for j in 0..m {
+                let k = 2 * (f0 - 1 + j - c0);
+                out[k] = (0.0 - cu * sigma[j]) + cu * sigma[j + 1];
+                out[k + 1] = (0.0 + cphi * flux[j]) - cphi * flux[j + 1];
+            }
+            (sigma[0], flux[0]) = (sigma[m], flux[m]);
+        }
+        if c1 == n {
+            // The last cell, between face n - 1 (or the plate) and the bottom.
+            let bottom = self.face::<false>(y, n);
+            let k = 2 * (n - 1 - c0);
+            out[k] = (0.0 - cu * sigma[0]) + cu * bottom.sigma;
+            out[k + 1] = (0.0 + cphi * flux[0]) - cphi * bottom.flux;
         }
     }
 

@@ -6,6 +6,7 @@
 use std::rc::Rc;
 use std::time::Instant;
 
+use sundials_wrap::par;
 use sundials_wrap::{
     BandAdder, CallbackError, Cvode, Ida, Integrator, JacMatrix, JacobianKind, LinearSolver, LinearSolverKind, Method, Nonlinear, NonlinearKind,
     Preconditioner, PreconditionerKind, SolverOptions, SparsePattern, Stats, Tolerance,
@@ -135,9 +136,47 @@ fn atol_vector(disc: &Discretisation, scene: &Scene) -> Tolerance {
 /// A non-finite derivative or residual means the trial state left the
 /// model's domain: ask SUNDIALS for a smaller step.
 fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
+    if all_finite(v) {
+        Ok(())
+    } else {
+        Err(CallbackError::Recoverable)
+    }
+}
+
+fn all_finite(v: &[f64]) -> bool {
     // A count without an early exit, which the compiler vectorises (the
     // check runs after every right-hand side).
-    if v.iter().filter(|x| !x.is_finite()).count() == 0 {
+    v.iter().filter(|x| !x.is_finite()).count() == 0
+}
+
+/// Where a large two-field system's cells split for two threads (the
+/// kernels' `par::half` of the unknowns, in cells), or `None` when the
+/// system is small, single-field, or the integrator runs one thread.
+fn split_cells(disc: &Discretisation) -> Option<usize> {
+    let two_field = disc.len() == 2 * disc.n;
+    (two_field && disc.len() >= par::PAR_MIN && par::threads() == 2).then(|| par::half(disc.len()) / 2)
+}
+
+/// `ydot = f(y)`, checked finite: for a large two-field system its two
+/// halves of cells on two threads ([`split_cells`]; the same bits).
+fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_wrap::CallbackResult {
+    let Some(m) = split_cells(disc) else {
+        disc.rhs(y, ydot);
+        return finite(ydot);
+    };
+    let (lo, hi) = ydot.split_at_mut(2 * m);
+    let (mut ok_lo, mut ok_hi) = (false, false);
+    par::join(
+        || {
+            disc.rhs_cells(y, lo, 0..m);
+            ok_lo = all_finite(lo);
+        },
+        || {
+            disc.rhs_cells(y, hi, m..disc.n);
+            ok_hi = all_finite(hi);
+        },
+    );
+    if ok_lo && ok_hi {
         Ok(())
     } else {
         Err(CallbackError::Recoverable)
@@ -189,8 +228,31 @@ impl JacobianSink for MatrixSink<'_, '_> {
 /// linear solver attached (dense, band or sparse).
 pub fn fill_jacobian(disc: &Discretisation, y: &[f64], jac: &mut JacMatrix) {
     match jac.band_adder() {
-        Some(band) => disc.jacobian(y, &mut BandSink(band)),
+        Some(mut band) => match split_cells(disc) {
+            // A large two-field band in two halves of columns on two
+            // threads, then the walls' terms (the same bits as jacobian()).
+            Some(m) if disc.jacobian_fills_band() && band.bandwidths() == (3, 3) => {
+                {
+                    let (lo, hi) = band.split_at(2 * m);
+                    let (mut lo, mut hi) = (BandSink(lo), BandSink(hi));
+                    par::join(|| disc.band_columns_of(y, &mut lo, 0..m), || disc.band_columns_of(y, &mut hi, m..disc.n));
+                }
+                disc.band_walls(y, &mut BandSink(band));
+            }
+            _ => disc.jacobian(y, &mut BandSink(band)),
+        },
         None => disc.jacobian(y, &mut MatrixSink(jac)),
+    }
+}
+
+/// The kernels' threads for `solver.threads` (0: two where the machine
+/// has two cores, unless the run is one of a batch's, which runs on a
+/// thread pool of its own).
+fn threads(setting: i64) -> usize {
+    match setting {
+        0 if rayon::current_thread_index().is_some() => 1,
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
+        t => t as usize,
     }
 }
 
@@ -204,11 +266,11 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
     let d = disc.clone();
     let mut cv = Cvode::with_kernels(s.kernels, method, 0.0, y0, move |t, y, ydot| {
         watched(t)?;
-        d.rhs(y, ydot);
-        finite(ydot)
+        rhs_checked(&d, y, ydot)
     })?;
     cv.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     cv.set_max_steps(s.max_steps)?;
+    cv.set_threads(threads(s.threads))?;
     if let Some(q) = s.max_order {
         cv.set_max_order(q as i32)?;
     }
@@ -341,6 +403,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     })?;
     ida.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     ida.set_max_steps(s.max_steps)?;
+    ida.set_threads(threads(s.threads))?;
     if let Some(q) = s.max_order {
         ida.set_max_order(q as i32)?;
     }

@@ -9,7 +9,7 @@ include!("probe.rs");
 
 /// The C kernels, one file per family (csrc/kernels.h states each one's
 /// contract); they compile only against SUNDIALS 6.4.x headers.
-const KERNELS: [&str; 5] = ["macros.c", "vector_ops.c", "band_lu.c", "band_matrix.c", "newton.c"];
+const KERNELS: [&str; 6] = ["macros.c", "pool.c", "vector_ops.c", "band_lu.c", "band_matrix.c", "newton.c"];
 
 fn main() {
     let s = probe_sundials();
@@ -28,6 +28,8 @@ fn main() {
         .allowlist_function("CVBandPrecGetNumRhsEvals")
         .allowlist_function("SUNDIALSGetVersion")
         .allowlist_function("gs_.*")
+        .allowlist_type("GsPool")
+        .allowlist_var("GS_PAR_MIN")
         // The types (N_Vector, SUNMatrix, ...) come from sundials-sys, so that
         // both sets of bindings agree on them.
         .allowlist_recursively(false)

@@ -171,11 +171,29 @@ impl Discretisation {
     /// order does not change it.
     #[inline(always)]
     pub(super) fn band_entries<const V: bool>(&self, y: &[f64], band: &mut impl JacobianSink) {
+        self.band_columns_any::<V>(y, band, 0, self.n);
+        self.band_walls(y, band);
+    }
+
+    /// [`Discretisation::band_entries`]' columns of cells `c0 .. c1` (both
+    /// columns of each), without the wall faces' terms: a face's
+    /// derivatives do not depend on which chunk or lane computed them, so
+    /// any split of the cells gives the same bits.
+    #[inline(always)]
+    pub(super) fn band_columns_any<const V: bool>(&self, y: &[f64], band: &mut impl JacobianSink, c0: usize, c1: usize) {
         let n = self.n;
         // Slot 0: the face above the chunk (face 0, a wall, to start with: zeros).
         let mut d = [[0.0; FACE_CHUNK + 1]; 5];
-        for f0 in (1..n).step_by(FACE_CHUNK) {
-            let m = FACE_CHUNK.min(n - f0);
+        if c0 > 0 {
+            let v = self.interior_derivatives(self.face_inputs(y, c0));
+            for k in 0..5 {
+                d[k][0] = v[k];
+            }
+        }
+        // The interior faces below cells c0 .. c1 - 1: c0 + 1 ..= min(c1, n - 1).
+        let end = c1.min(n - 1) + 1;
+        for f0 in (c0 + 1..end).step_by(FACE_CHUNK) {
+            let m = FACE_CHUNK.min(end - f0);
             self.chunk_derivatives::<V>(y, f0, m, &mut d);
             // Cells f0 - 1 .. f0 + m - 2.
             Self::band_columns(band, f0 - 1, m, &d, false);
@@ -183,9 +201,16 @@ impl Discretisation {
                 d[k][0] = d[k][m];
             }
         }
-        // The last cell, between face n - 1 (or the plate) and the bottom.
-        Self::band_columns(band, n - 1, 1, &d, true);
-        for f in [0, n] {
+        if c1 == n {
+            // The last cell, between face n - 1 (or the plate) and the bottom.
+            Self::band_columns(band, n - 1, 1, &d, true);
+        }
+    }
+
+    /// The wall faces' terms of the two-field band Jacobian, added once
+    /// every column is written ([`Discretisation::band_columns_of`]).
+    pub fn band_walls(&self, y: &[f64], band: &mut impl JacobianSink) {
+        for f in [0, self.n] {
             self.add_face_entries(f, &self.face::<true>(y, f), &mut |r, c, v| band.add(r, c, v));
         }
     }

@@ -32,6 +32,26 @@ impl Discretisation {
         self.rhs_any::<true>(y, ydot)
     }
 
+    /// The two-field models' rates of cells `cells` into `out` (two per
+    /// cell): `rhs`'s values for those cells, the same bits, so that a
+    /// caller may compute the cells in parts (on two threads, say).
+    pub fn rhs_cells(&self, y: &[f64], out: &mut [f64], cells: std::ops::Range<usize>) {
+        assert!(self.len() == 2 * self.n && cells.end <= self.n && out.len() == 2 * cells.len(), "rhs_cells: the two-field models' cells");
+        #[cfg(target_arch = "x86_64")]
+        if lanes::avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.rhs_cells_avx2(y, out, cells.start, cells.end) };
+        }
+        self.rhs_cells_any::<false>(y, out, cells.start, cells.end)
+    }
+
+    /// [`Discretisation::rhs_cells`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rhs_cells_avx2(&self, y: &[f64], out: &mut [f64], c0: usize, c1: usize) {
+        self.rhs_cells_any::<true>(y, out, c0, c1)
+    }
+
     /// [`Discretisation::entries`], compiled for AVX2 where the CPU has it.
     pub(super) fn entries_fast(&self, y: &[f64], sink: &mut impl JacobianSink) {
         #[cfg(target_arch = "x86_64")]
@@ -57,6 +77,28 @@ impl Discretisation {
             return unsafe { self.band_entries_avx2(y, band) };
         }
         self.band_entries::<false>(y, band)
+    }
+
+    /// The band Jacobian's columns of cells `cells` (both columns of each)
+    /// where [`Discretisation::jacobian_fills_band`], without the wall
+    /// faces' terms ([`Discretisation::band_walls`], to be added after
+    /// every column is written): a part of `jacobian`'s band, the same
+    /// bits, so that a caller may fill the columns in parts.
+    pub fn band_columns_of(&self, y: &[f64], band: &mut impl JacobianSink, cells: std::ops::Range<usize>) {
+        assert!(self.jacobian_fills_band() && band.band_widths() == Some((3, 3)) && cells.end <= self.n, "band_columns_of: the two-field band");
+        #[cfg(target_arch = "x86_64")]
+        if lanes::avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.band_columns_avx2(y, band, cells.start, cells.end) };
+        }
+        self.band_columns_any::<false>(y, band, cells.start, cells.end)
+    }
+
+    /// [`Discretisation::band_columns_of`] compiled for AVX2 (as `rhs_avx2`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn band_columns_avx2(&self, y: &[f64], band: &mut impl JacobianSink, c0: usize, c1: usize) {
+        self.band_columns_any::<true>(y, band, c0, c1)
     }
 
     /// [`Discretisation::band_entries`] compiled for AVX2 (as `rhs_avx2`).

@@ -346,6 +346,26 @@ static inline __attribute__((always_inline)) void bwd_two(realtype **a1, const r
   sweep_bwd_top(a2, 6, b2, 6);
 }
 
+/* One block's forward sweep (fwd_two's operations for one of its blocks). */
+static inline __attribute__((always_inline)) void fwd_one(realtype **a, const realtype *f, const sunindextype *p,
+                                                           const realtype *src, realtype *b, sunindextype n) {
+  sunindextype bulk = n - 3;
+  realtype w[4] = {src[0], src[1], src[2], src[3]};
+  for (sunindextype k = 0; k < bulk; k++) fwd3_rows(f + 4 * k, f[4 * k + 3], p, src, b, n, k, w);
+  for (int r = 0; r < 3; r++) b[bulk + r] = w[r];
+  sweep_fwd_from(a, n, 6, 3, p, b, bulk);
+}
+
+/* One block's backward sweep (bwd_two's operations for one of its blocks). */
+static inline __attribute__((always_inline)) void bwd_one(realtype **a, const realtype *u, int wide, realtype *b,
+                                                           sunindextype n, realtype scale) {
+  realtype w[7];
+  for (int r = 0; r < 7; r++) w[r] = b[n - 7 + r];
+  for (sunindextype k = n - 1; k >= 6; k--) bwd_rows(u + (wide ? 6 : 3) * k, wide, b, k, w, scale);
+  for (int r = 0; r < 6; r++) b[r] = w[r + 1];
+  sweep_bwd_top(a, 6, b, 6);
+}
+
 /* Packs the factors of a block (band storage a, n rows) for the solves'
  * bulk loops: f four per row, u six (wide) or three per row. */
 static void pack_factors(realtype **a, sunindextype n, int wide, realtype *f, realtype *u) {
@@ -395,33 +415,66 @@ static int any_interchange(const sunindextype *p, sunindextype n) {
   return any != 0;
 }
 
-/* Setup in two chains; 0, or k + 1 for a zero pivot, or -1 (no memory). */
+/* What the two blocks' setups share, for setup_block. */
+typedef struct {
+  GsBand *c;
+  realtype **a;
+  sunindextype n, *p, e[2];
+} SetupJob;
+
+/* The setup of one block (half 0: T in A's storage; half 1: B reversed into
+ * R): its LU, whether it interchanged rows, and its packed factors. T
+ * writes A's columns 0 .. s-1 only, R's copy reads A's columns from s + 3
+ * on, so the two may run at once. */
+FMA static void setup_block(void *job, int half) {
+  SetupJob *j = job;
+  GsBand *c = j->c;
+  realtype **a = j->a;
+  const sunindextype n = j->n, s = c->s, nb = c->nb;
+  if (half == 0) {
+    j->e[0] = band_factor_w(a, s, 3, 3, 6, j->p);
+    if (j->e[0]) return;
+    c->swaps_t = any_interchange(j->p, s);
+    pack_factors(a, s, c->swaps_t, c->ft, c->ut);
+    return;
+  }
+  realtype **r = c->rcols;
+  /* R(i, j) = A(n-1-i, n-1-j): R's column j is A's column n-1-j upside
+   * down (storage offset i - j + 6 from 12 - that). Near R's edges this
+   * copies storage outside R's rows, which its LU never reads. */
+  for (sunindextype k = 0; k < nb; k++) {
+    const realtype *ak = a[n - 1 - k];
+    realtype *rk = r[k];
+    for (int q = 3; q <= 9; q++) rk[q] = ak[12 - q];
+  }
+  j->e[1] = band_factor_w(r, nb, 3, 3, 6, c->rpiv);
+  if (j->e[1]) return;
+  c->swaps_r = any_interchange(c->rpiv, nb);
+  pack_factors(r, nb, c->swaps_r, c->fr, c->ur);
+}
+
+/* Setup in two chains; 0, or k + 1 for a zero pivot, or -1 (no memory).
+ * From GS_PAR_MIN unknowns on the two blocks' setups run in two halves
+ * (gs_par2: on two threads where the integrator has a pool). */
 FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sunindextype *p) {
   if (split_reserve(c, n)) return -1;
   const sunindextype w = SPLIT_W, s = (n - w) / 2, nb = n - s - w, o = s + w;
   c->s = s;
   c->nb = nb;
   realtype **r = c->rcols;
-  /* R(i, j) = A(n-1-i, n-1-j): R's column j is A's column n-1-j upside
-   * down (storage offset i - j + 6 from 12 - that). Near R's edges this
-   * copies storage outside R's rows, which its LU never reads. */
-  for (sunindextype j = 0; j < nb; j++) {
-    const realtype *aj = a[n - 1 - j];
-    realtype *rj = r[j];
-    for (int q = 3; q <= 9; q++) rj[q] = aj[12 - q];
-  }
-  sunindextype e = band_factor_w(a, s, 3, 3, 6, p);
-  if (e) return e;
-  e = band_factor_w(r, nb, 3, 3, 6, c->rpiv);
-  if (e) return e;
-  c->swaps_t = any_interchange(p, s);
-  c->swaps_r = any_interchange(c->rpiv, nb);
   c->ft = c->pdata;
   c->fr = c->ft + 4 * s;
   c->ut = c->fr + 4 * nb;
-  c->ur = c->ut + (c->swaps_t ? 6 : 3) * s;
-  pack_factors(a, s, c->swaps_t, c->ft, c->ut);
-  pack_factors(r, nb, c->swaps_r, c->fr, c->ur);
+  c->ur = c->ut + 6 * s;
+  SetupJob job = {.c = c, .a = a, .n = n, .p = p, .e = {0, 0}};
+  if (n >= GS_PAR_MIN) {
+    gs_par2(setup_block, &job);
+  } else {
+    setup_block(&job, 0);
+    if (!job.e[0]) setup_block(&job, 1);
+  }
+  if (job.e[0]) return job.e[0];
+  if (job.e[1]) return job.e[1];
   /* The Schur complement, column by column. */
   realtype xt[SPLIT_W][3], xr[SPLIT_W][3];
   realtype *z = c->rb;
@@ -477,25 +530,82 @@ FMA static sunindextype split_setup(GsBand *c, realtype **a, sunindextype n, sun
   return 0;
 }
 
+/* One block's sweep of split_solve, for gs_par2: phase 0 the forward
+ * sweep (half 0: T from src into b; half 1: B reversed into rb, then R in
+ * place), phase 1 the backward sweep and the result's rows (T's rows
+ * 0 .. s-1, B's s+3 .. n-1). The halves read and write disjoint rows. */
+typedef struct {
+  GsBand *c;
+  realtype **a;
+  sunindextype n;
+  const sunindextype *p;
+  const realtype *src;
+  realtype *b, scale;
+  int phase;
+} SolveJob;
+
+FMA static void solve_block(void *job, int half) {
+  SolveJob *j = job;
+  GsBand *c = j->c;
+  const sunindextype s = c->s, nb = c->nb, n = j->n;
+  realtype *rb = c->rb, *b = j->b;
+  if (j->phase == 0) {
+    if (half == 0) {
+      if (c->swaps_t)
+        fwd_one(j->a, c->ft, j->p, j->src, b, s);
+      else
+        fwd_one(j->a, c->ft, NULL, j->src, b, s);
+    } else {
+      for (sunindextype k = 0; k < nb; k++) rb[k] = j->src[n - 1 - k];
+      if (c->swaps_r)
+        fwd_one(c->rcols, c->fr, c->rpiv, rb, rb, nb);
+      else
+        fwd_one(c->rcols, c->fr, NULL, rb, rb, nb);
+    }
+    return;
+  }
+  if (half == 0) {
+    if (c->swaps_t)
+      bwd_one(j->a, c->ut, 1, b, s, j->scale);
+    else
+      bwd_one(j->a, c->ut, 0, b, s, j->scale);
+    for (int k = 0; k < 6; k++) b[k] *= j->scale;
+  } else {
+    if (c->swaps_r)
+      bwd_one(c->rcols, c->ur, 1, rb, nb, 1.0);
+    else
+      bwd_one(c->rcols, c->ur, 0, rb, nb, 1.0);
+    for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k] * j->scale;
+  }
+}
+
 /* Solves A x = b and writes scale x (src: b, b: where scale x goes; they
  * may be the same array). Each x_i is multiplied by scale once, as it is
- * stored, so the result is x then N_VScale(scale, x) to the bit. */
+ * stored, so the result is x then N_VScale(scale, x) to the bit. With a
+ * second thread (gs_pool_threads) each sweep runs one block per thread
+ * (solve_block), else both blocks in one loop: the same operations. */
 FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunindextype *p, const realtype *src,
                             realtype *b, realtype scale) {
   const sunindextype s = c->s, nb = c->nb, o = s + SPLIT_W;
   realtype *rb = c->rb;
-  for (sunindextype k = 0; k < nb; k++) rb[k] = src[n - 1 - k];
-  /* Most setups interchange no rows (about 80 % of fig3-rd2's): their
-   * sweeps go without the selects (fwd_two inlined with NULL pivots). */
   realtype **r = c->rcols;
-  if (c->swaps_t && c->swaps_r)
-    fwd_two(a, c->ft, p, src, b, s, r, c->fr, c->rpiv, rb, nb);
-  else if (c->swaps_t)
-    fwd_two(a, c->ft, p, src, b, s, r, c->fr, NULL, rb, nb);
-  else if (c->swaps_r)
-    fwd_two(a, c->ft, NULL, src, b, s, r, c->fr, c->rpiv, rb, nb);
-  else
-    fwd_two(a, c->ft, NULL, src, b, s, r, c->fr, NULL, rb, nb);
+  SolveJob job = {.c = c, .a = a, .n = n, .p = p, .src = src, .b = b, .scale = scale, .phase = 0};
+  int two = n >= GS_PAR_MIN && gs_pool_threads() == 2;
+  if (two) {
+    gs_par2(solve_block, &job);
+  } else {
+    for (sunindextype k = 0; k < nb; k++) rb[k] = src[n - 1 - k];
+    /* Most setups interchange no rows (about 80 % of fig3-rd2's): their
+     * sweeps go without the selects (fwd_two inlined with NULL pivots). */
+    if (c->swaps_t && c->swaps_r)
+      fwd_two(a, c->ft, p, src, b, s, r, c->fr, c->rpiv, rb, nb);
+    else if (c->swaps_t)
+      fwd_two(a, c->ft, p, src, b, s, r, c->fr, NULL, rb, nb);
+    else if (c->swaps_r)
+      fwd_two(a, c->ft, NULL, src, b, s, r, c->fr, c->rpiv, rb, nb);
+    else
+      fwd_two(a, c->ft, NULL, src, b, s, r, c->fr, NULL, rb, nb);
+  }
   /* The last rows of U'^-1 y in both blocks, and the separator's unknowns. */
   realtype tt[3] = {b[s - 3], b[s - 2], b[s - 1]}, tr[3] = {rb[nb - 3], rb[nb - 2], rb[nb - 1]};
   sweep_bwd_tail(a, s, tt, 3);
@@ -528,18 +638,23 @@ FMA static void split_solve(GsBand *c, realtype **a, sunindextype n, const sunin
     b[s - 6 + i] -= dt;
     rb[nb - 6 + i] -= dr;
   }
-  /* The same four cases for the backward sweeps' widths. */
-  if (c->swaps_t && c->swaps_r)
-    bwd_two(a, c->ut, 1, b, s, r, c->ur, 1, rb, nb, scale);
-  else if (c->swaps_t)
-    bwd_two(a, c->ut, 1, b, s, r, c->ur, 0, rb, nb, scale);
-  else if (c->swaps_r)
-    bwd_two(a, c->ut, 0, b, s, r, c->ur, 1, rb, nb, scale);
-  else
-    bwd_two(a, c->ut, 0, b, s, r, c->ur, 0, rb, nb, scale);
-  for (int k = 0; k < 6; k++) b[k] *= scale;
+  if (two) {
+    job.phase = 1;
+    gs_par2(solve_block, &job);
+  } else {
+    /* The same four cases for the backward sweeps' widths. */
+    if (c->swaps_t && c->swaps_r)
+      bwd_two(a, c->ut, 1, b, s, r, c->ur, 1, rb, nb, scale);
+    else if (c->swaps_t)
+      bwd_two(a, c->ut, 1, b, s, r, c->ur, 0, rb, nb, scale);
+    else if (c->swaps_r)
+      bwd_two(a, c->ut, 0, b, s, r, c->ur, 1, rb, nb, scale);
+    else
+      bwd_two(a, c->ut, 0, b, s, r, c->ur, 0, rb, nb, scale);
+    for (int k = 0; k < 6; k++) b[k] *= scale;
+    for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k] * scale;
+  }
   for (int k = 0; k < SPLIT_W; k++) b[s + k] = x[k] * scale;
-  for (sunindextype k = 0; k < nb; k++) b[n - 1 - k] = rb[k] * scale;
 }
 
 static int fast_band_setup(SUNLinearSolver S, SUNMatrix A) {

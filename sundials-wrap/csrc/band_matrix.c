@@ -69,8 +69,8 @@ static void fast_band_ops(SUNMatrix A) {
  * entries with a constant trip count (unrolled, four at a time), the
  * diagonal's `c J + 1` as the general loop's `c J`, then `+= 1`. */
 VEC static void band_linsys_33(realtype *a, sunindextype lda, sunindextype smua, const realtype *jd, sunindextype ldj,
-                               sunindextype smuj, sunindextype n, realtype c) {
-  for (sunindextype j = 0; j < n; j++) {
+                               sunindextype smuj, sunindextype j0, sunindextype j1, realtype c) {
+  for (sunindextype j = j0; j < j1; j++) {
     realtype *ac = a + j * lda + smua - 3; /* rows j-3 .. j+3 */
     const realtype *jc = jd + j * ldj + smuj - 3;
     realtype t[7];
@@ -80,6 +80,19 @@ VEC static void band_linsys_33(realtype *a, sunindextype lda, sunindextype smua,
   }
 }
 
+/* band_linsys_33's columns in two halves (pool.c), from GS_PAR_MIN columns on. */
+typedef struct {
+  realtype *a, c;
+  const realtype *jd;
+  sunindextype lda, smua, ldj, smuj, n;
+} LinsysJob;
+
+static void linsys_half(void *job, int half) {
+  LinsysJob *j = job;
+  sunindextype h = gs_half(j->n);
+  band_linsys_33(j->a, j->lda, j->smua, j->jd, j->ldj, j->smuj, half ? h : 0, half ? j->n : h, j->c);
+}
+
 int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
   if (A == NULL || J == NULL || SUNMatGetID(A) != SUNMATRIX_BAND || SUNMatGetID(J) != SUNMATRIX_BAND ||
       SM_COLUMNS_B(A) != SM_COLUMNS_B(J) || SM_UBAND_B(A) != SM_UBAND_B(J) || SM_LBAND_B(A) != SM_LBAND_B(J))
@@ -87,7 +100,12 @@ int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
   sunindextype n = SM_COLUMNS_B(A), mu = SM_UBAND_B(A), ml = SM_LBAND_B(A);
   realtype c = -gamma;
   if (mu == 3 && ml == 3) {
-    band_linsys_33(SM_DATA_B(A), SM_LDIM_B(A), SM_SUBAND_B(A), SM_DATA_B(J), SM_LDIM_B(J), SM_SUBAND_B(J), n, c);
+    LinsysJob job = {.a = SM_DATA_B(A), .c = c, .jd = SM_DATA_B(J), .lda = SM_LDIM_B(A), .smua = SM_SUBAND_B(A),
+                     .ldj = SM_LDIM_B(J), .smuj = SM_SUBAND_B(J), .n = n};
+    if (n >= GS_PAR_MIN)
+      gs_par2(linsys_half, &job);
+    else
+      band_linsys_33(job.a, job.lda, job.smua, job.jd, job.ldj, job.smuj, 0, n, c);
     return 0;
   }
   for (sunindextype j = 0; j < n; j++) {

@@ -28,13 +28,51 @@ const char *gs_header_version(void);
 double *gs_band_element(SUNMatrix A, sunindextype i, sunindextype j);
 double *gs_dense_element(SUNMatrix A, sunindextype i, sunindextype j);
 
+/* ---- pool.c ------------------------------------------------------------
+ * A second thread for the kernels of large systems. A pool has no thread
+ * until a kernel first splits a loop while the pool is the calling
+ * thread's current one (gs_pool_enter .. gs_pool_leave, around CVode and
+ * IDASolve); gs_pool_free joins its thread. The kernels split loops over
+ * GS_PAR_MIN elements or more in two halves: the same operations either
+ * way, so the results do not depend on whether a pool is current. */
+typedef struct GsPool GsPool;
+/* NULL when out of memory. */
+GsPool *gs_pool_new(void);
+void gs_pool_free(GsPool *pool);
+/* Makes pool the calling thread's current pool; returns the previous one,
+ * for gs_pool_leave. */
+GsPool *gs_pool_enter(GsPool *pool);
+void gs_pool_leave(GsPool *previous);
+/* Runs fn(ctx, 0) and fn(ctx, 1), on two threads when the calling thread
+ * has a current pool that is not already running a job (else in turn);
+ * returns when both have. */
+void gs_par2(void (*fn)(void *ctx, int half), void *ctx);
+/* 2 when gs_par2 would now run on two threads, else 1. */
+int gs_pool_threads(void);
+/* The calling thread's floating-point mode (x86-64: MXCSR; 0 elsewhere),
+ * and its restoration; a pool's worker runs each job in its caller's. */
+unsigned gs_fp_mode(void);
+void gs_fp_restore(unsigned mode);
+/* Makes the calling thread flush subnormal results and operands to zero
+ * (x86-64: MXCSR's FTZ and DAZ; nothing elsewhere); returns the previous
+ * mode, for gs_fp_restore. Arithmetic on subnormals (below 2.2e-308)
+ * takes a microcode assist of about a hundred cycles on the x86 cores
+ * measured; a solver whose tolerances are above 1e-300 cannot tell them
+ * from zero. */
+unsigned gs_flush_subnormals(void);
+/* Where the kernels split a loop over n elements (a multiple of 8). */
+sunindextype gs_half(sunindextype n);
+/* Loops over this many elements or more split in two halves. */
+#define GS_PAR_MIN 32768
+
 /* ---- vector_ops.c ------------------------------------------------------
  * Installs into a serial vector's ops table (inherited by its clones):
  *   N_VLinearSum, N_VScale, N_VConst, N_VProd, N_VDiv, N_VAbs, N_VInv,
  *   N_VAddConst, N_VLinearCombination, N_VScaleAddMulti: bit for bit equal
  *     to N_V*_Serial (the same operations per element, in SUNDIALS' order;
  *     an AVX2 clone without FMA, so nothing is contracted);
- *   N_VWSqrSumLocal, N_VWrmsNorm, N_VDotProd: sums in four partial sums,
+ *   N_VWSqrSumLocal, N_VWrmsNorm, N_VDotProd: sums in four partial sums
+ *     (from GS_PAR_MIN elements on, in each half, then the two added),
  *     equal to SUNDIALS' to rounding (relative 4 n eps);
  *   N_VMaxNorm: bit for bit.
  * Vectors that are not serial are left alone. */

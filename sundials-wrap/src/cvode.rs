@@ -128,11 +128,26 @@ unsafe extern "C" fn cv_ewt(y: ffi::N_Vector, w: ffi::N_Vector, ud: *mut c_void)
     let d = &*(ud as *const CvData);
     let (y, w) = (slice(y, d.n), slice_mut(w, d.n));
     let rtol = d.ewt_rtol;
+    let weights = |w: &mut [f64], y: &[f64], a: &[f64]| {
+        let mut ok = true;
+        for ((wi, &yi), &ai) in w.iter_mut().zip(y).zip(a) {
+            let t = rtol * yi.abs() + ai;
+            ok &= t > 0.0;
+            *wi = 1.0 / t;
+        }
+        ok
+    };
     let mut ok = d.ewt_atol.len() == d.n;
-    for ((wi, &yi), &ai) in w.iter_mut().zip(y).zip(&d.ewt_atol) {
-        let t = rtol * yi.abs() + ai;
-        ok &= t > 0.0;
-        *wi = 1.0 / t;
+    if ok && d.n >= crate::par::PAR_MIN && crate::par::threads() == 2 {
+        // In the kernels' two halves, on two threads.
+        let h = crate::par::half(d.n);
+        let (w0, w1) = w.split_at_mut(h);
+        let (a0, a1) = d.ewt_atol.split_at(h);
+        let (mut ok0, mut ok1) = (false, false);
+        crate::par::join(|| ok0 = weights(w0, &y[..h], a0), || ok1 = weights(w1, &y[h..], a1));
+        ok = ok0 && ok1;
+    } else if ok {
+        ok = weights(w, y, &d.ewt_atol);
     }
     if ok {
         0
@@ -256,6 +271,19 @@ impl Cvode {
     pub fn method(&self) -> Method {
         self.method
     }
+    /// Lets the kernels (and callbacks that use [`crate::par::join`]) split
+    /// loops over large systems in two halves on two threads (`threads >=
+    /// 2`), or keeps them on the calling thread (1, the default). The
+    /// results are the same either way.
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.ctx.set_threads(threads)
+    }
+
+    /// How many threads the kernels may use (1 or 2).
+    pub fn threads(&self) -> usize {
+        self.ctx.threads()
+    }
+
     /// The kernels its vectors, matrices and solvers run.
     pub fn kernels(&self) -> Kernels {
         self.ctx.kernels
@@ -518,6 +546,7 @@ impl Cvode {
         }
         let mut t = self.t;
         self.data.message = None;
+        let _scope = self.ctx.enter();
         // SAFETY: mem and y are live; callbacks are guarded.
         let rc = unsafe { ffi::CVode(self.mem.0, tout, self.y.raw, &mut t, mode) };
         self.t = t;

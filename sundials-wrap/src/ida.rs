@@ -166,6 +166,11 @@ impl Ida {
         Ok(Ida { mem, ls: None, mat: None, y, yp, data, n: y0.len(), t: t0, linear: None, ctx })
     }
 
+    /// As [`crate::Cvode::set_threads`].
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.ctx.set_threads(threads)
+    }
+
     pub fn len(&self) -> usize {
         self.n
     }
@@ -379,6 +384,7 @@ impl Ida {
     pub fn calc_ic(&mut self, tout1: f64) -> Result<()> {
         self.precheck()?;
         self.data.message = None;
+        let _scope = self.ctx.enter();
         // SAFETY: mem is live.
         let rc = unsafe { ffi::IDACalcIC(self.mem.0, ffi::IDA_YA_YDP_INIT as c_int, tout1) };
         self.finish("IDACalcIC", rc, self.t)?;
@@ -390,6 +396,7 @@ impl Ida {
         self.precheck()?;
         self.data.message = None;
         let mut t = self.t;
+        let _scope = self.ctx.enter();
         // SAFETY: mem, y, yp are live; callbacks are guarded.
         let rc = unsafe { ffi::IDASolve(self.mem.0, tout, &mut t, self.y.raw, self.yp.raw, mode) };
         self.t = t;

@@ -36,6 +36,7 @@ pub mod ida;
 pub mod matrix;
 mod nvector;
 pub mod options;
+pub mod par;
 pub mod solver_options;
 pub mod stats;
 pub mod testproblems;

@@ -153,7 +153,9 @@ impl SparsePattern {
 
 /// Adds entries to a band [`JacMatrix`] (see [`JacMatrix::band_adder`]).
 pub struct BandAdder<'b> {
+    /// Columns `first .. first + data.len() / ldim` of the matrix.
     data: &'b mut [f64],
+    first: usize,
     n: usize,
     ldim: usize,
     smu: usize,
@@ -165,7 +167,8 @@ impl BandAdder<'_> {
     /// Where `J[i][j]` is stored (panics outside the band).
     #[inline]
     fn at(&self, i: usize, j: usize) -> usize {
-        band_index(i, j, self.n, self.ldim, self.smu, self.upper, self.lower)
+        assert!(j >= self.first, "column {j} before this part's first ({})", self.first);
+        band_index(i, j, self.n, self.ldim, self.smu, self.upper, self.lower) - self.first * self.ldim
     }
 
     /// `J[i][j] += v`.
@@ -186,9 +189,19 @@ impl BandAdder<'_> {
     /// nothing reads (panics for `j >= n`).
     #[inline(always)]
     pub fn column(&mut self, j: usize) -> &mut [f64] {
-        assert!(j < self.n, "column {j} outside the matrix ({} columns)", self.n);
-        let at = j * self.ldim + self.smu - self.upper;
+        assert!(j < self.n && j >= self.first, "column {j} outside the matrix ({} columns) or this part", self.n);
+        let at = (j - self.first) * self.ldim + self.smu - self.upper;
         &mut self.data[at..at + self.upper + self.lower + 1]
+    }
+
+    /// The columns before `j` and those from `j` on, as two adders that
+    /// take the matrix's own indices (each panics outside its columns), so
+    /// that two threads may fill one each.
+    pub fn split_at(&mut self, j: usize) -> (BandAdder<'_>, BandAdder<'_>) {
+        assert!(j >= self.first && j <= self.n, "split at column {j} outside the matrix or this part");
+        let (lo, hi) = self.data.split_at_mut((j - self.first) * self.ldim);
+        let part = |data, first| BandAdder { data, first, n: self.n, ldim: self.ldim, smu: self.smu, upper: self.upper, lower: self.lower };
+        (part(lo, self.first), part(hi, j))
     }
 }
 
@@ -265,7 +278,7 @@ impl<'a> JacMatrix<'a> {
     pub fn band_adder(&mut self) -> Option<BandAdder<'_>> {
         match self {
             JacMatrix::Band { data, n, ldim, smu, upper, lower } => {
-                Some(BandAdder { data, n: *n, ldim: *ldim, smu: *smu, upper: *upper, lower: *lower })
+                Some(BandAdder { data, first: 0, n: *n, ldim: *ldim, smu: *smu, upper: *upper, lower: *lower })
             }
             _ => None,
         }

@@ -280,6 +280,13 @@ pub struct SolverOptions {
     /// lower maximum order, then a tighter rtol. 0 turns them off.
     #[serde(default = "d_recoveries")]
     pub recoveries: i64,
+    /// Threads for the kernels of large systems (loops over
+    /// `par::PAR_MIN` unknowns or more split in two halves): 1, 2, or 0
+    /// (the default) for two where the machine has two cores or more and
+    /// the run is not one of several running at once. The results do not
+    /// depend on it.
+    #[serde(default)]
+    pub threads: i64,
 }
 
 impl Default for SolverOptions {
@@ -302,6 +309,7 @@ impl Default for SolverOptions {
             eps_lin: None,
             kernels: Kernels::Optimised,
             recoveries: d_recoveries(),
+            threads: 0,
         }
     }
 }
@@ -373,6 +381,9 @@ impl SolverOptions {
         }
         if !(0..=20).contains(&self.recoveries) {
             return Err(at.error("recoveries", format!("must be from 0 (none) to 20, got {}", self.recoveries)));
+        }
+        if !(0..=2).contains(&self.threads) {
+            return Err(at.error("threads", format!("must be 1, 2 or 0 (two where the machine has two cores), got {}", self.threads)));
         }
         if !(self.delta_gamma_max > 0.0 && self.delta_gamma_max.is_finite()) {
             return Err(at.error("delta_gamma_max", format!("must be a finite fraction > 0, got {}", self.delta_gamma_max)));
