@@ -245,11 +245,15 @@ pub fn fill_jacobian(disc: &Discretisation, y: &[f64], jac: &mut JacMatrix) {
     }
 }
 
-/// The kernels' threads for `solver.threads` (0: two where the machine
-/// has two cores, unless the run is one of a batch's, which runs on a
-/// thread pool of its own).
-fn threads(setting: i64) -> usize {
-    match setting {
+/// The threads the kernels get (`solver.threads`; 0: two where the
+/// machine has two cores, unless the run is one of a batch's, which runs
+/// on a thread pool of its own): 1 for a system below `par::PAR_MIN`
+/// unknowns, whose loops do not split.
+pub fn kernel_threads(disc: &Discretisation, scene: &Scene) -> usize {
+    if disc.len() < par::PAR_MIN {
+        return 1;
+    }
+    match scene.solver.threads {
         0 if rayon::current_thread_index().is_some() => 1,
         0 => std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
         t => t as usize,
@@ -270,7 +274,7 @@ pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> 
     })?;
     cv.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     cv.set_max_steps(s.max_steps)?;
-    cv.set_threads(threads(s.threads))?;
+    cv.set_threads(kernel_threads(&disc, scene))?;
     if let Some(q) = s.max_order {
         cv.set_max_order(q as i32)?;
     }
@@ -403,7 +407,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     })?;
     ida.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     ida.set_max_steps(s.max_steps)?;
-    ida.set_threads(threads(s.threads))?;
+    ida.set_threads(kernel_threads(&disc, scene))?;
     if let Some(q) = s.max_order {
         ida.set_max_order(q as i32)?;
     }

@@ -37,6 +37,7 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
         (&["--set", "solver.max_order=7"], "solver.max_order", "1..=5"),
         (&["--set", "solver.lsetup_frequency=0"], "solver.lsetup_frequency", "must be >= 1"),
         (&["--set", "solver.recoveries=-1"], "solver.recoveries", "must be from 0"),
+        (&["--set", "solver.threads=3"], "solver.threads", "must be 1, 2 or 0"),
         (&["--set", "rheology.blend=-0.1"], "rheology.blend", ""),
         (&["--set", "solver.jac_eval_frequency=-2"], "solver.jac_eval_frequency", "must be >= 1"),
         (&["--set", "solver.nonlin_conv_coef=0"], "solver.nonlin_conv_coef", "must be > 0"),

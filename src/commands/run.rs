@@ -101,6 +101,8 @@ struct SolverRecord<'a> {
     /// The absolute tolerances used for u_hat and phi (see solve::effective_atol).
     atol_u: f64,
     atol_phi: f64,
+    /// The threads the kernels used (solve::kernel_threads).
+    threads: usize,
     sundials_version: String,
 }
 
@@ -201,6 +203,7 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
             bandwidths: problem.disc.bandwidths(),
             atol_u,
             atol_phi,
+            threads: crate::solve::kernel_threads(&problem.disc, &scene),
             sundials_version: sundials_wrap::library_version(),
         },
         status: "running",

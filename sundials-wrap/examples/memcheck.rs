@@ -48,6 +48,17 @@ fn main() {
     cv.set_jacobian(wide.jac()).unwrap();
     cv.solve(0.05).unwrap();
     println!("cvode band 3/3 ok, steps {} (the optimised Newton: {})", cv.stats().steps, cv.fast_newton());
+    // Two threads for a system of par::PAR_MIN unknowns or more
+    // (csrc/pool.c): the pool's thread starts at the first loop that
+    // splits and is joined when the integrator is dropped.
+    let big = Heat { n: sundials_wrap::par::PAR_MIN + 8 };
+    let mut cv = Cvode::new(Method::Bdf, 0.0, &big.initial(), big.rhs()).unwrap();
+    cv.set_threads(2).unwrap();
+    cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+    cv.set_jacobian(big.jac()).unwrap();
+    cv.solve(1e-9).unwrap();
+    println!("cvode on {} threads ok, steps {}", cv.threads(), cv.stats().steps);
+    drop(cv);
     // SUNDIALS' Newton in place of the optimised one, which is then freed.
     let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
     cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();

@@ -108,7 +108,7 @@ fn vector_kernels_equal_sundials_serial_operations() {
 /// Fills the band of `m` (n x n, widths upper/lower) with fixed values.
 fn fill_band(m: &Matrix, n: usize, upper: usize, lower: usize) {
     for j in 0..n {
-        for i in (0..n).filter(|&i| j <= i + upper && i <= j + lower) {
+        for i in j.saturating_sub(upper)..(j + lower + 1).min(n) {
             // SAFETY: (i, j) lies in the band of the live matrix m.
             unsafe { *ffi::gs_band_element(m.raw, i as _, j as _) = ((7 * i + 3 * j) % 17) as f64 / 9.0 - 0.8 + if i == j { 6.0 } else { 0.0 } };
         }
@@ -187,4 +187,139 @@ fn band_lu_solves_what_sundials_band_lu_solves() {
         let d = solutions[0].iter().zip(&solutions[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(d < 1e-13, "n {n}, bands {upper}/{lower}: the LUs' solutions differ by {d:e}");
     }
+}
+
+/// The kernels of a system of `GS_PAR_MIN` unknowns or more split their
+/// loops in two halves: on two threads inside a call of an integrator
+/// that has two, else in turn. Both give the same bits, and those of
+/// SUNDIALS' own element-wise operations (its sums to rounding).
+#[test]
+fn two_threads_give_the_same_bits_as_one() {
+    let n = crate::par::PAR_MIN + 1_013; // the halves differ in length
+    let v = |seed: f64| -> Vec<f64> { (0..n).map(|i| (seed * (i as f64 + 1.0)).sin() * 3.0 + 0.1 * seed).collect() };
+    let plain = Context::new(Kernels::Sundials).unwrap();
+    let one = Context::new(Kernels::Optimised).unwrap();
+    let mut two = Context::new(Kernels::Optimised).unwrap();
+    two.set_threads(2).unwrap();
+    // Every operation of both contexts' vectors, the result vectors' bits
+    // and the sums.
+    let run = |ctx: &Context| -> (Vec<Vec<u64>>, Vec<f64>) {
+        let _scope = ctx.enter();
+        assert_eq!(crate::par::threads(), ctx.threads(), "the scope's threads");
+        let (x, y) = (NVector::from_slice(ctx, &v(0.7)).unwrap(), NVector::from_slice(ctx, &v(1.3)).unwrap());
+        let w = NVector::from_slice(ctx, &v(2.1).iter().map(|a| a.abs() + 0.5).collect::<Vec<_>>()).unwrap();
+        let zs: Vec<NVector> = (0..10).map(|_| NVector::from_slice(ctx, &vec![0.0; n]).unwrap()).collect();
+        // SAFETY: live serial vectors of length n; each call writes its z.
+        let sums = unsafe {
+            ffi::N_VLinearSum(0.3, x.raw, -1.7, y.raw, zs[0].raw);
+            ffi::N_VScale(-2.5, x.raw, zs[1].raw);
+            ffi::N_VConst(0.125, zs[2].raw);
+            ffi::N_VProd(x.raw, y.raw, zs[3].raw);
+            ffi::N_VDiv(x.raw, w.raw, zs[4].raw);
+            ffi::N_VAbs(x.raw, zs[5].raw);
+            ffi::N_VInv(w.raw, zs[6].raw);
+            ffi::N_VAddConst(x.raw, 0.75, zs[7].raw);
+            let mut c = [0.5, -1.25, 2.0];
+            let mut xv = [x.raw, y.raw, w.raw];
+            assert_eq!(ffi::N_VLinearCombination(3, c.as_mut_ptr(), xv.as_mut_ptr(), zs[8].raw), 0);
+            let mut yv = [y.raw, w.raw];
+            let mut zv = [zs[9].raw, zs[1].raw];
+            assert_eq!(ffi::N_VScaleAddMulti(2, c.as_mut_ptr(), x.raw, yv.as_mut_ptr(), zv.as_mut_ptr()), 0);
+            vec![ffi::N_VWrmsNorm(x.raw, w.raw), ffi::N_VWSqrSumLocal(x.raw, w.raw), ffi::N_VDotProd(x.raw, y.raw), ffi::N_VMaxNorm(x.raw)]
+        };
+        (zs.iter().map(|z| bits(z.as_slice())).collect(), sums)
+    };
+    let (r1, s1) = run(&one);
+    let (r2, s2) = run(&two);
+    let (rp, sp) = run(&plain);
+    assert_eq!(two.threads(), 2);
+    for k in 0..r1.len() {
+        assert!(r1[k] == r2[k], "vector {k}: one thread and two differ");
+        assert!(r1[k] == rp[k], "vector {k}: the kernels and SUNDIALS' differ");
+    }
+    assert_eq!(bits(&s1), bits(&s2), "the sums on one thread and on two");
+    for (k, (a, b)) in s1.iter().zip(&sp).enumerate() {
+        assert!((a - b).abs() <= n as f64 * f64::EPSILON * b.abs(), "sum {k}: {a} against SUNDIALS' {b}");
+    }
+}
+
+/// The band LU of a large system (two blocks, the 3x3 separator) solves
+/// `A x = b` for the `x` that made `b`, with the same bits whether its
+/// blocks' setups and sweeps ran on two threads or one; with row
+/// interchanges in neither block, the top one, the bottom one or both (a
+/// small diagonal entry there forces them).
+#[test]
+fn band_lu_on_two_threads_solves_as_on_one() {
+    let n = crate::par::PAR_MIN + 501;
+    for small in [vec![], vec![100], vec![n - 100], vec![100, n - 100]] {
+        band_lu_threads(n, &small);
+    }
+}
+
+fn band_lu_threads(n: usize, small: &[usize]) {
+    let x_true: Vec<f64> = (0..n).map(|i| (0.013 * i as f64).sin() + 0.5).collect();
+    let mut solutions = Vec::new();
+    for threads in [1, 2] {
+        let mut ctx = Context::new(Kernels::Optimised).unwrap();
+        ctx.set_threads(threads).unwrap();
+        let _scope = ctx.enter();
+        let y = NVector::from_slice(&ctx, &vec![0.0; n]).unwrap();
+        let (m, ls) = linsol::make(&ctx, &y, n, &LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+        let m = m.unwrap();
+        fill_band(&m, n, 3, 3);
+        for &i in small {
+            // SAFETY: (i, i) lies in the band of the live matrix m.
+            unsafe { *ffi::gs_band_element(m.raw, i as _, i as _) = 1e-3 };
+        }
+        // b = A x_true, from the band's entries.
+        let mut b = vec![0.0; n];
+        for j in 0..n {
+            for i in j.saturating_sub(3)..(j + 4).min(n) {
+                // SAFETY: (i, j) lies in the band of the live matrix m.
+                b[i] += unsafe { *ffi::gs_band_element(m.raw, i as _, j as _) } * x_true[j];
+            }
+        }
+        let bv = NVector::from_slice(&ctx, &b).unwrap();
+        // SAFETY: ls and m are live; the solve writes y.
+        unsafe {
+            assert_eq!(ffi::SUNLinSolSetup(ls.0, m.raw), 0);
+            assert_eq!(ffi::SUNLinSolSolve(ls.0, m.raw, y.raw, bv.raw, 0.0), 0);
+        }
+        let err = y.as_slice().iter().zip(&x_true).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-12, "threads {threads}, small pivots at {small:?}: |x - x_true| = {err:e}");
+        solutions.push(bits(y.as_slice()));
+    }
+    assert!(solutions[0] == solutions[1], "small pivots at {small:?}: the LU's solutions on one thread and on two differ");
+}
+
+/// Inside an integrator's call with the optimised kernels (and in its
+/// pool's worker) subnormal numbers are flushed to zero; outside, and with
+/// SUNDIALS' own kernels, arithmetic is IEEE's gradual underflow.
+#[test]
+fn subnormals_flush_inside_calls_with_the_optimised_kernels_only() {
+    use std::hint::black_box;
+    let tiny = f64::MIN_POSITIVE / 64.0; // subnormal
+    let flushed = || black_box(tiny) * black_box(1.0) == 0.0;
+    assert!(!flushed(), "IEEE before any call");
+    let plain = Context::new(Kernels::Sundials).unwrap();
+    {
+        let _scope = plain.enter();
+        assert!(!flushed(), "SUNDIALS' kernels: gradual underflow");
+    }
+    let mut ctx = Context::new(Kernels::Optimised).unwrap();
+    ctx.set_threads(2).unwrap();
+    {
+        let _scope = ctx.enter();
+        assert!(flushed(), "the optimised kernels' call: flushed");
+        let (mut a, mut b) = (false, false);
+        let main = std::thread::current().id();
+        let mut worker = main;
+        crate::par::join(|| a = flushed(), || {
+            b = flushed();
+            worker = std::thread::current().id();
+        });
+        assert!(a && b, "both halves flushed: {a}, {b}");
+        assert_ne!(worker, main, "the second half ran on the pool's thread");
+    }
+    assert!(!flushed(), "restored after the call");
 }
