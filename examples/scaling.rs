@@ -25,6 +25,14 @@ const STEPS: i64 = 300;
 /// Dense LU is O(N^3) per factorisation (and Debian's is unoptimised): 200 cells take seconds.
 const DENSE_MAX: usize = 400;
 
+/// The CPU's model name (Linux), for the printed header.
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|m| m.trim().to_string()))
+        .unwrap_or_else(|| "unknown".into())
+}
+
 #[derive(serde::Serialize)]
 struct Row {
     /// `whole` (to t_hat = 1e5) or `steps` (the first STEPS steps).
@@ -38,6 +46,8 @@ struct Row {
     jac_evals: i64,
     wall_seconds: f64,
     micros_per_step_per_unknown: f64,
+    /// The threads the kernels used (solve::kernel_threads).
+    threads: usize,
 }
 
 /// Least-squares slope of log(y) against log(x).
@@ -56,9 +66,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max: usize = args.get(1).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
     std::fs::create_dir_all(&out)?;
     let whole_max: usize = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(100_000);
-    let grid = [100usize, 200, 400, 800, 1600, 3200, 10_000, 31_623, 100_000];
+    let grid = [100usize, 200, 400, 800, 1_000, 1600, 3200, 10_000, 31_623, 100_000];
     let mut rows = Vec::new();
-    println!("{:<6} {:<10} {:>8} {:>9} {:>8} {:>9} {:>12} {:>16}", "kind", "method", "cells", "unknowns", "steps", "jac", "wall (s)", "µs/step/unknown");
+    println!("CPU: {}, {} cores", cpu_model(), std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!("{:<6} {:<10} {:>8} {:>9} {:>8} {:>9} {:>12} {:>16} {:>7}", "kind", "method", "cells", "unknowns", "steps", "jac", "wall (s)", "µs/step/unknown", "threads");
     for kind in ["whole", "steps"] {
         for m in ["bdf-band", "bdf-klu", "bdf-dense"] {
             let cap = match (kind, m) {
@@ -74,18 +85,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ];
                 let mut scene = Case::load("fig3-rd2", &sets)?.scene()?.with_method(&MethodChoice::parse(m)?)?;
                 if kind == "steps" {
-                    // Stops with TOO_MUCH_WORK after STEPS steps: what is timed is those steps.
+                    // Stops with TOO_MUCH_WORK after STEPS steps (no automatic
+                    // restarts): what is timed is those steps.
                     scene.solver.max_steps = STEPS;
+                    scene.solver.recoveries = 0;
                     scene.times = vec![1e5];
                 }
                 let p = Problem::new(&scene);
+                let threads = granstokes::solve::kernel_threads(&p.disc, &p.scene);
                 let t0 = Instant::now();
                 let o = simulate_quiet(&p)?;
                 let wall = t0.elapsed().as_secs_f64();
                 let per = 1e6 * wall / (o.stats.steps.max(1) as f64 * p.disc.len() as f64);
                 let ok = if kind == "steps" { o.stats.steps == STEPS } else { o.ok() };
                 println!(
-                    "{kind:<6} {m:<10} {n:>8} {:>9} {:>8} {:>9} {wall:>12.3} {per:>16.3}{}",
+                    "{kind:<6} {m:<10} {n:>8} {:>9} {:>8} {:>9} {wall:>12.3} {per:>16.3} {threads:>7}{}",
                     p.disc.len(),
                     o.stats.steps,
                     o.stats.jac_evals,
@@ -102,6 +116,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     jac_evals: o.stats.jac_evals,
                     wall_seconds: wall,
                     micros_per_step_per_unknown: per,
+                    threads,
                 });
             }
         }
@@ -118,6 +133,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let steps: Vec<(f64, f64)> = sel.iter().map(|r| (r.cells as f64, r.steps as f64)).collect();
                 println!("{kind} {m}: wall time ∝ N^{s:.2} (fit over N = {} … {}); steps ∝ N^{:.2}", pts[0].0, pts[pts.len() - 1].0, slope(&steps));
                 series.push(Series::new(&format!("{m}: N^{s:.2}"), pts, Style::LineMarkers, Some(k)));
+                // From N = 1 000 on: the growth and the spread of the cost
+                // per step and unknown.
+                let big: Vec<&&Row> = sel.iter().filter(|r| r.cells >= 1_000).collect();
+                if big.len() >= 2 {
+                    let pb: Vec<(f64, f64)> = big.iter().map(|r| (r.cells as f64, r.wall_seconds)).collect();
+                    let per: Vec<f64> = big.iter().map(|r| 1e3 * r.micros_per_step_per_unknown).collect();
+                    let (lo, hi) = (per.iter().cloned().fold(f64::INFINITY, f64::min), per.iter().cloned().fold(0.0, f64::max));
+                    println!(
+                        "{kind} {m}: from N = 1 000 to {}: wall time ∝ N^{:.2}; {lo:.0} to {hi:.0} ns per step and unknown ({:.2}x)",
+                        pb[pb.len() - 1].0,
+                        slope(&pb),
+                        hi / lo
+                    );
+                }
             }
         }
         if let Some(first) = rows.iter().find(|r| r.kind == kind && r.method == "bdf-band") {
