@@ -71,9 +71,9 @@ sunindextype gs_half(sunindextype n);
  *   N_VAddConst, N_VLinearCombination, N_VScaleAddMulti: bit for bit equal
  *     to N_V*_Serial (the same operations per element, in SUNDIALS' order;
  *     an AVX2 clone without FMA, so nothing is contracted);
- *   N_VWSqrSumLocal, N_VWrmsNorm, N_VDotProd: sums in four partial sums
- *     (from GS_PAR_MIN elements on, in each half, then the two added),
- *     equal to SUNDIALS' to rounding (relative 4 n eps);
+ *   N_VWSqrSumLocal, N_VWrmsNorm: sums in four partial sums, N_VDotProd
+ *     in order (from GS_PAR_MIN elements on, in each half, then the two
+ *     added), equal to SUNDIALS' to rounding (relative 4 n eps);
  *   N_VMaxNorm: bit for bit.
  * Vectors that are not serial are left alone. */
 void gs_fast_vector_ops(N_Vector v);
@@ -84,8 +84,10 @@ void gs_fast_vector_ops(N_Vector v);
  * pivoting in the same storage and pivots array. Not bit for bit: U is
  * stored as D U' (unit upper triangular U' and the pivots' reciprocals),
  * multiply-adds may be fused, and for widths 3/3 at n >= 64 the two-chain
- * LU pivots within each block and within the 3x3 separator; the solution
- * solves A x = b to rounding (tested to 1e-12 of the x that made b).
+ * LU pivots within each block and within the 3x3 separator (from
+ * GS_PAR_MIN unknowns on, the blocks' setups and sweeps are gs_par2's two
+ * halves: the same operations); the solution solves A x = b to rounding
+ * (tested to 1e-12 of the x that made b).
  * Returns 1 if installed, 0 if S is not a (plain) SUNLinSol_Band. */
 int gs_fast_band_solver(SUNLinearSolver S);
 
@@ -97,7 +99,8 @@ int gs_fast_band_solver(SUNLinearSolver S);
 int gs_fast_band_matrix(SUNMatrix A);
 /* CVODE's linear system A = I - gamma J from a saved band Jacobian J
  * without fill-in room (widths 3/3 only), in one pass: bit for bit equal
- * to SUNMatCopy + SUNMatScaleAddI(-gamma, A). 0, or -1 for other widths. */
+ * to SUNMatCopy + SUNMatScaleAddI(-gamma, A) (from GS_PAR_MIN columns
+ * on, in gs_par2's two halves). 0, or -1 for other widths. */
 int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma);
 
 /* ---- newton.c ----------------------------------------------------------

@@ -23,9 +23,10 @@
 #include "kernels.h"
 #include "kernels_internal.h"
 
-/* Spin iterations (each a pause, about 40 ns on the machines measured)
- * before the worker sleeps, and before a waiting caller starts yielding
- * its core (the worker may have been descheduled). */
+/* Spin iterations (each a pause: 12 ns on the Intel Xeon measured, so
+ * about 5 ms and 2.4 ms) before the worker sleeps, and before a waiting
+ * caller starts yielding its core (the worker may have been descheduled).
+ * The kernels of one step of a large system come well within that. */
 #define WORKER_SPINS 400000
 #define CALLER_SPINS 200000
 
