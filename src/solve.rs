@@ -247,16 +247,18 @@ pub fn fill_jacobian(disc: &Discretisation, y: &[f64], jac: &mut JacMatrix) {
 
 /// The threads the kernels get (`solver.threads`; 0: two where the
 /// machine has two cores, unless the run is one of a batch's, which runs
-/// on a thread pool of its own): 1 for a system below `par::PAR_MIN`
-/// unknowns, whose loops do not split.
+/// on a thread pool of its own; never more than the machine's cores): 1
+/// for a system below `par::PAR_MIN` unknowns, whose loops do not split.
 pub fn kernel_threads(disc: &Discretisation, scene: &Scene) -> usize {
     if disc.len() < par::PAR_MIN {
         return 1;
     }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     match scene.solver.threads {
         0 if rayon::current_thread_index().is_some() => 1,
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get().min(2)),
-        t => t as usize,
+        // Never more threads than cores: two threads on one core wait
+        // for each other's time slices.
+        t => (if t == 0 { 2 } else { t as usize }).min(cores),
     }
 }
 

@@ -7,8 +7,9 @@
  * whether the halves ran on one thread or two.
  *
  * The worker spins for a while after each job (a step of a large system
- * calls the kernels back to back), then sleeps on a futex until the next. */
-#include <errno.h>
+ * calls the kernels back to back), then sleeps on a futex until the next.
+ * Whichever thread comes first takes half 1 (an atomic claim): when the
+ * worker is slow to start, the caller runs both halves rather than wait. */
 #include <linux/futex.h>
 #include <pthread.h>
 #include <sched.h>
@@ -23,12 +24,15 @@
 #include "kernels.h"
 #include "kernels_internal.h"
 
-/* Spin iterations (each a pause: 12 ns on the Intel Xeon measured, so
- * about 5 ms and 2.4 ms) before the worker sleeps, and before a waiting
- * caller starts yielding its core (the worker may have been descheduled).
- * The kernels of one step of a large system come well within that. */
-#define WORKER_SPINS 400000
-#define CALLER_SPINS 200000
+/* How a thread waits for the other: SPIN_PAUSES pauses first (12 ns each
+ * on the Intel Xeon measured: about 24 us, within which the halves of a
+ * large system's loop finish of each other on two free cores), then it
+ * yields its core between checks, so that on a busy or single core the
+ * other thread gets to run; the worker, after SPIN_YIELDS yields (a few
+ * ms on an idle core, well past the gaps between the kernels of a step),
+ * sleeps on a futex until the next job. */
+#define SPIN_PAUSES 2000
+#define SPIN_YIELDS 4000
 
 struct GsPool {
   pthread_t thread;
@@ -37,8 +41,9 @@ struct GsPool {
   void (*fn)(void *, int);
   void *ctx;
   unsigned fp; /* the caller's floating-point mode (gs_fp_mode), for the worker */
-  _Atomic unsigned gen;  /* jobs posted */
-  _Atomic unsigned done; /* jobs the worker finished */
+  _Atomic unsigned gen;   /* jobs posted */
+  _Atomic unsigned claim; /* the last job whose half 1 a thread took */
+  _Atomic unsigned done;  /* the last job whose half 1 the worker finished */
   _Atomic int sleeping;
   _Atomic int quit;
 };
@@ -66,8 +71,12 @@ static void *worker(void *arg) {
     unsigned g;
     int spins = 0;
     while ((g = atomic_load_explicit(&q->gen, memory_order_acquire)) == seen) {
-      if (++spins < WORKER_SPINS) {
+      if (++spins < SPIN_PAUSES) {
         cpu_pause();
+        continue;
+      }
+      if (spins < SPIN_PAUSES + SPIN_YIELDS) {
+        sched_yield();
         continue;
       }
       /* The caller stores gen before it reads sleeping (both sequentially
@@ -81,6 +90,10 @@ static void *worker(void *arg) {
     }
     seen = g;
     if (atomic_load_explicit(&q->quit, memory_order_acquire)) return NULL;
+    /* Half 1 of job g, unless the caller took it (it does when it finishes
+     * half 0 first, the worker having been slow to start). */
+    unsigned expect = g - 1;
+    if (!atomic_compare_exchange_strong(&q->claim, &expect, g)) continue;
     if (gs_fp_mode() != q->fp) gs_fp_restore(q->fp);
     q->fn(q->ctx, 1);
     atomic_store_explicit(&q->done, g, memory_order_release);
@@ -166,9 +179,17 @@ void gs_par2(void (*fn)(void *ctx, int half), void *ctx) {
   atomic_store(&q->gen, g);
   if (atomic_load(&q->sleeping)) futex_wake(&q->gen);
   fn(ctx, 0);
+  /* The worker has not started half 1 (descheduled, or asleep): run it
+   * here rather than wait for it. */
+  unsigned expect = g - 1;
+  if (atomic_compare_exchange_strong(&q->claim, &expect, g)) {
+    fn(ctx, 1);
+    q->busy = 0;
+    return;
+  }
   long spins = 0;
   while (atomic_load_explicit(&q->done, memory_order_acquire) != g) {
-    if (++spins < CALLER_SPINS)
+    if (++spins < SPIN_PAUSES)
       cpu_pause();
     else
       sched_yield();

@@ -314,10 +314,23 @@ fn subnormals_flush_inside_calls_with_the_optimised_kernels_only() {
         let (mut a, mut b) = (false, false);
         let main = std::thread::current().id();
         let mut worker = main;
-        crate::par::join(|| a = flushed(), || {
-            b = flushed();
-            worker = std::thread::current().id();
-        });
+        // Half 0 waits for half 1, so that the worker takes half 1 (the
+        // caller would take it only after finishing half 0).
+        let one_done = std::sync::atomic::AtomicBool::new(false);
+        crate::par::join(
+            || {
+                let t0 = std::time::Instant::now();
+                while !one_done.load(std::sync::atomic::Ordering::Acquire) && t0.elapsed().as_secs() < 10 {
+                    std::hint::spin_loop();
+                }
+                a = flushed();
+            },
+            || {
+                b = flushed();
+                worker = std::thread::current().id();
+                one_done.store(true, std::sync::atomic::Ordering::Release);
+            },
+        );
         assert!(a && b, "both halves flushed: {a}, {b}");
         assert_ne!(worker, main, "the second half ran on the pool's thread");
     }
