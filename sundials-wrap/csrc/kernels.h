@@ -55,10 +55,10 @@ unsigned gs_fp_mode(void);
 void gs_fp_restore(unsigned mode);
 /* Makes the calling thread flush subnormal results and operands to zero
  * (x86-64: MXCSR's FTZ and DAZ; nothing elsewhere); returns the previous
- * mode, for gs_fp_restore. Arithmetic on subnormals (below 2.2e-308)
- * takes a microcode assist of about a hundred cycles on the x86 cores
- * measured; a solver whose tolerances are above 1e-300 cannot tell them
- * from zero. */
+ * mode, for gs_fp_restore. Arithmetic on subnormals (below 2.2e-308) is
+ * slow on the x86 cores measured (handled in microcode: whole solves of a
+ * large grid took 2.3 times as long); a solver whose tolerances are above
+ * 1e-300 cannot tell them from zero. */
 unsigned gs_flush_subnormals(void);
 /* Where the kernels split a loop over n elements (a multiple of 8). */
 sunindextype gs_half(sunindextype n);
