@@ -149,12 +149,12 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter().filter(|x| !x.is_finite()).count() == 0
 }
 
-/// Where a large two-field system's cells split for two threads (the
-/// kernels' `par::half` of the unknowns, in cells), or `None` when the
-/// system is small, single-field, or the integrator runs one thread.
+/// Where a large two-field system's cells split for two threads (where
+/// the kernels split its unknowns, `par::split`, in cells), or `None` when
+/// the system is small, single-field, or the integrator runs one thread.
 fn split_cells(disc: &Discretisation) -> Option<usize> {
     let two_field = disc.len() == 2 * disc.n;
-    (two_field && disc.len() >= par::PAR_MIN && par::threads() == 2).then(|| par::half(disc.len()) / 2)
+    par::split(disc.len()).filter(|_| two_field).map(|h| h / 2)
 }
 
 /// `ydot = f(y)`, checked finite: for a large two-field system its two

@@ -80,17 +80,17 @@ VEC static void band_linsys_33(realtype *a, sunindextype lda, sunindextype smua,
   }
 }
 
-/* band_linsys_33's columns in two halves (pool.c), from GS_PAR_MIN columns on. */
+/* band_linsys_33's columns, in two halves from GS_PAR_MIN columns on (gs_split). */
 typedef struct {
   realtype *a, c;
   const realtype *jd;
   sunindextype lda, smua, ldj, smuj, n;
 } LinsysJob;
 
-static void linsys_half(void *job, int half) {
+static void linsys_range(void *job, sunindextype j0, sunindextype j1, int half) {
+  (void)half;
   LinsysJob *j = job;
-  sunindextype h = gs_half(j->n);
-  band_linsys_33(j->a, j->lda, j->smua, j->jd, j->ldj, j->smuj, half ? h : 0, half ? j->n : h, j->c);
+  band_linsys_33(j->a, j->lda, j->smua, j->jd, j->ldj, j->smuj, j0, j1, j->c);
 }
 
 int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
@@ -102,10 +102,7 @@ int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
   if (mu == 3 && ml == 3) {
     LinsysJob job = {.a = SM_DATA_B(A), .c = c, .jd = SM_DATA_B(J), .lda = SM_LDIM_B(A), .smua = SM_SUBAND_B(A),
                      .ldj = SM_LDIM_B(J), .smuj = SM_SUBAND_B(J), .n = n};
-    if (n >= GS_PAR_MIN)
-      gs_par2(linsys_half, &job);
-    else
-      band_linsys_33(job.a, job.lda, job.smua, job.jd, job.ldj, job.smuj, 0, n, c);
+    gs_split(n, linsys_range, &job);
     return 0;
   }
   for (sunindextype j = 0; j < n; j++) {

@@ -62,6 +62,10 @@ void gs_fp_restore(unsigned mode);
 unsigned gs_flush_subnormals(void);
 /* Where the kernels split a loop over n elements (a multiple of 8). */
 sunindextype gs_half(sunindextype n);
+/* A loop over n elements: range(ctx, 0, n, 0) below GS_PAR_MIN (returns
+ * 0), else range over [0, gs_half(n)) as half 0 and [gs_half(n), n) as
+ * half 1 through gs_par2 (returns 1). */
+int gs_split(sunindextype n, void (*range)(void *ctx, sunindextype lo, sunindextype hi, int half), void *ctx);
 /* Loops over this many elements or more split in two halves. */
 #define GS_PAR_MIN 32768
 

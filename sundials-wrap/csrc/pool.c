@@ -200,3 +200,25 @@ void gs_par2(void (*fn)(void *ctx, int half), void *ctx) {
 /* Where a loop over n elements splits (a multiple of 8, so that both halves
  * start on a 64-byte boundary of an aligned array). */
 sunindextype gs_half(sunindextype n) { return (n / 2) & ~(sunindextype)7; }
+
+typedef struct {
+  void (*range)(void *, sunindextype, sunindextype, int);
+  void *ctx;
+  sunindextype n;
+} SplitJob;
+
+static void split_half(void *p, int half) {
+  SplitJob *j = p;
+  sunindextype h = gs_half(j->n);
+  j->range(j->ctx, half ? h : 0, half ? j->n : h, half);
+}
+
+int gs_split(sunindextype n, void (*range)(void *ctx, sunindextype lo, sunindextype hi, int half), void *ctx) {
+  if (n < GS_PAR_MIN) {
+    range(ctx, 0, n, 0);
+    return 0;
+  }
+  SplitJob j = {range, ctx, n};
+  gs_par2(split_half, &j);
+  return 1;
+}

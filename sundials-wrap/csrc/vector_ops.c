@@ -19,8 +19,8 @@
 
 /* Each operation is written once, over a range [lo, hi) of the elements;
  * below GS_PAR_MIN elements it runs over all of them, from GS_PAR_MIN on in
- * two halves split at gs_half(n) (pool.c: on two threads where the
- * integrator has a pool, else one after the other). The element-wise
+ * two halves split at gs_half(n) (gs_split, pool.c: on two threads where
+ * the integrator has a pool, else one after the other). The element-wise
  * operations give the same bits either way; a sum from GS_PAR_MIN on is
  * the sum of its two halves' sums, whether or not they ran on two threads. */
 typedef struct VJob VJob;
@@ -36,21 +36,14 @@ struct VJob {
   realtype part[2]; /* the halves' sums (or maxima) */
 };
 
-static void vjob_half(void *p, int half) {
+static void vjob_range(void *p, sunindextype lo, sunindextype hi, int half) {
   VJob *j = p;
-  sunindextype h = gs_half(j->n);
-  j->range(j, half ? h : 0, half ? j->n : h, half);
+  j->range(j, lo, hi, half);
 }
 
-/* Runs the job over all elements; returns whether it ran in two halves. */
-static int run(VJob *j) {
-  if (j->n >= GS_PAR_MIN) {
-    gs_par2(vjob_half, j);
-    return 1;
-  }
-  j->range(j, 0, j->n, 0);
-  return 0;
-}
+/* Runs the job over all elements (gs_split); returns whether it ran in
+ * two halves. */
+static int run(VJob *j) { return gs_split(j->n, vjob_range, j); }
 
 /* The job's sum: of the two halves' sums, or the one. */
 static realtype run_sum(VJob *j) {

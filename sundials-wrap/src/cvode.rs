@@ -138,9 +138,9 @@ unsafe extern "C" fn cv_ewt(y: ffi::N_Vector, w: ffi::N_Vector, ud: *mut c_void)
         ok
     };
     let mut ok = d.ewt_atol.len() == d.n;
-    if ok && d.n >= crate::par::PAR_MIN && crate::par::threads() == 2 {
+    let split = if ok { crate::par::split(d.n) } else { None };
+    if let Some(h) = split {
         // In the kernels' two halves, on two threads.
-        let h = crate::par::half(d.n);
         let (w0, w1) = w.split_at_mut(h);
         let (a0, a1) = d.ewt_atol.split_at(h);
         let (mut ok0, mut ok1) = (false, false);
