@@ -13,13 +13,16 @@ mod common;
 
 use granstokes::solve::{kernel_threads, simulate_quiet, Outcome, Problem};
 
-/// 16 500 cells: 33 000 unknowns, just above the kernels' split size.
-const CELLS: &str = "grid.cells=16500";
+/// Cells for a system just above the kernels' split size: two unknowns a
+/// cell, 100 cells more than half of `par::PAR_MIN`.
+fn cells() -> String {
+    format!("grid.cells={}", sundials_wrap::par::PAR_MIN / 2 + 100)
+}
 
 fn run(integrator: &str, threads: u32) -> (usize, Outcome) {
     let c = common::case(
         "fig3-rd2",
-        &[CELLS, "output.times=[1e-3, 3e-3]", "solver.rtol=1e-6", "solver.atol=1e-8", &format!("solver.integrator={integrator}"), &format!("solver.threads={threads}")],
+        &[&cells(), "output.times=[1e-3, 3e-3]", "solver.rtol=1e-6", "solver.atol=1e-8", &format!("solver.integrator={integrator}"), &format!("solver.threads={threads}")],
     );
     let p = Problem::new(&c.scene().unwrap());
     let used = kernel_threads(&p.disc, &p.scene);
@@ -30,7 +33,6 @@ fn run(integrator: &str, threads: u32) -> (usize, Outcome) {
 
 #[test]
 fn two_threads_give_the_same_states_as_one() {
-    assert!(sundials_wrap::par::PAR_MIN <= 33_000, "the test's system must be large enough to split");
     for integrator in ["bdf", "ida"] {
         let ((t1, one), (t2, two)) = (run(integrator, 1), run(integrator, 2));
         assert_eq!((t1, t2), (1, 2), "{integrator}: the threads the kernels got");

@@ -67,7 +67,7 @@ sunindextype gs_half(sunindextype n);
  * half 1 through gs_par2 (returns 1). */
 int gs_split(sunindextype n, void (*range)(void *ctx, sunindextype lo, sunindextype hi, int half), void *ctx);
 /* Loops over this many elements or more split in two halves. */
-#define GS_PAR_MIN 32768
+#define GS_PAR_MIN 4096
 
 /* ---- vector_ops.c ------------------------------------------------------
  * Installs into a serial vector's ops table (inherited by its clones):
