@@ -157,12 +157,12 @@ fn split_cells(disc: &Discretisation) -> Option<usize> {
     par::split(disc.len()).filter(|_| two_field).map(|h| h / 2)
 }
 
-/// `ydot = f(y)`, checked finite: for a large two-field system its two
-/// halves of cells on two threads ([`split_cells`]; the same bits).
-fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_wrap::CallbackResult {
+/// `ydot = f(y)`, and whether it is finite: for a large two-field system
+/// its two halves of cells on two threads ([`split_cells`]; the same bits).
+fn rhs_by_halves(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> bool {
     let Some(m) = split_cells(disc) else {
         disc.rhs(y, ydot);
-        return finite(ydot);
+        return all_finite(ydot);
     };
     let (lo, hi) = ydot.split_at_mut(2 * m);
     let (mut ok_lo, mut ok_hi) = (false, false);
@@ -176,7 +176,12 @@ fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_w
             ok_hi = all_finite(hi);
         },
     );
-    if ok_lo && ok_hi {
+    ok_lo && ok_hi
+}
+
+/// `ydot = f(y)` ([`rhs_by_halves`]), checked finite.
+fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_wrap::CallbackResult {
+    if rhs_by_halves(disc, y, ydot) {
         Ok(())
     } else {
         Err(CallbackError::Recoverable)
@@ -401,7 +406,7 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     let (d, mask) = (disc.clone(), id.clone());
     let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |t, y, yp, r| {
         watched(t)?;
-        d.rhs(y, r);
+        rhs_by_halves(&d, y, r); // f(y), by halves of cells where large
         for k in 0..r.len() {
             r[k] = mask[k] * yp[k] - r[k];
         }
