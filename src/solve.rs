@@ -133,10 +133,10 @@ fn atol_vector(disc: &Discretisation, scene: &Scene) -> Tolerance {
     Tolerance::Vector((0..disc.len()).map(|k| if disc.is_velocity(k) { u } else { phi }).collect())
 }
 
-/// A non-finite derivative or residual means the trial state left the
-/// model's domain: ask SUNDIALS for a smaller step.
-fn finite(v: &[f64]) -> sundials_wrap::CallbackResult {
-    if all_finite(v) {
+/// A non-finite derivative or residual (`finite` false) means the trial
+/// state left the model's domain: ask SUNDIALS for a smaller step.
+fn retry_unless(finite: bool) -> sundials_wrap::CallbackResult {
+    if finite {
         Ok(())
     } else {
         Err(CallbackError::Recoverable)
@@ -157,23 +157,26 @@ fn split_cells(disc: &Discretisation) -> Option<usize> {
     par::split(disc.len()).filter(|_| two_field).map(|h| h / 2)
 }
 
-/// `ydot = f(y)`, and whether it is finite: for a large two-field system
-/// its two halves of cells on two threads ([`split_cells`]; the same bits).
-fn rhs_by_halves(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> bool {
+/// `out = f(y)`, then `finish(first, part)` on each part of `out` (`first`:
+/// the part's first index): for a large two-field system its two halves of
+/// cells on two threads ([`split_cells`]; the same bits), else the whole.
+/// True when `finish` is for every part.
+fn rhs_by_halves(disc: &Discretisation, y: &[f64], out: &mut [f64], finish: impl Fn(usize, &mut [f64]) -> bool + Sync) -> bool {
     let Some(m) = split_cells(disc) else {
-        disc.rhs(y, ydot);
-        return all_finite(ydot);
+        disc.rhs(y, out);
+        return finish(0, out);
     };
-    let (lo, hi) = ydot.split_at_mut(2 * m);
+    let (lo, hi) = out.split_at_mut(2 * m);
     let (mut ok_lo, mut ok_hi) = (false, false);
+    let finish = &finish;
     par::join(
         || {
             disc.rhs_cells(y, lo, 0..m);
-            ok_lo = all_finite(lo);
+            ok_lo = finish(0, lo);
         },
         || {
             disc.rhs_cells(y, hi, m..disc.n);
-            ok_hi = all_finite(hi);
+            ok_hi = finish(2 * m, hi);
         },
     );
     ok_lo && ok_hi
@@ -181,11 +184,7 @@ fn rhs_by_halves(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> bool {
 
 /// `ydot = f(y)` ([`rhs_by_halves`]), checked finite.
 fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_wrap::CallbackResult {
-    if rhs_by_halves(disc, y, ydot) {
-        Ok(())
-    } else {
-        Err(CallbackError::Recoverable)
-    }
+    retry_unless(rhs_by_halves(disc, y, ydot, |_, part| all_finite(part)))
 }
 
 /// What every right-hand side and residual evaluation at `t` first does:
@@ -406,11 +405,14 @@ pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<
     let (d, mask) = (disc.clone(), id.clone());
     let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |t, y, yp, r| {
         watched(t)?;
-        rhs_by_halves(&d, y, r); // f(y), by halves of cells where large
-        for k in 0..r.len() {
-            r[k] = mask[k] * yp[k] - r[k];
-        }
-        finite(r)
+        // F = M y' - f(y), checked finite, by halves of cells where large.
+        let residual = |first: usize, part: &mut [f64]| {
+            for (k, rk) in part.iter_mut().enumerate() {
+                *rk = mask[first + k] * yp[first + k] - *rk;
+            }
+            all_finite(part)
+        };
+        retry_unless(rhs_by_halves(&d, y, r, residual))
     })?;
     ida.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
     ida.set_max_steps(s.max_steps)?;
