@@ -1,6 +1,6 @@
 //! A large system's kernels on two threads (`solver.threads = 2`: the
 //! vector operations, the band LU's two blocks, and the right-hand side's
-//! (IDA: its residual's f(y)) and the band Jacobian's two halves of cells;
+//! (IDA: its residual) and the band Jacobian's two halves of cells;
 //! with CVODE also `I - gamma J` and the error weights) give the same states, bit for bit,
 //! and the same steps as on one, for CVODE and IDA; each half does the same operations as the loop
 //! it came from, so any difference is a wrong split or a wrong stitch
