@@ -84,7 +84,7 @@ VEC static void band_linsys_33(realtype *a, sunindextype lda, sunindextype smua,
 typedef struct {
   realtype *a, c;
   const realtype *jd;
-  sunindextype lda, smua, ldj, smuj, n;
+  sunindextype lda, smua, ldj, smuj;
 } LinsysJob;
 
 static void linsys_range(void *job, sunindextype j0, sunindextype j1, int half) {
@@ -101,7 +101,7 @@ int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma) {
   realtype c = -gamma;
   if (mu == 3 && ml == 3) {
     LinsysJob job = {.a = SM_DATA_B(A), .c = c, .jd = SM_DATA_B(J), .lda = SM_LDIM_B(A), .smua = SM_SUBAND_B(A),
-                     .ldj = SM_LDIM_B(J), .smuj = SM_SUBAND_B(J), .n = n};
+                     .ldj = SM_LDIM_B(J), .smuj = SM_SUBAND_B(J)};
     gs_split(n, linsys_range, &job);
     return 0;
   }

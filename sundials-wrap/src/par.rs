@@ -15,16 +15,12 @@ use crate::ffi;
 /// kernels' `GS_PAR_MIN`).
 pub const PAR_MIN: usize = ffi::GS_PAR_MIN as usize;
 
-/// Where the kernels split a loop over `n` elements (a multiple of 8).
-fn half(n: usize) -> usize {
-    (n / 2) & !7
-}
-
 /// Where a loop over `n` elements splits for two threads, as the kernels'
 /// loops do (`Some(half)`, a multiple of 8), or `None` when the loop is
 /// below [`PAR_MIN`] or [`threads`] says one.
 pub fn split(n: usize) -> Option<usize> {
-    (n >= PAR_MIN && threads() == 2).then(|| half(n))
+    // SAFETY: gs_half is a pure function of n (the kernels' own split).
+    (n >= PAR_MIN && threads() == 2).then(|| unsafe { ffi::gs_half(n as ffi::sunindextype) } as usize)
 }
 
 /// How many threads [`join`] would use now: 2 inside a call of an
