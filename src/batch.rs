@@ -11,23 +11,30 @@ use std::ops::Range;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
+use serde::{Deserialize, Serialize};
+
 use crate::case::Case;
-use crate::error::InputError;
+use crate::error::{InputError, RunError};
+use crate::output::{read_existing_rows, write_json, OutputDir, RowStream};
 
 /// One axis of a parameter grid: a dotted case key and its values.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GridAxis {
     pub key: String,
     pub values: Vec<f64>,
     /// The key is an integer field (e.g. `grid.cells`): values are rounded.
+    #[serde(skip)]
     pub integer: bool,
+    #[serde(skip)]
     pub log: bool,
 }
 
 impl GridAxis {
     /// Parses `KEY=FROM..TO:COUNT` or `KEY=FROM..TO:COUNT:log` (COUNT values,
     /// evenly spaced, or evenly in log for `:log`), checking the key against
-    /// `case` (the flag is named in errors as `flag`).
+    /// `case` (the flag is named in errors as `flag`). The values of an
+    /// integer key are rounded, and values that round to the same whole
+    /// number are run once (said on stderr).
     pub fn parse(spec: &str, case: &Case, flag: &str) -> Result<GridAxis, InputError> {
         let bad = |why: String| InputError::new(flag, format!("`{spec}`: {why}"));
         let (key, range) = spec.split_once('=').ok_or_else(|| bad("expected KEY=FROM..TO:COUNT".into()))?;
@@ -53,17 +60,24 @@ impl GridAxis {
         if log && (from <= 0.0 || to <= 0.0) {
             return Err(bad("a log axis needs positive ends".into()));
         }
-        let kind = case.value(&key);
-        let integer = matches!(kind, Some(toml::Value::Integer(_)));
-        if let Some(v) = &kind {
+        let integer = crate::case::is_integer_key(&key);
+        if let Some(v) = case.value(&key) {
             if !matches!(v, toml::Value::Integer(_) | toml::Value::Float(_)) {
                 return Err(bad(format!("`{key}` is not a numeric key")));
             }
         }
-        let values = spaced(from, to, count, log)
-            .into_iter()
-            .map(|v| if integer { v.round() } else { v })
-            .collect();
+        let mut values: Vec<f64> = spaced(from, to, count, log);
+        if integer {
+            if values.iter().any(|v| v.abs() > 1e15) {
+                return Err(bad(format!("`{key}` is a whole number of at most 1e15")));
+            }
+            values = values.into_iter().map(f64::round).collect();
+            let mut seen = Vec::new();
+            values.retain(|v| if seen.contains(v) { false } else { seen.push(*v); true });
+            if values.len() < count {
+                crate::say!("granstokes: {flag} {spec}: {} distinct whole values of {count} asked ({key} is a whole number)", values.len());
+            }
+        }
         Ok(GridAxis { key, values, integer, log })
     }
 
@@ -75,23 +89,27 @@ impl GridAxis {
 }
 
 /// `count` values from `from` to `to` inclusive, evenly or log-evenly spaced.
-/// Values are rounded to 12 significant digits (so `-0.1..0.1:9` gives
-/// -0.075, not -0.07500000000000001).
+/// Each is the weighted mean `(from (m - k) + to k) / m` (so a value the
+/// range passes through exactly, such as 0 in `-0.01..0.02:4`, is exact),
+/// rounded to 12 significant digits (so `-0.1..0.1:9` gives -0.075, not
+/// -0.07500000000000001), and a value below 1e-12 of the ends' size is 0.
 pub fn spaced(from: f64, to: f64, count: usize, log: bool) -> Vec<f64> {
     if count == 1 {
         return vec![from];
     }
-    let round = |v: f64| format!("{v:.11e}").parse::<f64>().unwrap_or(v);
+    let m = (count - 1) as f64;
+    let size = from.abs().max(to.abs());
+    let round = |v: f64| if v.abs() < 1e-12 * size { 0.0 } else { format!("{v:.11e}").parse::<f64>().unwrap_or(v) };
     (0..count)
         .map(|k| {
-            let s = k as f64 / (count - 1) as f64;
+            let k = k as f64;
             if log {
-                10f64.powf(from.log10() + s * (to.log10() - from.log10()))
+                10f64.powf((from.log10() * (m - k) + to.log10() * k) / m)
             } else {
-                from + s * (to - from)
+                (from * (m - k) + to * k) / m
             }
         })
-        .map(round)
+        .map(|v| if log { format!("{v:.11e}").parse::<f64>().unwrap_or(v) } else { round(v) })
         .collect()
 }
 
@@ -125,39 +143,63 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// The most parts a map may be split into (`--shard`).
+pub const MAX_SHARDS: usize = 1_000_000;
+
 impl Shard {
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
     pub fn parse(spec: &str) -> Result<Shard, InputError> {
-        let bad = || InputError::new("--shard", format!("`{spec}`: expected i/n with 1 <= i <= n"));
-        let (i, n) = spec.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
-        if index == 0 || count == 0 || index > count {
-            return Err(bad());
+        let bad = |why: &str| InputError::new("--shard", format!("`{}`: {why}", crate::case::clip(spec, 40)));
+        let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected i/n with 1 <= i <= n"))?;
+        let whole = |s: &str| s.trim().parse::<u128>().map_err(|_| bad("expected i/n with whole numbers 1 <= i <= n"));
+        let (index, count) = (whole(i)?, whole(n)?);
+        if count > MAX_SHARDS as u128 {
+            return Err(bad(&format!("at most {MAX_SHARDS} parts")));
         }
-        Ok(Shard { index, count })
+        if index == 0 || count == 0 || index > count {
+            return Err(bad("expected i/n with 1 <= i <= n"));
+        }
+        Ok(Shard { index: index as usize, count: count as usize })
     }
 
     /// The items of this shard out of `total`: shard i of n takes
     /// `[total (i-1)/n, total i/n)`, so the shards in order are the whole.
     pub fn range(&self, total: usize) -> Range<usize> {
-        (total * (self.index - 1) / self.count)..(total * self.index / self.count)
+        let at = |i: usize| (total as u128 * i as u128 / self.count as u128) as usize;
+        at(self.index - 1)..at(self.index)
     }
 
     pub fn is_whole(&self) -> bool {
         self.count == 1
     }
 
-    /// Only the first shard writes the CSV header, so that `cat` of the
-    /// shards' files, in order, is the whole file.
+    /// Only the first shard writes the CSV header (even when it holds no
+    /// point), so that `cat` of the shards' files, in order, is the whole file.
     pub fn writes_header(&self) -> bool {
         self.index == 1
     }
+
+    /// `i/n`.
+    pub fn label(&self) -> String {
+        format!("{}/{}", self.index, self.count)
+    }
 }
 
-/// Runs `f` on every item, on `jobs` threads (all cores when `None`),
+/// The threads a many-run command uses: `asked` (all cores when `None`),
+/// never more than the points or the cores.
+pub fn effective_jobs(asked: Option<usize>, points: usize) -> usize {
+    asked.unwrap_or(cores()).min(cores()).min(points.max(1)).max(1)
+}
+
+/// The machine's cores.
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Runs `f` on every item, on `jobs` threads,
 /// keeping the order, with a progress bar labelled `what` on a terminal.
-pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: Option<usize>, what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: usize, what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let bar = if crate::progress::visible() { ProgressBar::new(items.len() as u64) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
@@ -165,11 +207,7 @@ pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: Option<usize>, what: &str, f
             .progress_chars("=> "),
     );
     bar.set_prefix(what.to_string());
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(j) = jobs {
-        builder = builder.num_threads(j.max(1));
-    }
-    let pool = builder.build().expect("a thread pool");
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().expect("a thread pool");
     let out = pool.install(|| {
         items
             .par_iter()
@@ -190,11 +228,11 @@ pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: Option<usize>, what: &str, f
 /// The first error of `emit` is returned once the running items finish.
 pub fn run_streaming<T: Sync, R: Send>(
     items: &[T],
-    jobs: Option<usize>,
+    jobs: usize,
     what: &str,
     f: impl Fn(&T) -> R + Sync,
-    mut emit: impl FnMut(R) -> Result<(), crate::error::RunError>,
-) -> Result<(), crate::error::RunError> {
+    mut emit: impl FnMut(R) -> Result<(), RunError>,
+) -> Result<(), RunError> {
     let (tx, rx) = std::sync::mpsc::channel::<(usize, R)>();
     std::thread::scope(|scope| {
         let f = &f;
@@ -221,43 +259,198 @@ pub fn run_streaming<T: Sync, R: Send>(
     })
 }
 
+/// What a map's directory records of it (`<table>.map.json`, beside the
+/// CSV): the command, the fingerprint of everything that determines its
+/// rows (the resolved case, the initial profile's file, every option of the
+/// command that changes a row, the granstokes version) and, beside it, the
+/// part of the map (`i/n`). `--resume` continues only the same map and part.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapRecord {
+    pub command: String,
+    pub fingerprint: serde_json::Value,
+    /// FNV-1a (64 bits) of the fingerprint's JSON, in hex: equal fingerprints, equal digests.
+    pub digest: String,
+    /// `i/n`: which part of the map the directory holds.
+    pub shard: String,
+}
+
+impl MapRecord {
+    /// The record of a map of `command` over `case` with `options` (an
+    /// object of the command's flags, by their names).
+    pub fn new(command: &str, case: &Case, options: serde_json::Value, shard: Shard) -> Result<MapRecord, RunError> {
+        let fingerprint = serde_json::json!({
+            "granstokes_version": env!("CARGO_PKG_VERSION"),
+            "case": case,
+            "initial_file_digest": case.initial_file_digest()?,
+            "options": options,
+        });
+        let digest = format!("{:016x}", fnv1a(serde_json::to_string(&fingerprint)?.as_bytes()));
+        Ok(MapRecord { command: command.to_string(), fingerprint, digest, shard: shard.label() })
+    }
+
+    /// Why `self` (what is asked now) is not the map `old` records, or `None`.
+    fn differences(&self, old: &MapRecord) -> Option<String> {
+        if self.command != old.command {
+            return Some(format!("it holds a map of `{}`, not of `{}`", old.command, self.command));
+        }
+        if self.shard != old.shard {
+            return Some(format!("it holds part {} of the map, not part {}", old.shard, self.shard));
+        }
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        flatten("", &old.fingerprint, &mut a);
+        flatten("", &self.fingerprint, &mut b);
+        let find = |v: &[(String, String)], k: &str| v.iter().find(|(p, _)| p == k).map(|(_, x)| x.clone());
+        let mut keys: Vec<String> = a.iter().chain(&b).map(|(k, _)| k.clone()).collect();
+        keys.sort();
+        keys.dedup();
+        let diffs: Vec<String> = keys
+            .iter()
+            .filter_map(|k| {
+                let (was, now) = (find(&a, k), find(&b, k));
+                let shown = |v: Option<String>| v.unwrap_or_else(|| "unset".into());
+                (was != now).then(|| format!("{} {} there, {} now", k.strip_prefix("case.").or(k.strip_prefix("options.")).unwrap_or(k), clip(&shown(was)), clip(&shown(now))))
+            })
+            .collect();
+        match diffs.len() {
+            0 => None,
+            n if n > 4 => Some(format!("{}; and {} more", diffs[..4].join("; "), n - 4)),
+            _ => Some(diffs.join("; ")),
+        }
+    }
+}
+
+fn clip(s: &str) -> String {
+    crate::case::clip(s, 60)
+}
+
+/// A JSON value as `dotted.path = value` pairs (an array of objects by
+/// its items' indices, an array of plain values whole).
+fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+    let join = |k: &str| if prefix.is_empty() { k.to_string() } else { format!("{prefix}.{k}") };
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                flatten(&join(k), x, out);
+            }
+        }
+        serde_json::Value::Array(a) if a.iter().any(|x| x.is_object()) => {
+            for (k, x) in a.iter().enumerate() {
+                flatten(&join(&k.to_string()), x, out);
+            }
+            out.push((join("count"), a.len().to_string()));
+        }
+        other => out.push((prefix.to_string(), other.to_string())),
+    }
+}
+
+/// FNV-1a, 64 bits.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
 /// Where a many-run command writes its rows, and how.
 pub struct RowsOut<'a> {
     /// The command's name, for the progress bar and messages.
     pub what: &'a str,
-    /// The CSV file.
-    pub path: &'a std::path::Path,
+    /// The directory and the CSV file's name in it (`stability.csv`).
+    pub dir: &'a std::path::Path,
+    pub table: &'a str,
     /// Whether the file starts with the header (shard 1 only).
     pub header: bool,
     /// Keep the rows already in the file and run only the missing points.
     pub resume: bool,
     pub jobs: Option<usize>,
+    /// What the directory records of the map.
+    pub record: &'a MapRecord,
+    /// The files the command draws from the rows (charts), removed first
+    /// (`stability-*.svg` names every file of that form).
+    pub derived: &'a [&'a str],
+}
+
+impl RowsOut<'_> {
+    pub fn path(&self) -> std::path::PathBuf {
+        self.dir.join(self.table)
+    }
+
+    fn record_path(&self) -> std::path::PathBuf {
+        self.dir.join(format!("{}.map.json", self.table.trim_end_matches(".csv")))
+    }
+
+    /// Claims the directory for this map: without `resume`, clears the
+    /// table, its record and the derived files and writes the record; with
+    /// `resume`, refuses (exit 2, saying what differs) a directory whose
+    /// record is another map's or part's, or whose table has no record.
+    pub fn claim(&self) -> Result<OutputDir, RunError> {
+        let record_name = self.record_path().file_name().expect("a file name").to_string_lossy().into_owned();
+        let mut files: Vec<&str> = self.derived.to_vec();
+        if !self.resume {
+            files.extend([self.table, record_name.as_str()]);
+        }
+        let claimed = OutputDir::claim(self.dir, &files)?;
+        let refuse = |why: String| -> RunError {
+            InputError::new("--resume", format!("{} {why}: run without --resume, or choose another --out", self.dir.display())).into()
+        };
+        if self.resume {
+            match std::fs::read(self.record_path()) {
+                Ok(bytes) => {
+                    let old: MapRecord = serde_json::from_slice(&bytes).map_err(|e| refuse(format!("has a {record_name} that cannot be read ({e})")))?;
+                    if let Some(why) = self.record.differences(&old) {
+                        return Err(refuse(format!("holds another map ({why})")));
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    if std::fs::metadata(self.path()).is_ok_and(|m| m.len() > 0) {
+                        return Err(refuse(format!("has {} but no {record_name} saying which map it holds", self.table)));
+                    }
+                }
+                Err(e) => return Err(refuse(format!("has a {record_name} that cannot be read ({e})"))),
+            }
+        }
+        write_json(&self.record_path(), self.record)?;
+        Ok(claimed)
+    }
 }
 
 /// Runs the points of a many-run command that `out`'s file does not hold
 /// yet (all of them without `resume`), in parallel, writing each row as it
 /// comes, in order; `point_key` and `row_key` name a point and the row it
-/// gives alike. A signal (`crate::interrupt`) stops it: the points not
-/// started are skipped, rows whose `flag` says `INTERRUPTED` are not
-/// written (a resume runs them again), and the error says which signal.
-/// Returns the file's rows, old and new.
-pub fn run_points<P: Sync, R: Send + serde::Serialize + for<'de> serde::Deserialize<'de> + Flagged>(
+/// gives alike. The directory was claimed with [`RowsOut::claim`]. A row
+/// of the file that is no point of the map is refused. A signal
+/// (`crate::interrupt`) stops it: the points not started are skipped, rows
+/// whose `flag` says `INTERRUPTED` are not written (a resume runs them
+/// again), and the error says which signal. Returns the file's rows, old
+/// and new.
+pub fn run_points<P: Sync, R: Send + Serialize + Default + for<'de> Deserialize<'de> + Flagged>(
     out: &RowsOut,
     points: &[P],
     point_key: impl Fn(&P) -> String,
     row_key: impl Fn(&R) -> String,
     run: impl Fn(&P) -> R + Sync,
-) -> Result<Vec<R>, crate::error::RunError> {
-    let mut rows: Vec<R> = if out.resume { crate::output::read_existing_rows(out.path, out.header)? } else { Vec::new() };
-    let have: std::collections::HashSet<String> = rows.iter().map(&row_key).collect();
+) -> Result<Vec<R>, RunError> {
+    let path = out.path();
+    let mut rows: Vec<R> = if out.resume { read_existing_rows(&path, out.header)? } else { Vec::new() };
+    let wanted: std::collections::HashSet<String> = points.iter().map(&point_key).collect();
+    let mut have = std::collections::HashSet::new();
+    for (k, r) in rows.iter().enumerate() {
+        let key = row_key(r);
+        if !wanted.contains(&key) || !have.insert(key.clone()) {
+            let why = if wanted.contains(&key) { "repeats a point" } else { "is no point of this map" };
+            return Err(InputError::new("--resume", format!("{}: row {} ({key}) {why}: run without --resume", path.display(), k + 1 + out.header as usize)).into());
+        }
+    }
     let todo: Vec<&P> = points.iter().filter(|p| !have.contains(&point_key(p))).collect();
     if out.resume {
-        eprintln!("granstokes {}: {} points already in {}, {} to run", out.what, rows.len(), out.path.display(), todo.len());
+        crate::say!("granstokes {}: {} points already in {}, {} to run", out.what, rows.len(), path.display(), todo.len());
     }
-    let mut stream = crate::output::RowStream::open(out.path, out.header, out.resume)?;
+    let mut stream = RowStream::open(&path, out.header, out.resume)?;
+    stream.write_header(&R::default())?;
+    let jobs = effective_jobs(out.jobs, todo.len());
+    if let Some(a) = out.jobs.filter(|a| *a > cores()) {
+        crate::say!("granstokes {}: --jobs {a}: running {jobs} at a time (this machine has {} cores)", out.what, cores());
+    }
     run_streaming(
         &todo,
-        out.jobs,
+        jobs,
         out.what,
         |p| if crate::interrupt::received().is_some() { None } else { Some(run(p)) },
         |r| {
@@ -269,7 +462,7 @@ pub fn run_points<P: Sync, R: Send + serde::Serialize + for<'de> serde::Deserial
         },
     )?;
     if let Some(signal) = crate::interrupt::received() {
-        return Err(crate::error::RunError::Interrupted { signal });
+        return Err(RunError::Interrupted { signal });
     }
     Ok(rows)
 }
@@ -287,7 +480,7 @@ mod tests {
     fn streamed_results_come_in_order() {
         let items: Vec<u64> = (0..40).collect();
         let mut seen = Vec::new();
-        run_streaming(&items, Some(2), "test", |&k| {
+        run_streaming(&items, 2, "test", |&k| {
             std::thread::sleep(std::time::Duration::from_micros((40 - k) * 50));
             k * k
         }, |r| {
@@ -311,6 +504,55 @@ mod tests {
         }
         assert!(Shard::parse("0/2").is_err() && Shard::parse("3/2").is_err() && Shard::parse("x").is_err());
         assert_eq!(Shard::parse("2/3").unwrap(), Shard { index: 2, count: 3 });
+    }
+
+    #[test]
+    fn huge_shards_neither_overflow_nor_lose_points() {
+        let last = Shard { index: MAX_SHARDS, count: MAX_SHARDS };
+        assert_eq!(last.range(3), 2..3);
+        assert_eq!(Shard { index: 1, count: MAX_SHARDS }.range(usize::MAX / 2), 0..(usize::MAX / 2 / MAX_SHARDS));
+        for bad in ["9223372036854775808/9223372036854775808", "18446744073709551615/18446744073709551615", "1/1000001", "1/99999999999999999999999999999999999999999"] {
+            assert_eq!(Shard::parse(bad).unwrap_err().key, "--shard", "{bad}");
+        }
+        assert_eq!(Shard::parse("1000000/1000000").unwrap(), last);
+    }
+
+    #[test]
+    fn axis_values_are_exact_where_the_range_passes_through_them() {
+        assert_eq!(spaced(-0.01, 0.02, 4, false), vec![-0.01, 0.0, 0.01, 0.02]);
+        assert_eq!(spaced(-0.1, 0.1, 9, false)[1], -0.075);
+        let l = spaced(1e-3, 1e-1, 3, true);
+        assert_eq!(l, vec![1e-3, 1e-2, 1e-1]);
+        let c = Case::default();
+        let a = GridAxis::parse("grid.cells=4..8:10:log", &c, "--grid").unwrap();
+        assert_eq!(a.values, vec![4.0, 5.0, 6.0, 7.0, 8.0]);
+        let m = GridAxis::parse("solver.max_order=1..5:5", &c, "--grid").unwrap();
+        assert!(m.integer && m.set(2.0).1 == toml::Value::Integer(2));
+        assert!(c.with_sets(&[m.set(3.0)]).is_ok());
+    }
+
+    #[test]
+    fn jobs_are_at_most_the_points_and_the_cores() {
+        assert_eq!(effective_jobs(Some(100_000), 3), 3.min(cores()));
+        assert_eq!(effective_jobs(None, 0), 1);
+        assert_eq!(effective_jobs(Some(1), 50), 1);
+    }
+
+    #[test]
+    fn records_say_what_differs() {
+        let c = Case::default();
+        let a = MapRecord::new("stability", &c, serde_json::json!({"--methods": ["bdf-band"]}), Shard::WHOLE).unwrap();
+        assert_eq!(a.differences(&a), None);
+        let c2 = c.with_sets(&[("mixture.size_ratio".into(), toml::Value::Float(3.0))]).unwrap();
+        let b = MapRecord::new("stability", &c2, serde_json::json!({"--methods": ["bdf-band"]}), Shard::WHOLE).unwrap();
+        assert_ne!(a.digest, b.digest);
+        let why = b.differences(&a).unwrap();
+        assert!(why.contains("mixture.size_ratio 2.0 there, 3.0 now"), "{why}");
+        let s = MapRecord::new("stability", &c, serde_json::json!({"--methods": ["bdf-band"]}), Shard { index: 2, count: 3 }).unwrap();
+        assert_eq!(s.digest, a.digest, "the shard is beside the fingerprint, not in it");
+        assert!(s.differences(&a).unwrap().contains("part 1/1"));
+        let m = MapRecord::new("sweep", &c, serde_json::json!({"--methods": ["bdf-band"]}), Shard::WHOLE).unwrap();
+        assert!(m.differences(&a).unwrap().contains("`stability`"));
     }
 
     #[test]

@@ -13,7 +13,7 @@ use sundials_wrap::SolverOptions;
 
 use crate::error::{InputError, SOLVER_FIELDS};
 use crate::fv::Model;
-use crate::initial::{read_profile, InitialKind, InitialProfile};
+use crate::initial::{InitialKind, InitialProfile};
 use crate::params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
 use crate::rheology::{Law, RheologyConstants};
 use crate::scene::Scene;
@@ -212,79 +212,171 @@ fn read_solver(table: &mut toml::Table) -> Result<Solver, InputError> {
     Ok(Solver { options, atol_u, atol_phi })
 }
 
-/// The admissible range of a numeric key.
+/// The admissible range of a numeric key: the model's and double
+/// precision's (docs/cases.md says why each bound is where it is).
 #[derive(Clone, Copy, Debug)]
 pub enum Range {
-    /// `0 < v`, finite.
-    Positive,
-    /// `0 <= v`, finite.
-    NonNegative,
-    /// `0 <= v <= 1`.
-    Unit,
-    /// `0 < v <= 1`.
-    UnitOpenBelow,
+    /// `lo < v <= hi`.
+    Above(f64, f64),
+    /// `lo <= v <= hi`.
+    Within(f64, f64),
     /// `-1 < v < 1`.
     UnitOpen,
-    /// `1 <= v`, finite.
-    AtLeastOne,
     /// An integer `lo <= v <= hi`.
     Integer(i64, i64),
 }
 
+/// A number as an error message shows it: whole numbers in full, others
+/// in their shortest form, with an exponent when very large or small.
+pub fn show(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A key's number as read: a whole number stays whole in messages.
+#[derive(Clone, Copy, Debug)]
+pub enum Number {
+    Int(i64),
+    Float(f64),
+}
+
+impl Number {
+    fn value(self) -> f64 {
+        match self {
+            Number::Int(i) => i as f64,
+            Number::Float(v) => v,
+        }
+    }
+    fn shown(self) -> String {
+        match self {
+            Number::Int(i) => i.to_string(),
+            Number::Float(v) => show(v),
+        }
+    }
+}
+
 impl Range {
-    fn check(self, key: &str, v: f64) -> Result<(), InputError> {
+    fn check(self, key: &str, n: Number) -> Result<(), InputError> {
+        let v = n.value();
         let (ok, what) = match self {
-            Range::Positive => (v > 0.0 && v.is_finite(), "must be a positive number".to_string()),
-            Range::NonNegative => (v >= 0.0 && v.is_finite(), "must be >= 0 and finite".to_string()),
-            Range::Unit => ((0.0..=1.0).contains(&v), "must lie in [0, 1]".to_string()),
-            Range::UnitOpenBelow => (v > 0.0 && v <= 1.0, "must satisfy 0 < Phi <= 1".to_string()),
+            Range::Above(lo, hi) => (v > lo && v <= hi, format!("must satisfy {} < {key} <= {}", show(lo), show(hi))),
+            Range::Within(lo, hi) => (v >= lo && v <= hi, format!("must lie in [{}, {}]", show(lo), show(hi))),
             Range::UnitOpen => (v > -1.0 && v < 1.0, "must lie in (-1, 1)".to_string()),
-            Range::AtLeastOne => (v >= 1.0 && v.is_finite(), "must be >= 1 (d_large / d_small)".to_string()),
             Range::Integer(lo, hi) => {
+                let ok = match n {
+                    Number::Int(i) => i >= lo && i <= hi,
+                    Number::Float(_) => v >= lo as f64 && v <= hi as f64,
+                };
                 let what = if v < lo as f64 { format!("must be at least {lo}") } else { format!("must be at most {hi}") };
-                (v >= lo as f64 && v <= hi as f64, what)
+                (ok, what)
             }
         };
         if ok {
             Ok(())
         } else {
-            Err(InputError::new(key, format!("{what}, got {v}")))
+            Err(InputError::new(key, format!("{what}, got {}", n.shown())))
         }
     }
 }
 
 /// Every numeric key of a case outside `[solver]` with its range (the
 /// solver's are checked by `SolverOptions::validate`, `solver.atol_u` and
-/// `solver.atol_phi` here). docs/cases.md lists the same table.
+/// `solver.atol_phi` here). Beyond these bounds the model leaves the range
+/// of granular flows, or double precision cannot carry its scales (a run
+/// would fail at t = 0 with a flag that says nothing of the cause).
+/// docs/cases.md lists the same table.
 pub const NUMERIC_RANGES: &[(&str, Range)] = &[
-    ("material.grain_density", Range::Positive),
-    ("material.solid_fraction", Range::UnitOpenBelow),
-    ("material.gravity", Range::Positive),
-    ("rheology.mu1", Range::Positive),
-    ("rheology.mu2", Range::Positive),
-    ("rheology.i0", Range::Positive),
-    ("rheology.mu_inf", Range::NonNegative),
-    ("rheology.alpha", Range::Positive),
-    ("rheology.i1", Range::Positive),
-    ("rheology.a_reg", Range::Positive),
-    ("rheology.i_min", Range::Positive),
-    ("rheology.blend", Range::NonNegative),
-    ("mixture.d_large", Range::Positive),
-    ("mixture.size_ratio", Range::AtLeastOne),
+    ("material.grain_density", Range::Within(1.0, 1e5)),
+    ("material.solid_fraction", Range::Above(0.0, 1.0)),
+    ("material.gravity", Range::Within(1e-3, 1e3)),
+    ("rheology.mu1", Range::Above(0.0, 10.0)),
+    ("rheology.mu2", Range::Above(0.0, 10.0)),
+    ("rheology.i0", Range::Within(1e-6, 1e3)),
+    ("rheology.mu_inf", Range::Within(0.0, 10.0)),
+    ("rheology.alpha", Range::Within(1e-3, 10.0)),
+    ("rheology.i1", Range::Within(1e-12, 10.0)),
+    ("rheology.a_reg", Range::Within(1e-12, 1e12)),
+    ("rheology.i_min", Range::Within(1e-20, 1.0)),
+    ("rheology.blend", Range::Within(0.0, 10.0)),
+    ("mixture.d_large", Range::Within(1e-7, 1.0)),
+    ("mixture.size_ratio", Range::Within(1.0, 100.0)),
     ("mixture.chi_mu", Range::UnitOpen),
-    ("segregation.diffusion", Range::Positive),
-    ("segregation.b", Range::NonNegative),
-    ("segregation.e", Range::NonNegative),
-    ("wall.pressure", Range::Positive),
-    ("wall.velocity", Range::Positive),
-    ("wall.friction", Range::Positive),
-    ("domain.depth", Range::Positive),
-    ("initial.phi", Range::Unit),
+    ("segregation.diffusion", Range::Within(1e-12, 1e3)),
+    ("segregation.b", Range::Within(0.0, 100.0)),
+    ("segregation.e", Range::Within(0.0, 100.0)),
+    ("wall.pressure", Range::Within(1e-3, 1e9)),
+    ("wall.velocity", Range::Within(1e-6, 1e3)),
+    ("wall.friction", Range::Above(0.0, 10.0)),
+    ("domain.depth", Range::Within(1e-6, 1e3)),
+    ("initial.phi", Range::Within(0.0, 1.0)),
     ("grid.cells", Range::Integer(4, MAX_CELLS)),
-    ("solver.atol_u", Range::Positive),
-    ("solver.atol_phi", Range::Positive),
+    ("solver.atol_u", Range::Within(1e-300, 1e300)),
+    ("solver.atol_phi", Range::Within(1e-300, 1e300)),
     ("output.per_decade", Range::Integer(0, 1000)),
 ];
+
+/// The keys whose values are whole numbers (a map's axis over one rounds
+/// its values).
+pub const INTEGER_KEYS: &[&str] = &[
+    "grid.cells",
+    "output.per_decade",
+    "solver.max_steps",
+    "solver.max_order",
+    "solver.recoveries",
+    "solver.lsetup_frequency",
+    "solver.jac_eval_frequency",
+    "solver.threads",
+];
+
+/// Whether `key` takes a whole number.
+pub fn is_integer_key(key: &str) -> bool {
+    INTEGER_KEYS.contains(&key)
+}
+
+/// The first line of `s`, at most `max` characters (then `…`): what an
+/// error message quotes of an input.
+pub fn clip(s: &str, max: usize) -> String {
+    let line = s.lines().next().unwrap_or_default();
+    if line.chars().count() <= max && !s.trim_end().contains('\n') {
+        line.to_string()
+    } else {
+        format!("{}…", line.chars().take(max).collect::<String>())
+    }
+}
+
+/// FNV-1a, 64 bits (a map's fingerprint, an initial profile's file).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// The largest input file a case reads (a case file, an initial profile).
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// The bytes of an input file named by `key`: a regular file of at most
+/// [`MAX_INPUT_BYTES`] (a directory, a device or a FIFO is refused before
+/// it is opened, so `/dev/zero` or a pipe cannot hang or exhaust memory).
+pub fn read_input_file(path: &Path, key: &str) -> Result<Vec<u8>, InputError> {
+    let bad = |why: String| InputError::new(key, format!("{}: {why}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| bad(format!("cannot read it: {e}")))?;
+    if !meta.is_file() {
+        return Err(bad("is not a regular file".into()));
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(bad(format!("is {} bytes, more than the {} MB an input file may hold", meta.len(), MAX_INPUT_BYTES >> 20)));
+    }
+    let mut bytes = Vec::new();
+    use std::io::Read;
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| bad(format!("cannot read it: {e}")))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(bad(format!("holds more than the {} MB an input file may hold", MAX_INPUT_BYTES >> 20)));
+    }
+    Ok(bytes)
+}
 
 /// The largest grid (`grid.cells`).
 pub const MAX_CELLS: i64 = 1_000_000;
@@ -308,12 +400,28 @@ fn check_name(name: &str) -> Result<(), InputError> {
     let plain = !name.is_empty()
         && name != "."
         && name != ".."
-        && name.len() <= 100
-        && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+        && name.chars().count() <= 100
+        && name.chars().all(name_char);
     if plain {
         Ok(())
     } else {
-        Err(InputError::new("name", format!("must be a plain file name (letters, digits, `-`, `_`, `.`; not `.` or `..`), got `{name}`")))
+        Err(InputError::new("name", format!("must be a plain file name (letters, digits, `-`, `_`, `.`; not `.` or `..`), got `{}`", clip(name, 60))))
+    }
+}
+
+/// The characters of a case's name: letters and digits (of any script), `-`, `_`, `.`.
+fn name_char(c: char) -> bool {
+    c.is_alphanumeric() || matches!(c, '-' | '_' | '.')
+}
+
+/// The name a case file gives its case when it sets none: its stem, with
+/// each character a name cannot hold as `_` (`my case.toml`: `my_case`).
+fn name_of_stem(stem: &str) -> String {
+    let name: String = stem.chars().map(|c| if name_char(c) { c } else { '_' }).take(100).collect();
+    if name.is_empty() || name == "." || name == ".." {
+        "case".into()
+    } else {
+        name
     }
 }
 
@@ -350,6 +458,45 @@ fn deserialize_reporting_unknown<T: for<'de> Deserialize<'de>>(mut table: toml::
     }
 }
 
+/// Reads an initial profile's `z_hat,phi_s` columns (a header, `z_hat`
+/// finite, increasing and covering [0, 1], `phi_s` in [0, 1]) from a
+/// regular file of at most [`MAX_INPUT_BYTES`].
+pub fn read_profile(path: &Path) -> Result<(Vec<f64>, Vec<f64>), InputError> {
+    let err = |r: String| InputError::new("initial.file", format!("{}: {r}", path.display()));
+    let bytes = read_input_file(path, "initial.file")?;
+    let mut rd = csv::Reader::from_reader(bytes.as_slice());
+    let headers = rd.headers().map_err(|e| err(clip(&e.to_string(), 100)))?.clone();
+    let col = |name: &str| headers.iter().position(|h| h.trim() == name).ok_or_else(|| err(format!("no column `{name}`")));
+    let (cz, cp) = (col("z_hat")?, col("phi_s")?);
+    let (mut z, mut p) = (Vec::new(), Vec::new());
+    for (k, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| err(clip(&e.to_string(), 100)))?;
+        let num = |c: usize, name: &str| -> Result<f64, InputError> {
+            match rec.get(c).and_then(|s| s.trim().parse::<f64>().ok()) {
+                Some(v) if v.is_finite() => Ok(v),
+                _ => Err(err(format!("row {}: {name} is not a finite number", k + 2))),
+            }
+        };
+        let (zv, pv) = (num(cz, "z_hat")?, num(cp, "phi_s")?);
+        if !(0.0..=1.0).contains(&pv) {
+            return Err(err(format!("row {}: phi_s = {} outside [0, 1]", k + 2, show(pv))));
+        }
+        if z.last().is_some_and(|&l| zv <= l) {
+            return Err(err(format!("row {}: z_hat must increase", k + 2)));
+        }
+        z.push(zv);
+        p.push(pv);
+    }
+    if z.len() < 2 {
+        return Err(err("needs at least two rows".into()));
+    }
+    // The profile is interpolated, never extrapolated: it must span the layer.
+    if z[0] > 0.0 || z[z.len() - 1] < 1.0 {
+        return Err(err(format!("z_hat runs from {} to {}; it must cover [0, 1] (the profile is not extrapolated)", show(z[0]), show(z[z.len() - 1]))));
+    }
+    Ok((z, p))
+}
+
 include!(concat!(env!("OUT_DIR"), "/builtin_cases.rs"));
 
 /// Names of the built-in cases (compiled in from `data/cases/`), sorted.
@@ -362,21 +509,47 @@ pub fn builtin_case_text(name: &str) -> Option<&'static str> {
     BUILTIN_CASES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
 }
 
-/// Parses `KEY=VALUE` (a dotted key and a TOML value; a bare word is a string).
+/// Whether a case argument names a file: it holds a path separator or
+/// ends in `.toml`. Anything else is a built-in case's name (so a folder
+/// `fig3-rd2` in the working directory does not hide the built-in case).
+pub fn is_file_spec(spec: &str) -> bool {
+    spec.contains('/') || spec.contains(std::path::MAIN_SEPARATOR) || spec.ends_with(".toml")
+}
+
+/// A TOML parser's error in one line: where, and what.
+fn toml_error(e: &toml::de::Error, text: &str) -> String {
+    let at = e.span().map(|s| format!("line {}: ", text[..s.start.min(text.len())].matches('\n').count() + 1)).unwrap_or_default();
+    format!("{at}{}", clip(e.message(), 120))
+}
+
+/// Parses `KEY=VALUE` (a dotted key and a TOML value; a bare word is a
+/// string). A value that starts as a number, an array, a table or a
+/// quoted string must be one.
 pub fn parse_set(s: &str) -> Result<(String, toml::Value), InputError> {
-    let (k, v) = s.split_once('=').ok_or_else(|| InputError::new(s, "expected KEY=VALUE"))?;
+    let (k, v) = s.split_once('=').ok_or_else(|| InputError::new(clip(s, 60), "expected KEY=VALUE"))?;
     let k = k.trim().to_string();
-    if k.is_empty() || k.split('.').any(|p| p.is_empty()) {
-        return Err(InputError::new(s, "the key must be dotted words, like wall.pressure"));
+    if k.is_empty() || k.split('.').any(|p| p.is_empty()) || k.len() > 200 {
+        return Err(InputError::new(clip(s, 60), "the key must be dotted words, like wall.pressure"));
     }
     let v = v.trim();
     let value = match toml::from_str::<toml::Table>(&format!("v = {v}")) {
         Ok(mut t) => t.remove("v").expect("parsed"),
-        Err(_) => toml::Value::String(v.to_string()),
+        Err(e) => {
+            let numeric = v.trim_start_matches(['+', '-']).starts_with(|c: char| c.is_ascii_digit());
+            if numeric && v.chars().all(|c| c.is_ascii_digit() || matches!(c, '+' | '-' | '_')) {
+                return Err(InputError::new(k, format!("`{}` is too large for a whole number (at most {})", clip(v, 40), i64::MAX)));
+            }
+            if numeric || v.starts_with(['[', '{', '"', '\'']) {
+                return Err(InputError::new(k, format!("`{}` is not a valid TOML value: {}", clip(v, 40), clip(e.message(), 80))));
+            }
+            toml::Value::String(v.to_string())
+        }
     };
     Ok((k, value))
 }
 
+/// Sets a dotted key in a case's tree; a table value is merged into the
+/// section it names (`mixture={d_large=143e-6}` changes `d_large` only).
 fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), InputError> {
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts.pop().expect("non-empty key");
@@ -387,7 +560,16 @@ fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()
             .as_table_mut()
             .ok_or_else(|| InputError::new(key, format!("`{p}` is a value, not a section")))?;
     }
-    t.insert(last.to_string(), value);
+    match (t.get_mut(last), value) {
+        (Some(toml::Value::Table(_)), toml::Value::Table(new)) => {
+            for (k, v) in new {
+                set_path(t.get_mut(last).and_then(toml::Value::as_table_mut).expect("a table"), &k, v)?;
+            }
+        }
+        (_, value) => {
+            t.insert(last.to_string(), value);
+        }
+    }
     Ok(())
 }
 
@@ -395,23 +577,25 @@ impl Case {
     /// Reads a case from a TOML file or a built-in name, applies the `--set`
     /// overrides, and validates it.
     pub fn load(spec: &str, sets: &[(String, toml::Value)]) -> Result<Case, InputError> {
-        let (text, origin, name, base) = if Path::new(spec).exists() {
+        let (text, origin, name, base) = if is_file_spec(spec) {
             let path = PathBuf::from(spec);
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| InputError::new("CASE", format!("cannot read {}: {e}", path.display())))?;
+            let bytes = read_input_file(&path, "CASE")?;
+            let text = String::from_utf8(bytes).map_err(|_| InputError::new("CASE", format!("{} is not UTF-8 text", path.display())))?;
             let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-            (std::borrow::Cow::Owned(text), path.display().to_string(), stem, base)
+            (std::borrow::Cow::Owned(text), path.display().to_string(), name_of_stem(&stem), base)
         } else if let Some(text) = builtin_case_text(spec) {
             (std::borrow::Cow::Borrowed(text), format!("the built-in case {spec}"), spec.to_string(), PathBuf::from("."))
         } else {
             return Err(InputError::new(
                 "CASE",
-                format!("`{spec}` is neither a file nor a built-in case (see `granstokes cases`)"),
+                format!(
+                    "`{}` is not a built-in case (see `granstokes cases`); a case file is named by a path with a `/` or a name ending in .toml",
+                    clip(spec, 60)
+                ),
             ));
         };
-        let mut table: toml::Table =
-            toml::from_str(&text).map_err(|e| InputError::new("CASE", format!("{origin} is not valid TOML: {e}")))?;
+        let mut table: toml::Table = toml::from_str(&text).map_err(|e| InputError::new("CASE", format!("{origin} is not valid TOML: {}", toml_error(&e, &text))))?;
         if !table.contains_key("name") {
             table.insert("name".into(), toml::Value::String(name));
         }
@@ -469,28 +653,28 @@ impl Case {
         let tree = toml::Value::try_from(self).map_err(|e| InputError::new("CASE", format!("cannot re-read the case: {e}")))?;
         for (key, range) in NUMERIC_RANGES {
             let number = match value_at(&tree, key) {
-                Some(toml::Value::Float(v)) => *v,
-                Some(toml::Value::Integer(v)) => *v as f64,
+                Some(toml::Value::Float(v)) => Number::Float(*v),
+                Some(toml::Value::Integer(v)) => Number::Int(*v),
                 _ => continue,
             };
             range.check(key, number)?;
         }
         let r = &self.rheology;
         if r.mu2 <= r.mu1 {
-            return Err(InputError::new("rheology.mu2", format!("must exceed rheology.mu1 = {}, got {}", r.mu1, r.mu2)));
+            return Err(InputError::new("rheology.mu2", format!("must exceed rheology.mu1 = {}, got {}", show(r.mu1), show(r.mu2))));
         }
         if r.law == Law::Regularised && r.i_min >= r.i1 {
-            return Err(InputError::new("rheology.i_min", format!("must be below rheology.i1 = {}, got {}", r.i1, r.i_min)));
+            return Err(InputError::new("rheology.i_min", format!("must be below rheology.i1 = {}, got {}", show(r.i1), show(r.i_min))));
         }
         if let Some(a) = r.a_reg {
             if !(a > r.i1) {
-                return Err(InputError::new("rheology.a_reg", format!("must exceed rheology.i1 = {}, got {a}", r.i1)));
+                return Err(InputError::new("rheology.a_reg", format!("must exceed rheology.i1 = {}, got {}", show(r.i1), show(a))));
             }
         }
         if self.wall.friction <= r.mu1 {
             return Err(InputError::new(
                 "wall.friction",
-                format!("must exceed rheology.mu1 = {} (otherwise no layer is sheared), got {}", r.mu1, self.wall.friction),
+                format!("must exceed rheology.mu1 = {} (otherwise no layer is sheared), got {}", show(r.mu1), show(self.wall.friction)),
             ));
         }
         // Without mu_inf the law saturates at mu2 as I grows: a plate that
@@ -501,9 +685,9 @@ impl Case {
                 "wall.friction",
                 format!(
                     "with wall.condition = \"stress\", must be below rheology.mu2 = {} (the most that {} can carry; the layer would accelerate without bound), got {}",
-                    r.mu2,
+                    show(r.mu2),
                     if r.law == Law::Jop { "Jop's law" } else { "the law with mu_inf = 0" },
-                    self.wall.friction
+                    show(self.wall.friction)
                 ),
             ));
         }
@@ -525,18 +709,25 @@ impl Case {
             return Err(InputError::new("output.times", "needs at least one time"));
         }
         if let Some(v) = t.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
-            return Err(InputError::new("output.times", format!("must be positive and finite, got {v}")));
+            return Err(InputError::new("output.times", format!("must be positive and finite, got {}", show(*v))));
         }
         if let Some(w) = t.windows(2).find(|w| w[1] <= w[0]) {
-            return Err(InputError::new("output.times", format!("must increase strictly, but {} is followed by {}", w[0], w[1])));
+            return Err(InputError::new("output.times", format!("must increase strictly, but {} is followed by {}", show(w[0]), show(w[1]))));
         }
-        let times = self.output.expanded().len();
+        Ok(())
+    }
+
+    /// The check of a command that keeps every output time's profiles
+    /// (`run` writes them to `profiles.csv`, Python's `run` returns them):
+    /// at most about [`MAX_PROFILE_BYTES`].
+    pub fn check_profile_size(&self) -> Result<(), InputError> {
+        let times = self.output.times.len();
         let bytes = estimated_profile_bytes(self.grid.cells.max(0) as u64, times as u64);
         if bytes > MAX_PROFILE_BYTES {
             return Err(InputError::new(
                 "grid.cells",
                 format!(
-                    "{} cells at {} output times would write about {:.1} GB of profiles.csv (at most {:.0} GB): use fewer cells or output times",
+                    "{} cells at {} output times would make about {:.1} GB of profiles (at most {:.0} GB): use fewer cells or output times",
                     self.grid.cells,
                     times,
                     bytes as f64 / 1e9,
@@ -545,6 +736,14 @@ impl Case {
             ));
         }
         Ok(())
+    }
+
+    /// The digest of the initial profile's file (`initial.kind = "file"`), in hex.
+    pub fn initial_file_digest(&self) -> Result<Option<String>, InputError> {
+        match (&self.initial.kind, &self.initial.file) {
+            (InitialKind::File, Some(f)) => Ok(Some(format!("{:016x}", fnv1a(&read_input_file(f, "initial.file")?)))),
+            _ => Ok(None),
+        }
     }
 
     /// The value of a dotted key (`None` when unset or unknown).
@@ -609,5 +808,83 @@ impl Case {
             atol_phi: self.solver.atol_phi,
             times: self.output.times.clone(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn set(s: &str) -> (String, toml::Value) {
+        parse_set(s).unwrap()
+    }
+
+    #[test]
+    fn a_table_set_merges_into_its_section() {
+        let c = Case::load("fig5-chimu-0.03", &[set("mixture={d_large=150e-6}")]).unwrap();
+        assert_eq!((c.mixture.chi_mu, c.mixture.d_large), (-0.03, 150e-6));
+        let c = Case::load("fig5-chimu-0.03", &[set("mixture.d_large=150e-6")]).unwrap();
+        assert_eq!(c.mixture.chi_mu, -0.03);
+        // A section the file does not have takes the table, the rest defaults.
+        let c = Case::load("fig3-rd2", &[set("segregation={b=0.5}")]).unwrap();
+        assert_eq!((c.segregation.b, c.segregation.e), (0.5, Case::default().segregation.e));
+    }
+
+    #[test]
+    fn set_values_that_start_as_numbers_or_brackets_must_be_ones() {
+        let e = parse_set("solver.max_steps=9223372036854775808").unwrap_err();
+        assert_eq!(e.key, "solver.max_steps");
+        assert!(e.reason.contains("too large for a whole number"), "{}", e.reason);
+        assert!(parse_set("mixture=[").unwrap_err().reason.contains("not a valid TOML value"));
+        assert_eq!(set("wall.condition=stress").1, toml::Value::String("stress".into()));
+        assert_eq!(set("grid.cells=-9223372036854775808").1, toml::Value::Integer(i64::MIN));
+    }
+
+    #[test]
+    fn whole_numbers_are_shown_whole_and_others_short() {
+        let e = Case::load("fig3-rd2", &[set("grid.cells=-9223372036854775808")]).unwrap_err();
+        assert!(e.reason.ends_with("got -9223372036854775808"), "{}", e.reason);
+        let e = Case::load("fig3-rd2", &[set("rheology.i1=1e-11"), set("rheology.i_min=1e-8")]).unwrap_err();
+        assert!(e.reason.len() < 80, "{}", e.reason);
+        assert_eq!((show(1e-300), show(0.25), show(1e20), show(-3.0)), ("1e-300".into(), "0.25".into(), "1e20".into(), "-3".into()));
+    }
+
+    #[test]
+    fn a_case_argument_is_a_file_only_with_a_separator_or_toml() {
+        assert!(is_file_spec("./fig3-rd2") && is_file_spec("a/b") && is_file_spec("x.toml"));
+        assert!(!is_file_spec("fig3-rd2") && !is_file_spec("mycase"));
+        assert_eq!(name_of_stem("my case"), "my_case");
+        assert_eq!(name_of_stem("café"), "café");
+        assert_eq!(name_of_stem(".."), "case");
+        assert!(check_name(&name_of_stem("a/b\\c:d e")).is_ok());
+    }
+
+    #[test]
+    fn every_integer_key_takes_whole_numbers_only() {
+        for k in INTEGER_KEYS {
+            let whole = Case::default().with_sets(&[(k.to_string(), toml::Value::Integer(2))]);
+            assert!(whole.is_ok() || !whole.as_ref().unwrap_err().reason.contains("invalid type"), "{k}: {whole:?}");
+            let e = Case::default().with_sets(&[(k.to_string(), toml::Value::Float(2.5))]).unwrap_err();
+            assert!(e.reason.contains("invalid type: floating point"), "{k}: {}", e.reason);
+        }
+        let e = Case::default().with_sets(&[("mixture.chi_mu".into(), toml::Value::Float(0.01))]);
+        assert!(e.is_ok() && !is_integer_key("mixture.chi_mu"));
+    }
+
+    #[test]
+    fn input_files_must_be_regular_and_bounded() {
+        for special in ["/dev/zero", "/dev/null", "/"] {
+            let e = read_input_file(Path::new(special), "initial.file").unwrap_err();
+            assert!(e.reason.contains("not a regular file"), "{special}: {}", e.reason);
+        }
+        let dir = std::env::temp_dir().join(format!("granstokes-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (k, body) in ["z_hat,phi_s\nnan,0.5\n0,0.5\n1,0.5\n", "z_hat,phi_s\n0,0.5\ninf,0.5\n1,0.5\n", "z_hat,phi_s\n0,0.5\n0.5,nan\n1,0.5\n"].iter().enumerate() {
+            let f = dir.join(format!("p{k}.csv"));
+            std::fs::write(&f, body).unwrap();
+            let e = read_profile(&f).unwrap_err();
+            assert!(e.key == "initial.file" && e.reason.contains("not a finite number"), "{body:?}: {}", e.reason);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -287,16 +287,21 @@ pub fn save(stem: &Path, panels: &[Panel], width: u32, height: u32) -> Result<Ve
     let size = (width * panels.len().max(1) as u32, height);
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    {
-        let root = SVGBackend::new(&svg, size).into_drawing_area();
-        draw_all(&root, panels).map_err(|r| err(&svg, r))?;
-        root.present().map_err(|e| err(&svg, e.to_string()))?;
-    }
-    {
-        let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw_all(&root, panels).map_err(|r| err(&png, r))?;
-        root.present().map_err(|e| err(&png, e.to_string()))?;
-    }
+    // Each file is drawn into a temporary one and renamed when complete:
+    // a chart on disk is whole (a full disk leaves none).
+    let whole = |path: &Path, draw: &dyn Fn(&Path) -> Result<(), String>| -> Result<(), ChartError> {
+        crate::output::write_whole(path, |tmp| draw(tmp).map_err(|r| crate::error::RunError::Chart(r))).map_err(|e| err(path, e.to_string()))
+    };
+    whole(&svg, &|tmp| {
+        let root = SVGBackend::new(tmp, size).into_drawing_area();
+        draw_all(&root, panels)?;
+        root.present().map_err(s)
+    })?;
+    whole(&png, &|tmp| {
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
+        draw_all(&root, panels)?;
+        root.present().map_err(s)
+    })?;
     Ok(vec![svg, png])
 }
 
@@ -449,6 +454,14 @@ fn edges(axis: &Axis, centres: &[f64]) -> Vec<f64> {
     e
 }
 
+/// Viridis at `v` on the scale `lo..hi`: ends beyond double precision's
+/// range, and values outside the scale or not finite, are clamped rather
+/// than handed to the colour map (which indexes its table with them).
+fn viridis(v: f64, lo: f64, hi: f64) -> RGBColor {
+    let t = (v / 2.0 - lo / 2.0) / (hi / 2.0 - lo / 2.0);
+    ViridisRGB::get_color(if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 })
+}
+
 fn draw_grid<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: &GridChart) -> Result<(), String> {
     let (main, side) = area.split_horizontally(area.dim_in_pixel().0.saturating_sub(200));
     let xe = edges(&g.x, &g.xs);
@@ -482,7 +495,7 @@ fn draw_grid<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: &GridChart) -
                     if !v.is_finite() {
                         continue;
                     }
-                    ViridisRGB::get_color_normalized(v, *lo, *hi)
+                    viridis(v, *lo, *hi)
                 }
                 (Fill::Categories { names, index }, _) => {
                     let k = index[j * nx + i];
@@ -514,7 +527,7 @@ fn draw_grid<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, g: &GridChart) -
             side.draw(&Text::new(label.clone(), (0, 0), (FAMILY, 14))).map_err(s)?;
             for k in 0..bar_h {
                 let v = hi - (hi - lo) * k as f64 / bar_h as f64;
-                let c = ViridisRGB::get_color_normalized(v, *lo, *hi);
+                let c = viridis(v, *lo, *hi);
                 side.draw(&Rectangle::new([(0, 22 + k), (22, 23 + k)], c.filled())).map_err(s)?;
             }
             for q in 0..=4 {
@@ -559,6 +572,16 @@ mod tests {
         assert_eq!(Axis::lin("x").tick(0.25, 1.0), "0.25");
         assert_eq!(Axis::lin("x").tick(1.4e-17, 0.2), "0");
         assert_eq!(a.to(0.0), None);
+    }
+
+    #[test]
+    fn colours_of_extreme_values_are_clamped() {
+        let mid = viridis(0.5, 0.0, 1.0);
+        for (v, lo, hi) in [(f64::INFINITY, 0.0, 1.0), (f64::NAN, 0.0, 1.0), (1e308, -1e308, 1e308), (0.0, f64::INFINITY, f64::INFINITY), (2.0, 0.0, 1.0)] {
+            let _ = viridis(v, lo, hi);
+        }
+        assert_eq!(viridis(-5.0, 0.0, 1.0), viridis(0.0, 0.0, 1.0));
+        assert_ne!(mid, viridis(1.0, 0.0, 1.0));
     }
 
     #[test]

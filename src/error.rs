@@ -37,7 +37,7 @@ pub enum RunError {
         source: Failure,
     },
     /// SIGINT or SIGTERM stopped a many-run command; the finished points are on disk.
-    #[error("interrupted by signal {signal}; the finished points are kept")]
+    #[error("interrupted by signal {signal}; what was finished is kept")]
     Interrupted { signal: i32 },
     /// A result that is not finite everywhere (nothing is written as ok).
     #[error("{0}")]

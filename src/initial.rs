@@ -1,11 +1,9 @@
 //! Initial concentration profiles (docs/model.md §3): graded (small grains on
 //! top, figure 1a), mixed (figure 1b), inverse, or a tabulated profile read
-//! from a CSV file. Cell values of the step profiles are exact cell
+//! from a CSV file (read by `case`). Cell values of the step profiles are exact cell
 //! averages, so `sum phi_i / N` is exactly the requested mean.
 
 use serde::{Deserialize, Serialize};
-
-use crate::error::InputError;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -80,40 +78,6 @@ pub fn point_phi(kind: InitialKind, phi: f64, zhat: f64) -> f64 {
         InitialKind::Inverse => (zhat > 1.0 - phi) as u8 as f64,
         _ => phi,
     }
-}
-
-/// Reads `z_hat,phi_s` columns (a header, `z_hat` increasing and covering
-/// [0, 1], `phi_s` in [0, 1]).
-pub fn read_profile(path: &std::path::Path) -> Result<(Vec<f64>, Vec<f64>), InputError> {
-    let err = |r: String| InputError::new("initial.file", format!("{}: {r}", path.display()));
-    let mut rd = csv::Reader::from_path(path).map_err(|e| err(e.to_string()))?;
-    let headers = rd.headers().map_err(|e| err(e.to_string()))?.clone();
-    let col = |name: &str| headers.iter().position(|h| h.trim() == name).ok_or_else(|| err(format!("no column `{name}`")));
-    let (cz, cp) = (col("z_hat")?, col("phi_s")?);
-    let (mut z, mut p) = (Vec::new(), Vec::new());
-    for (k, rec) in rd.records().enumerate() {
-        let rec = rec.map_err(|e| err(e.to_string()))?;
-        let num = |c: usize| -> Result<f64, InputError> {
-            rec.get(c).and_then(|s| s.trim().parse().ok()).ok_or_else(|| err(format!("row {}: not a number", k + 2)))
-        };
-        let (zv, pv) = (num(cz)?, num(cp)?);
-        if !(0.0..=1.0).contains(&pv) {
-            return Err(err(format!("row {}: phi_s = {pv} outside [0, 1]", k + 2)));
-        }
-        if z.last().is_some_and(|&l| zv <= l) {
-            return Err(err(format!("row {}: z_hat must increase", k + 2)));
-        }
-        z.push(zv);
-        p.push(pv);
-    }
-    if z.len() < 2 {
-        return Err(err("needs at least two rows".into()));
-    }
-    // The profile is interpolated, never extrapolated: it must span the layer.
-    if z[0] > 0.0 || z[z.len() - 1] < 1.0 {
-        return Err(err(format!("z_hat runs from {} to {}; it must cover [0, 1] (the profile is not extrapolated)", z[0], z[z.len() - 1])));
-    }
-    Ok((z, p))
 }
 
 fn interpolate(z: &[f64], p: &[f64], x: f64) -> f64 {

@@ -16,6 +16,16 @@ macro_rules! serde_defaults {
     };
 }
 
+/// `eprintln!` that never panics: a line to a closed or full stderr is
+/// dropped (`granstokes run ... 2>&1 | head -1` goes on to write its files).
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)+) => {{
+        use ::std::io::Write as _;
+        let _ = ::std::writeln!(::std::io::stderr(), $($arg)+);
+    }};
+}
+
 pub mod analytic;
 pub mod batch;
 pub mod case;

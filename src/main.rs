@@ -82,5 +82,5 @@ fn report(e: &RunError) {
         }
         src = s.source();
     }
-    eprintln!("{msg}");
+    granstokes::say!("{msg}");
 }

@@ -21,6 +21,21 @@ pub struct Steady {
     pub mu_c: f64,
 }
 
+impl Steady {
+    /// The state, unless a value is not finite (then which, and where).
+    pub fn finite(self) -> Result<Steady, RunError> {
+        for (name, v) in [("phi_s", &self.phi), ("u", &self.u), ("u_paper34", &self.u_paper34)] {
+            if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+                return Err(RunError::NonFinite(format!(
+                    "the steady state is not finite: {name} = {} at z = {:e} m (cell {k}); nothing was written",
+                    v[k], self.z[k]
+                )));
+            }
+        }
+        Ok(self)
+    }
+}
+
 /// docs/model.md §4.1–4.2 at the centres of the scene's cells.
 pub fn steady_state(scene: &Scene) -> Steady {
     let p = &scene.params;

@@ -12,28 +12,52 @@ use serde::Serialize;
 
 use crate::params::Params;
 
+/// The time scales and numbers. In JSON a quantity that is not finite is
+/// absent (`t_f` where nothing segregates, `size_ratio = 1`).
 #[derive(Clone, Debug, Serialize)]
 pub struct Scales {
+    #[serde(skip_serializing_if = "undefined")]
     pub h: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub depth: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub a_reg: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub muhat_w: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub inertial_number: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub nu_g: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub f_sl: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub diffusivity: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub t_gamma: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub t_nu: f64,
+    #[serde(skip_serializing_if = "undefined")]
     pub t_f: f64,
     #[serde(rename = "t_D")]
+    #[serde(skip_serializing_if = "undefined")]
     pub t_d: f64,
     #[serde(rename = "Sc")]
+    #[serde(skip_serializing_if = "undefined")]
     pub sc: f64,
     #[serde(rename = "Pe_sr")]
+    #[serde(skip_serializing_if = "undefined")]
     pub pe_sr: f64,
 }
 
+fn undefined(v: &f64) -> bool {
+    !v.is_finite()
+}
+
 impl Scales {
+    /// The JSON names of the fields, in order (the columns of `scales-map.csv`).
+    pub const COLUMNS: [&'static str; 14] =
+        ["h", "depth", "a_reg", "muhat_w", "inertial_number", "nu_g", "f_sl", "diffusivity", "t_gamma", "t_nu", "t_f", "t_D", "Sc", "Pe_sr"];
+
     pub fn new(p: &Params, phibar: f64) -> Self {
         let h = p.h;
         let gd = p.u_w / h;

@@ -23,14 +23,14 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
         (&["--set", "wall.presure=300"], "wall.presure", "unknown field `presure`"),
         (&["--set", "wall.pressure=high"], "wall.pressure", "invalid type"),
         (&["--set", "wall.friction=0.3"], "wall.friction", "must exceed rheology.mu1"),
-        (&["--set", "mixture.size_ratio=0.5"], "mixture.size_ratio", "must be >= 1"),
+        (&["--set", "mixture.size_ratio=0.5"], "mixture.size_ratio", "must lie in [1, 100]"),
         (&["--set", "initial.phi=1.5"], "initial.phi", "[0, 1]"),
         (&["--set", "grid.cells=3"], "grid.cells", "at least 4"),
         (&["--set", "solver.rtol=0"], "solver.rtol", "0 < rtol"),
         (&["--set", "output.times=[10.0,1.0]"], "output.times", "increase strictly"),
         (&["--set", "initial.kind=file", "--set", "initial.file=/nonexistent/phi.csv"], "initial.file", "does not exist"),
         (&["--set", "solver.linear_solver=klu", "--set", "solver.jacobian=dq"], "solver.jacobian", "solver.linear_solver"),
-        (&["--set", "material.solid_fraction=1.2"], "material.solid_fraction", "0 < Phi <= 1"),
+        (&["--set", "material.solid_fraction=1.2"], "material.solid_fraction", "0 < material.solid_fraction <= 1"),
         (&["--set", "model=quantum"], "model", "unknown variant"),
         (&["--set", "model=quasi-static"], "solver.integrator", "ida"),
         (&["--set", "solver.integrator=ida", "--set", "solver.nonlinear=fixed-point"], "solver.nonlinear", "ida"),
@@ -46,20 +46,37 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
         (&["--set", "solver.delta_gamma_max=0"], "solver.delta_gamma_max", "must be a finite fraction > 0"),
         // Not finite, or out of range, where a type allows it.
         (&["--set", "solver.atol=inf"], "solver.atol", "finite"),
-        (&["--set", "solver.atol_u=inf"], "solver.atol_u", "positive"),
-        (&["--set", "solver.atol_phi=nan"], "solver.atol_phi", "positive"),
+        (&["--set", "solver.atol_u=inf"], "solver.atol_u", "must lie in"),
+        (&["--set", "solver.atol_phi=nan"], "solver.atol_phi", "must lie in"),
         (&["--set", "solver.init_step=inf"], "solver.init_step", "finite"),
         (&["--set", "solver.eps_lin=inf"], "solver.eps_lin", "finite"),
         (&["--set", "solver.eps_lin=1.5"], "solver.eps_lin", "below 1"),
         (&["--set", "solver.nonlin_conv_coef=inf"], "solver.nonlin_conv_coef", "finite"),
         (&["--set", "output.times=[nan]"], "output.times", "finite"),
         (&["--set", "output.times=[1.0,inf]"], "output.times", "finite"),
-        (&["--set", "segregation.b=nan"], "segregation.b", "finite"),
-        (&["--set", "segregation.e=inf"], "segregation.e", "finite"),
+        (&["--set", "segregation.b=nan"], "segregation.b", "must lie in"),
+        (&["--set", "segregation.e=inf"], "segregation.e", "must lie in"),
         (&["--set", "mixture.chi_mu=nan"], "mixture.chi_mu", "(-1, 1)"),
         (&["--set", "grid.cells=2000000"], "grid.cells", "at most"),
         (&["--set", "grid.cells=100000", "--set", "output.per_decade=20"], "grid.cells", "GB"),
         (&["--set", "output.per_decade=2000"], "output.per_decade", "at most 1000"),
+        // Beyond what the model and double precision carry (they failed at t = 0 with a bare flag).
+        (&["--set", "material.grain_density=1e300"], "material.grain_density", "must lie in [1, 100000]"),
+        (&["--set", "mixture.d_large=1e300"], "mixture.d_large", "must lie in"),
+        (&["--set", "wall.velocity=1e300"], "wall.velocity", "must lie in"),
+        (&["--set", "wall.pressure=5e-324"], "wall.pressure", "got 5e-324"),
+        (&["--set", "solver.atol=5e-324"], "solver.atol", "at least 1e-300"),
+        (&["--set", "domain.depth=5e-324"], "domain.depth", "must lie in"),
+        (&["--set", "rheology.mu2=1e300"], "rheology.mu2", "<= 10"),
+        (&["--set", "rheology.mu_inf=1e12"], "rheology.mu_inf", "must lie in [0, 10]"),
+        (&["--set", "rheology.i_min=1e-30"], "rheology.i_min", "must lie in [1e-20, 1]"),
+        (&["--set", "mixture.size_ratio=1e300"], "mixture.size_ratio", "must lie in"),
+        // Short, true messages.
+        (&["--set", "rheology.i1=1e-300"], "rheology.i1", "got 1e-300"),
+        (&["--set", "solver.max_steps=9223372036854775808"], "solver.max_steps", "too large for a whole number"),
+        (&["--set", "grid.cells=-9223372036854775808"], "grid.cells", "got -9223372036854775808"),
+        (&["--set", "mixture=["], "mixture", "not a valid TOML value"),
+        (&["--set", "grid.cells=1000000"], "grid.cells", "GB of profiles"),
         // Settings the model cannot reach.
         (&["--set", "rheology.law=jop", "--set", "wall.friction=0.6", "--set", "wall.condition=stress"], "wall.friction", "below rheology.mu2"),
         // The name is a directory under out/.
@@ -83,6 +100,29 @@ fn each_bad_input_names_its_key_exits_2_and_writes_nothing() {
     let (code, err) = granstokes(&["run", "no-such-case"]);
     assert_eq!(code, 2);
     assert!(err.contains("`CASE`") && err.contains("no-such-case"), "{err}");
+}
+
+#[test]
+fn case_file_errors_are_one_short_line() {
+    let dir = fresh_dir("toml");
+    std::fs::create_dir_all(&dir).unwrap();
+    let files = [
+        ("unclosed.toml", "[mixture\nsize_ratio = 3.0\n".to_string()),
+        ("deep.toml", format!("a = {}{}\n", "[".repeat(5000), "]".repeat(5000))),
+        ("binary.toml", "\u{0}\u{1}".to_string()),
+    ];
+    for (name, body) in &files {
+        let f = dir.join(name);
+        std::fs::write(&f, body).unwrap();
+        let out = dir.join("out");
+        let (code, err) = granstokes(&["steady", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(err.contains("`CASE`"), "{name}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{name}: {err}");
+        assert!(err.len() < 300, "{name}: {} characters: {err}", err.len());
+        assert!(!out.exists());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

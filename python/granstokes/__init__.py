@@ -59,17 +59,26 @@ class InputError(ValueError):
         self.key = key
         self.reason = reason
 
+    def __reduce__(self):
+        # Picklable (a process pool sends it back to the caller).
+        return (InputError, (self.key, self.reason, str(self)))
+
 
 class SolverError(RuntimeError):
     """The integrator stopped: ``flag`` (SUNDIALS' flag name), ``t_hat``
     (the time reached), and ``partial``, the :class:`Run` up to the failure
     (its initial state and every output time reached)."""
 
-    def __init__(self, message: str, flag: Optional[str], t_hat: float, partial: Optional["Run"]):
+    def __init__(self, message: str, flag: Optional[str], t_hat: float, partial: Optional["Run"], results: Optional[List[Any]] = None):
         super().__init__(message)
         self.flag = flag
         self.t_hat = t_hat
         self.partial = partial
+        #: With :func:`run_many`: every item's outcome, in order (a :class:`Run`, or the error of an item that failed).
+        self.results = results
+
+    def __reduce__(self):
+        return (SolverError, (str(self), self.flag, self.t_hat, self.partial, self.results))
 
 
 @dataclass
@@ -198,24 +207,54 @@ def run(case: CaseLike, set: Optional[Mapping[str, Any]] = None, *, times: Optio
     return _run_of(_native.run(*_spec(case, set, times)))
 
 
-def run_many(cases: Sequence[Union[CaseLike, Tuple[CaseLike, Optional[Mapping[str, Any]]]]], jobs: Optional[int] = None) -> List[Run]:
+def run_many(
+    cases: Sequence[Union[CaseLike, Tuple[CaseLike, Optional[Mapping[str, Any]]]]],
+    jobs: Optional[int] = None,
+    *,
+    errors: str = "raise",
+) -> List[Any]:
     """Runs each item — a case, or a ``(case, set)`` pair — in parallel on
-    ``jobs`` threads (default: all cores), and returns the runs in the order
-    given. The first failing item raises its error (``InputError`` before
-    any solve starts)."""
+    ``jobs`` threads (default: all cores, at most one per item), and returns
+    the runs in the order given. Every case is checked before any solve
+    starts: a bad one raises :class:`InputError` (its ``reason`` names the
+    item). A run that fails does not lose the others: with ``errors="raise"``
+    (the default) the first failure raises its :class:`SolverError`, whose
+    ``results`` holds every item's outcome in order; with
+    ``errors="return"`` the list holds the :class:`SolverError` in the
+    failed item's place."""
+    if errors not in ("raise", "return"):
+        raise InputError("errors", f"must be \"raise\" or \"return\", got {errors!r}")
     items = []
     for c in cases:
         if isinstance(c, tuple):
             items.append(_spec(c[0], c[1]))
         else:
             items.append(_spec(c, None))
-    return [_run_of(d) for d in _native.run_many(items, jobs)]
+    dicts = _native.run_many(items, jobs)
+    if len(dicts) == 1 and len(items) != 1:
+        _raise_input(dicts[0])
+    results: List[Any] = []
+    for d in dicts:
+        _raise_input(d)
+        try:
+            results.append(_run_of(d))
+        except SolverError as e:
+            results.append(e)
+    if errors == "raise":
+        for r in results:
+            if isinstance(r, SolverError):
+                r.results = results
+                raise r
+    return results
 
 
 def steady(case: CaseLike, set: Optional[Mapping[str, Any]] = None) -> Steady:
     """The exact steady state of ``case`` at its cell centres (no time stepping)."""
     d = _native.steady(*_spec(case, set))
     _raise_input(d)
+    if "error" in d:
+        e = d["error"]
+        raise SolverError(e["message"], e.get("flag"), e.get("t_hat", 0.0), None)
     return Steady(
         z_hat=_array(d["z_hat"]),
         z=_array(d["z"]),

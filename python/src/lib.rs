@@ -93,7 +93,12 @@ struct Solved {
 
 fn solve(spec: &Spec) -> Result<Solved, RunError> {
     let (case, scene) = spec.scene()?;
-    let problem = Problem::new(&scene);
+    case.check_profile_size()?;
+    solve_scene(case, &scene)
+}
+
+fn solve_scene(case: Case, scene: &Scene) -> Result<Solved, RunError> {
+    let problem = Problem::new(scene);
     let outcome = simulate_quiet(&problem)?;
     Ok(Solved { case, problem, outcome })
 }
@@ -191,7 +196,10 @@ fn run(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String
 }
 
 /// Integrates many cases in parallel on `jobs` threads (default: all
-/// cores), in the order given (the GIL released).
+/// cores), in the order given (the GIL released). Every case is resolved
+/// first: a bad one returns its input error before any solve starts.
+/// Otherwise every item's result dict comes back, a failed run's with its
+/// error entry, so that one failure loses no other item's run.
 #[pyfunction]
 #[pyo3(signature = (items, jobs=None))]
 fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>, jobs: Option<usize>) -> PyResult<Vec<PyObject>> {
@@ -199,9 +207,20 @@ fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>
     if jobs == Some(0) {
         return Err(pyo3::exceptions::PyValueError::new_err("jobs must be at least 1"));
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.unwrap_or(0)).build().map_err(to_py)?;
+    let mut resolved = Vec::with_capacity(specs.len());
+    for (k, spec) in specs.iter().enumerate() {
+        match spec.scene().and_then(|(c, s)| c.check_profile_size().map(|()| (c, s))) {
+            Ok(x) => resolved.push(x),
+            Err(e) => {
+                let e = InputError::new(e.key.clone(), format!("{} (item {k})", e.reason));
+                return Ok(vec![input_error(py, &e)?]);
+            }
+        }
+    }
+    let jobs = granstokes::batch::effective_jobs(jobs, resolved.len());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(to_py)?;
     let guard = sigint::Guard::new();
-    let results: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| specs.par_iter().map(solve).collect()));
+    let results: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| resolved.into_par_iter().map(|(c, s)| solve_scene(c, &s)).collect()));
     drop(guard);
     results.into_iter().map(|r| run_dict(py, r)).collect()
 }
@@ -215,7 +234,18 @@ fn steady(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: Str
         Err(e) => return input_error(py, &e),
     };
     let d = PyDict::new(py);
-    let s = py.allow_threads(|| granstokes::oracle::steady_state(&scene));
+    let s = match py.allow_threads(|| granstokes::oracle::steady_state(&scene).finite()) {
+        Ok(s) => s,
+        Err(e) => {
+            let err = PyDict::new(py);
+            err.set_item("kind", "solver")?;
+            err.set_item("flag", "NON_FINITE")?;
+            err.set_item("t_hat", f64::INFINITY)?;
+            err.set_item("message", e.to_string())?;
+            d.set_item("error", err)?;
+            return Ok(d.into_any().unbind());
+        }
+    };
     let p = &scene.params;
     let hat = |v: &[f64], k: f64| v.iter().map(|x| x / k).collect::<Vec<f64>>();
     d.set_item("z_hat", bytes(py, &hat(&s.z, p.depth)))?;

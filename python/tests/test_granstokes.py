@@ -119,3 +119,58 @@ def test_ctrl_c_stops_a_solve():
     assert str(e.value).startswith("granstokes: the solve stopped at t_hat")
     # The next solve is not interrupted.
     assert g.run("fig3-rd2", {"grid.cells": 20}).status == "ok"
+
+
+FAILS = ("fig3-rd2", {"grid.cells": 20, "solver.max_steps": 5, "solver.recoveries": 0})
+
+
+def test_run_many_keeps_every_run_when_one_fails():
+    items = [("fig3-rd2", {"grid.cells": 20}), FAILS, ("fig3-rd1.25", {"grid.cells": 20})]
+    with pytest.raises(g.SolverError) as e:
+        g.run_many(items, jobs=2)
+    results = e.value.results
+    assert [type(r).__name__ for r in results] == ["Run", "SolverError", "Run"]
+    assert results[0].status == "ok" and results[2].status == "ok"
+    kept = g.run_many(items, jobs=2, errors="return")
+    assert isinstance(kept[1], g.SolverError) and kept[1].flag == "CV_TOO_MUCH_WORK"
+    assert np.array_equal(kept[2].phi, g.run(*items[2]).phi)
+
+
+def test_run_many_checks_every_case_before_any_solve():
+    # The first item would fail in its solve; the bad key of the second is
+    # found first, so the error is the input error, naming the item.
+    with pytest.raises(g.InputError) as e:
+        g.run_many([FAILS, ("fig3-rd2", {"grid.bogus": 1})])
+    assert "grid.bogus" in e.value.key and "item 1" in e.value.reason
+
+
+def test_steady_refuses_what_the_command_line_refuses():
+    for key, value in [("mixture.size_ratio", 1e300), ("wall.friction", 1e300)]:
+        with pytest.raises(g.InputError) as e:
+            g.steady("fig3-rd2", {key: value})
+        assert e.value.key == key
+
+
+def test_a_section_set_merges_as_on_the_command_line():
+    r = g.run("fig5-chimu-0.03", {"mixture": {"d_large": 143e-6}, "grid.cells": 8}, times=[1e-3])
+    assert r.case["mixture"]["chi_mu"] == -0.03
+    assert g.case("fig5-chimu-0.03", mixture={"d_large": 143e-6})["mixture"]["chi_mu"] == -0.03
+
+
+def test_errors_survive_a_process_pool():
+    import pickle
+
+    e = g.InputError("mixture.chi_mu", "must lie in (-1, 1), got 2")
+    back = pickle.loads(pickle.dumps(e))
+    assert (back.key, back.reason, str(back)) == (e.key, e.reason, str(e))
+    with pytest.raises(g.SolverError) as s:
+        g.run(*FAILS)
+    back = pickle.loads(pickle.dumps(s.value))
+    assert (back.flag, back.t_hat, str(back)) == (s.value.flag, s.value.t_hat, str(s.value))
+    assert np.array_equal(back.partial.phi, s.value.partial.phi)
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1) as pool:
+        with pytest.raises(g.InputError) as e:
+            pool.submit(g.run, "fig3-rd2", {"grid.bogus": 1}).result()
+    assert e.value.key == "grid.bogus"

@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::{default_out_dir, CaseArgs};
+use crate::batch::{MapRecord, RowsOut, Shard};
+use crate::case::{Case, MAX_CELLS};
 use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_errors;
@@ -46,8 +48,14 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         .split_once("..")
         .and_then(|(a, b)| Some((a.trim().parse::<usize>().ok()?, b.trim().parse::<usize>().ok()?)))
         .ok_or_else(|| InputError::new("--cells", format!("expected FROM..TO, got `{cells}`")))?;
+    if to > MAX_CELLS as usize {
+        return Err(InputError::new("--cells", format!("at most {MAX_CELLS} cells, got {to}")).into());
+    }
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
     if let Some(range) = &args.i_min {
+        if args.resume {
+            return Err(InputError::new("--resume", "continues a convergence study over --cells; --i-min runs its few decades whole").into());
+        }
         let values = decades(range)?;
         let scenes = values
             .iter()
@@ -57,21 +65,21 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
             })
             .collect::<Result<Vec<_>, _>>()?;
         i_min_sensitivity(&scenes, &dir)?;
-        eprintln!("wrote {}/i_min.csv", dir.display());
+        crate::say!("wrote {}/i_min.csv", dir.display());
         return Ok(());
     }
-    convergence(&case.scene()?, from, to, &dir, args.resume)?;
-    eprintln!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
+    convergence(&case, from, to, &dir, args.resume)?;
+    crate::say!("wrote {}/convergence.csv, convergence.svg, convergence.png", dir.display());
     Ok(())
 }
 
 /// One row of `granstokes convergence`.
-#[derive(Clone, Debug, Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct ConvergenceRow {
     pub cells: usize,
     pub error_phi: f64,
     pub error_u_hat: f64,
-    /// Observed orders against the previous (coarser) grid; NaN on the first.
+    /// Observed orders against the grid of half as many cells; NaN on the first.
     pub order_phi: f64,
     pub order_u_hat: f64,
     pub steps: i64,
@@ -79,30 +87,52 @@ pub struct ConvergenceRow {
 }
 
 /// `granstokes convergence`: the error against the exact steady state as
-/// the grid doubles (with `resume`, the grids already in the CSV are kept) from `from` to `to` cells, with the observed orders.
-/// Each run goes to `t_hat = max(last output time, 20 t_D)`, long after the
-/// slowest time scale. Writes `convergence.csv`.
-pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path, resume: bool) -> Result<Vec<ConvergenceRow>, RunError> {
+/// the grid doubles from `from` to `to` cells, with the observed orders
+/// (each against the grid of half as many cells). With `resume`, the grids
+/// already in the CSV of the same study (its `convergence.map.json`) are
+/// kept. Each run goes to `t_hat = max(last output time, 20 t_D)`, long
+/// after the slowest time scale. Writes `convergence.csv`.
+pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path, resume: bool) -> Result<Vec<ConvergenceRow>, RunError> {
     if from < 4 || to < from {
         return Err(InputError::new("--cells", format!("needs 4 <= FROM <= TO, got {from}..{to}")).into());
     }
+    if to > MAX_CELLS as usize {
+        return Err(InputError::new("--cells", format!("at most {MAX_CELLS} cells, got {to}")).into());
+    }
+    let scene = case.scene()?;
     let p = &scene.params;
     let t_d_hat = Scales::new(p, scene.phibar()).t_d * p.u_w / p.depth;
     let t_end = scene.times.last().copied().unwrap_or(1e5).max(20.0 * t_d_hat);
-    let _claimed = OutputDir::claim(out_dir, if resume { &["convergence.svg", "convergence.png"] } else { &["convergence.csv", "convergence.svg", "convergence.png"] })?;
+    let grids: Vec<usize> = std::iter::successors(Some(from), |n| n.checked_mul(2)).take_while(|n| *n <= to).collect();
+    let record = MapRecord::new("convergence", case, serde_json::json!({ "--cells": [from, to], "t_hat_end": t_end }), Shard::WHOLE)?;
+    let out = RowsOut {
+        what: "convergence",
+        dir: out_dir,
+        table: "convergence.csv",
+        header: true,
+        resume,
+        jobs: Some(1),
+        record: &record,
+        derived: &["convergence.svg", "convergence.png"],
+    };
+    let _claimed = out.claim()?;
     crate::interrupt::install()?;
-    let path = out_dir.join("convergence.csv");
+    let path = out.path();
     let mut rows: Vec<ConvergenceRow> = if resume { read_existing_rows(&path, true)? } else { Vec::new() };
-    let mut stream = RowStream::open(&path, true, resume)?;
-    // Each grid's row is written, and printed, as soon as it is done.
-    eprintln!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
-    for r in &rows {
-        eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}  (kept)", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+    for (k, r) in rows.iter().enumerate() {
+        if !grids.contains(&r.cells) || rows[..k].iter().any(|q| q.cells == r.cells) {
+            return Err(InputError::new("--resume", format!("{}: row {} ({} cells) is not one of this study's grids {grids:?}, or repeats one", path.display(), k + 2, r.cells)).into());
+        }
     }
-    let mut n = from;
-    while n <= to {
+    let mut stream = RowStream::open(&path, true, resume)?;
+    stream.write_header(&ConvergenceRow::default())?;
+    // Each grid's row is written, and printed, as soon as it is done.
+    crate::say!("{:>7} {:>12} {:>8} {:>12} {:>8} {:>8}", "cells", "error phi", "order", "error u_hat", "order", "steps");
+    for r in &rows {
+        crate::say!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}  (kept)", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+    }
+    for &n in &grids {
         if rows.iter().any(|r| r.cells == n) {
-            n *= 2;
             continue;
         }
         let c = Scene { cells: n, times: vec![t_end], ..scene.clone() };
@@ -110,15 +140,14 @@ pub fn convergence(scene: &Scene, from: usize, to: usize, out_dir: &Path, resume
         let result = steady_errors(&c);
         drop(bar);
         let (ep, eu, o, _) = result?;
-        let (op, ou) = match rows.last() {
-            Some(prev) => ((prev.error_phi / ep).log2(), (prev.error_u_hat / eu).log2()),
+        let (op, ou) = match rows.iter().find(|r| 2 * r.cells == n) {
+            Some(coarser) => ((coarser.error_phi / ep).log2(), (coarser.error_u_hat / eu).log2()),
             None => (f64::NAN, f64::NAN),
         };
         let r = ConvergenceRow { cells: n, error_phi: ep, error_u_hat: eu, order_phi: op, order_u_hat: ou, steps: o.stats.steps, wall_seconds: o.integrate_seconds };
-        eprintln!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
+        crate::say!("{:>7} {:>12.4e} {:>8.3} {:>12.4e} {:>8.3} {:>8}", r.cells, r.error_phi, r.order_phi, r.error_u_hat, r.order_u_hat, r.steps);
         stream.write(&r)?;
         rows.push(r);
-        n *= 2;
     }
     chart(out_dir, &rows)?;
     Ok(rows)
@@ -186,9 +215,11 @@ pub struct IMinRow {
     /// Max-norm distances of the final state from the exact steady state.
     pub steady_error_phi: f64,
     pub steady_error_u_hat: f64,
-    pub phi_com_z_hat: f64,
+    /// Absent where there are no small grains.
+    pub phi_com_z_hat: Option<f64>,
     pub creeping_fraction: f64,
-    pub wall_friction: f64,
+    /// Absent where the model solves no momentum.
+    pub wall_friction: Option<f64>,
     pub steps: i64,
     pub recoveries: usize,
 }
@@ -200,7 +231,7 @@ pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow
     let _claimed = OutputDir::claim(out_dir, &["i_min.csv"])?;
     crate::interrupt::install()?;
     let mut stream = RowStream::open(&out_dir.join("i_min.csv"), true, false)?;
-    eprintln!(
+    crate::say!(
         "{:>8} {:>16} {:>11} {:>11} {:>11} {:>11} {:>8} {:>7} {:>8}",
         "I_min",
         "status",
@@ -257,7 +288,7 @@ pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow
             steps: o.stats.steps,
             recoveries: o.recoveries.len(),
         };
-        eprintln!(
+        crate::say!(
             "{:>8.1e} {:>16} {:>11.3e} {:>11.3e} {:>11.3e} {:>11.3e} {:>8.4} {:>6.1}% {:>8}",
             r.i_min,
             r.status,
@@ -265,7 +296,7 @@ pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow
             r.change_u_hat,
             r.steady_error_phi,
             r.steady_error_u_hat,
-            r.phi_com_z_hat,
+            r.phi_com_z_hat.unwrap_or(f64::NAN),
             100.0 * r.creeping_fraction,
             r.steps
         );

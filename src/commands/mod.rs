@@ -103,7 +103,7 @@ pub fn default_batch_dir(case: &Case, command: &str, shard: Shard) -> PathBuf {
 pub fn print_written(files: &[PathBuf]) {
     if !files.is_empty() {
         let names: Vec<String> = files.iter().filter_map(|f| f.file_name()).map(|f| f.to_string_lossy().into_owned()).collect();
-        eprintln!("charts: {}", names.join(", "));
+        crate::say!("charts: {}", names.join(", "));
     }
 }
 
@@ -116,7 +116,7 @@ pub fn emit(text: &str) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        eprintln!("granstokes: error: writing to stdout: {e}");
+        crate::say!("granstokes: error: writing to stdout: {e}");
         std::process::exit(1);
     }
 }

@@ -34,7 +34,17 @@ pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
         return Err(InputError::new("DIR", format!("{} is not a directory", dir.display())).into());
     }
     let has = |f: &str| dir.join(f).exists();
+    // A table with a header and no rows (a map whose points were all
+    // interrupted, or an empty shard) draws nothing, and says so.
+    let empty = |f: &str| std::fs::read_to_string(dir.join(f)).is_ok_and(|t| t.lines().filter(|l| !l.trim().is_empty()).count() <= 1);
     let mut written = Vec::new();
+    let mut rowless = Vec::new();
+    for f in ["profiles.csv", "convergence.csv", "sweep.csv", "stability.csv", "scales-map.csv"] {
+        if has(f) && empty(f) {
+            rowless.push(f);
+        }
+    }
+    let has = |f: &str| has(f) && !rowless.contains(&f);
     if has("profiles.csv") {
         written.extend(run::charts(dir)?);
     }
@@ -49,6 +59,9 @@ pub fn plot_dir(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
     }
     if has("scales-map.csv") {
         written.extend(scales::charts(dir)?);
+    }
+    if written.is_empty() && !rowless.is_empty() {
+        return Err(InputError::new("DIR", format!("{}: {} has no rows to draw", dir.display(), rowless.join(", "))).into());
     }
     if written.is_empty() {
         return Err(InputError::new(

@@ -38,9 +38,11 @@ pub struct Args {
 /// Runs the command: the summary and the statistics go to stderr.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     let case = args.case.load()?;
+    case.check_profile_size()?;
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
     let scene = case.scene()?;
-    eprintln!(
+    let _claimed = OutputDir::claim(&dir, &[RUN_FILES, steady::STEADY_FILES].concat())?;
+    crate::say!(
         "granstokes run {}: {} cells, {} wall, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
         case.name,
         case.grid.cells,
@@ -55,7 +57,6 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         case.solver.options.rtol,
         case.solver.options.atol
     );
-    let _claimed = OutputDir::claim(&dir, &[RUN_FILES, steady::STEADY_FILES].concat())?;
     crate::interrupt::install()?;
     let bar = crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
     let result = run_case(&case, &scene, &dir);
@@ -72,22 +73,36 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
                 rep.outcome.integrate_seconds,
             );
             for w in &rep.warnings {
-                eprintln!("warning: {w}");
+                crate::say!("warning: {w}");
             }
-            eprintln!(
+            crate::say!(
                 "wrote {}/{{profiles.csv,history.csv,run.json}}",
                 dir.display()
             );
         }
         Err(RunError::Solver { source, .. }) => {
-            eprintln!("kept the output written so far in {} (run.json has status \"{}\")", dir.display(), status_of(Some(source)));
+            crate::say!("kept the output written so far in {} (run.json has status \"{}\")", dir.display(), status_of(Some(source)));
         }
         Err(_) => {}
     }
     let interrupted = matches!(result, Err(RunError::Solver { source: Failure::Interrupted { .. }, .. }));
     if args.plot && !interrupted && matches!(result, Ok(_) | Err(RunError::Solver { .. })) {
-        steady::print_steady(&scene, &steady::write_steady(&scene, &dir)?);
-        print_written(&charts(&dir)?);
+        // A signal now stops the steady state and the charts; the run's
+        // files are complete.
+        let stopped = |signal: i32| {
+            crate::say!("interrupted while drawing: the run's files in {} are complete; `granstokes plot {}` draws the charts", dir.display(), dir.display());
+            RunError::Interrupted { signal }
+        };
+        let s = steady::write_steady(&scene, &dir).map_err(|e| match e {
+            RunError::Interrupted { signal } => stopped(signal),
+            e => e,
+        })?;
+        steady::print_steady(&scene, &s);
+        let drawn = charts(&dir)?;
+        if let Some(signal) = crate::interrupt::received() {
+            return Err(stopped(signal));
+        }
+        print_written(&drawn);
     }
     result.map(drop)
 }
@@ -264,7 +279,7 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
     if let Some(e) = &outcome.error {
         print_recoveries(&outcome.recoveries);
         if let Some(at) = &outcome.failed_at {
-            eprintln!("failed at {}", describe(at));
+            crate::say!("failed at {}", describe(at));
         }
         return Err(RunError::Solver {
             t_hat: outcome.t_hat_reached,
@@ -296,7 +311,7 @@ fn print_recoveries(r: &[crate::solve::Recovery]) {
             r.at.as_ref()
                 .map(describe)
                 .unwrap_or_else(|| "no local error estimate".into());
-        eprintln!(
+        crate::say!(
             "recovered from {} at t_hat = {:.6e} ({place}): restarted with max order {}, rtol {:e}",
             r.flag, r.t_hat, r.max_order, r.rtol
         );
@@ -308,7 +323,7 @@ fn print_history(h: &[Summary]) {
     let decade = |t: f64| t > 0.0 && (t.log10() - t.log10().round()).abs() < 1e-9;
     let rows: Vec<&Summary> =
         h.iter().enumerate().filter(|(k, s)| h.len() <= 12 || decade(s.t_hat) || *k + 1 == h.len()).map(|(_, s)| s).collect();
-    eprintln!(
+    crate::say!(
         "{:>10} {:>12} {:>14} {:>12} {:>10} {:>11} {:>9} {:>7} {:>9}",
         "t_hat",
         "t (s)",
@@ -321,15 +336,15 @@ fn print_history(h: &[Summary]) {
         "steps"
     );
     for s in rows {
-        eprintln!(
+        crate::say!(
             "{:>10.3e} {:>12.4e} {:>14.6} {:>12.9} {:>10.6} {:>11.3e} {:>9.5} {:>6.1}% {:>9}",
             s.t_hat,
             s.t,
             s.u_hat_wall_cell,
             s.phi_mean,
-            s.phi_com_z_hat,
+            s.phi_com_z_hat.unwrap_or(f64::NAN),
             s.phi_min,
-            s.wall_friction,
+            s.wall_friction.unwrap_or(f64::NAN),
             100.0 * s.creeping_fraction,
             s.steps
         );
@@ -352,7 +367,7 @@ fn print_stats(s: &sundials_wrap::Stats, setup: f64, integ: f64) {
         ("wall time integration (s)", format!("{integ:.3}")),
     ];
     for (k, v) in rows {
-        eprintln!("  {k:<32} {v:>14}");
+        crate::say!("  {k:<32} {v:>14}");
     }
 }
 

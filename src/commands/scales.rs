@@ -43,7 +43,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         let axes = args.grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
         let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("scales"));
         let points = scales_map(&case, &axes, &dir)?;
-        eprintln!("{points} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", dir.display());
+        crate::say!("{points} points; wrote {}/scales-map.csv and sc-map, pe_sr-map (.svg, .png)", dir.display());
         return Ok(());
     }
     let scene = case.scene()?;
@@ -83,18 +83,20 @@ pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usiz
     }
     let _claimed = OutputDir::claim(out_dir, &["scales-map.csv", "sc-map.svg", "sc-map.png", "pe_sr-map.svg", "pe_sr-map.png"])?;
     let path = out_dir.join("scales-map.csv");
-    let mut w = csv::Writer::from_path(&path).at(&path)?;
     let points = table.len();
-    for (k, (x, y, value)) in table.iter().enumerate() {
-        // The columns are the fields of `Scales` (as in scales.json), after the point.
-        let fields = value.as_object().expect("Scales serialises as an object");
-        if k == 0 {
-            w.write_record(["key_x", "x", "key_y", "y"].into_iter().map(String::from).chain(fields.keys().cloned())).at(&path)?;
+    crate::output::write_whole(&path, |tmp| -> Result<(), RunError> {
+        let mut w = csv::Writer::from_path(tmp)?;
+        w.write_record(["key_x", "x", "key_y", "y"].into_iter().chain(Scales::COLUMNS))?;
+        for (x, y, value) in &table {
+            // The columns are the fields of `Scales` (as in scales.json), after
+            // the point; one that is not finite is an empty field.
+            let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
+            let field = |name: &str| value.get(name).and_then(|v| v.as_f64()).map_or_else(String::new, |f| f.to_string());
+            w.write_record(point.into_iter().chain(Scales::COLUMNS.iter().map(|c| field(c))))?;
         }
-        let point = [axes[0].key.clone(), x.to_string(), key_y.clone(), y.to_string()];
-        w.write_record(point.into_iter().chain(fields.values().map(|v| v.as_f64().map_or_else(|| v.to_string(), |f| f.to_string())))).at(&path)?;
-    }
-    w.flush().at(&path)?;
+        w.flush()?;
+        Ok(())
+    })?;
     charts(out_dir)?;
     Ok(points)
 }
@@ -137,4 +139,24 @@ pub fn charts(dir: &Path) -> Result<Vec<PathBuf>, RunError> {
         out.extend(save(&dir.join(name), &[Panel::Grid(g)], W + 160, H)?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_map_columns_are_the_fields_of_scales_json() {
+        let scene = Case::default().scene().unwrap();
+        let v = serde_json::to_value(Scales::new(&scene.params, scene.phibar())).unwrap();
+        let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+        let mut columns = Scales::COLUMNS.to_vec();
+        keys.sort();
+        columns.sort();
+        assert_eq!(keys, columns);
+        // Where nothing segregates, t_f is infinite: absent, not null.
+        let mono = Case::default().with_sets(&[("mixture.size_ratio".into(), toml::Value::Float(1.0))]).unwrap().scene().unwrap();
+        let v = serde_json::to_value(Scales::new(&mono.params, mono.phibar())).unwrap();
+        assert!(v.get("t_f").is_none() && !v.to_string().contains("null"), "{v}");
+    }
 }

@@ -18,12 +18,11 @@ use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
 use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{run_points, Flagged, GridAxis, RowsOut, Shard};
+use crate::batch::{run_points, Flagged, GridAxis, MapRecord, RowsOut, Shard};
 use crate::case::Case;
 use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_distance;
-use crate::output::OutputDir;
 use crate::solve::{simulate_quiet, Problem};
 
 /// `granstokes stability`'s options.
@@ -68,12 +67,12 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         }
     }
     for (k, n) in &counts {
-        eprintln!("  {k:<40} {n:>5}");
+        crate::say!("  {k:<40} {n:>5}");
     }
     if opts.shard.is_whole() {
         print_written(&charts(&dir, &rows)?);
     }
-    eprintln!("{} runs; wrote {}/stability.csv", rows.len(), dir.display());
+    crate::say!("{} runs; wrote {}/stability.csv", rows.len(), dir.display());
     Ok(())
 }
 
@@ -95,7 +94,7 @@ pub const OUTCOMES: [&str; 9] = [
 pub const STEADY_BOUND: f64 = 1e-2;
 
 /// One row of `stability.csv`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct StabilityRow {
     pub method: String,
     pub key_x: String,
@@ -294,10 +293,24 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
     }
     let all = points(opts);
     let mine = &all[opts.shard.range(all.len())];
-    let _claimed = OutputDir::claim(out_dir, if opts.resume { &[] } else { &["stability.csv"] })?;
+    let options = serde_json::json!({
+        "--grid": opts.axes,
+        "--methods": opts.methods.iter().map(MethodChoice::name).collect::<Vec<_>>(),
+        "--max-steps": opts.max_steps,
+    });
+    let record = MapRecord::new("stability", case, options, opts.shard)?;
+    let out = RowsOut {
+        what: "stability",
+        dir: out_dir,
+        table: "stability.csv",
+        header: opts.shard.writes_header(),
+        resume: opts.resume,
+        jobs: opts.jobs,
+        record: &record,
+        derived: &CHART_FILES,
+    };
+    let _claimed = out.claim()?;
     crate::interrupt::install()?;
-    let path = out_dir.join("stability.csv");
-    let out = RowsOut { what: "stability", path: &path, header: opts.shard.writes_header(), resume: opts.resume, jobs: opts.jobs };
     let y_of = |at: (f64, f64)| if opts.axes.len() > 1 { at.1 } else { f64::NAN };
     let key = |m: &str, x: f64, y: f64| format!("{m}|{x:e}|{y:e}");
     let rows = run_points(
@@ -309,6 +322,9 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
     )?;
     Ok(rows)
 }
+
+/// The charts a map draws (every method's), removed when a map starts.
+const CHART_FILES: [&str; 4] = ["stability.svg", "stability.png", "stability-*.svg", "stability-*.png"];
 
 /// The paper's interval of `chi_mu` at `R_d = 2` (the paper, figures 5 and 6; docs/model.md §6).
 const PAPER_CHI: (f64, f64) = (-0.033, 0.013);

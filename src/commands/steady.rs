@@ -18,7 +18,7 @@ use crate::scene::Scene;
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// Output directory (default out/<case name>).
+    /// Output directory (default out/<case name>/steady).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -29,28 +29,58 @@ pub const STEADY_FILES: &[&str] = &["steady.csv", "rhomboid.csv", "scales.json"]
 /// Runs the command.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     let case = args.case.load()?;
-    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case));
+    let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("steady"));
     let scene = case.scene()?;
     let _claimed = OutputDir::claim(&dir, STEADY_FILES)?;
+    crate::interrupt::install()?;
     print_steady(&scene, &write_steady(&scene, &dir)?);
-    eprintln!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
+    crate::say!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
     Ok(())
 }
 
-/// `granstokes steady`: writes steady.csv, rhomboid.csv and scales.json.
+/// Grids from which `steady` says on stderr that it is computing (the
+/// quadrature takes about a second per 10 000 cells).
+const SAY_FROM_CELLS: usize = 20_000;
+
+/// Runs `work` on a thread of its own while watching for SIGINT or
+/// SIGTERM (`crate::interrupt`): a signal returns at once, as interrupted
+/// (what `work` would have written is not written; the process then ends).
+pub fn interruptible<T: Send + 'static>(work: impl FnOnce() -> T + Send + 'static) -> Result<T, RunError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(work());
+    });
+    loop {
+        match rx.recv_timeout(std::time::Duration::from_millis(20)) {
+            Ok(v) => return Ok(v),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                if let Some(signal) = crate::interrupt::received() {
+                    return Err(RunError::Interrupted { signal });
+                }
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(RunError::NonFinite("the steady-state quadrature stopped without a result".into()))
+            }
+        }
+    }
+}
+
+/// `granstokes steady`: writes steady.csv, rhomboid.csv and scales.json,
+/// each whole, after the whole steady state is computed (a signal during
+/// the computation writes none of them).
 pub fn write_steady(scene: &Scene, out_dir: &Path) -> Result<Steady, RunError> {
     std::fs::create_dir_all(out_dir)?;
     let p = &scene.params;
-    let s = steady_state(scene);
-    let bad = |v: &[f64]| v.iter().position(|x| !x.is_finite());
-    for (name, v) in [("phi_s", &s.phi), ("u", &s.u), ("u_paper34", &s.u_paper34)] {
-        if let Some(k) = bad(v) {
-            return Err(RunError::NonFinite(format!(
-                "the steady state is not finite: {name} = {} at z = {:e} m (cell {k}); nothing was written",
-                v[k], s.z[k]
-            )));
-        }
+    if scene.cells >= SAY_FROM_CELLS {
+        crate::say!("granstokes: the exact steady state on {} cells (about {:.0} s; Ctrl-C stops it)", scene.cells, scene.cells as f64 / 1e4);
     }
+    let owned = scene.clone();
+    let (s, rhomb) = interruptible(move || {
+        let s = steady_state(&owned);
+        let r = rhomboid(&owned, &s.z);
+        (s, r)
+    })?;
+    let s = s.finite()?;
     let zh: Vec<f64> = s.z.iter().map(|z| z / p.depth).collect();
     let uh: Vec<f64> = s.u.iter().map(|u| u / p.u_w).collect();
     let uh34: Vec<f64> = s.u_paper34.iter().map(|u| u / p.u_w).collect();
@@ -60,7 +90,7 @@ pub fn write_steady(scene: &Scene, out_dir: &Path) -> Result<Steady, RunError> {
         &["z_hat", "z", "phi_s", "u_hat", "u", "u_hat_paper34", "u_paper34"],
         &[&zh, &s.z, &s.phi, &uh, &s.u, &uh34, &u34],
     )?;
-    let (g, inv) = rhomboid(scene, &s.z);
+    let (g, inv) = rhomb;
     let gh: Vec<f64> = g.iter().map(|u| u / p.u_w).collect();
     let ih: Vec<f64> = inv.iter().map(|u| u / p.u_w).collect();
     write_columns(
@@ -75,7 +105,7 @@ pub fn write_steady(scene: &Scene, out_dir: &Path) -> Result<Steady, RunError> {
 /// The one-line summary of a steady state, on stderr.
 pub fn print_steady(scene: &Scene, s: &Steady) {
     let p = &scene.params;
-    eprintln!(
+    crate::say!(
         "steady state of {}: mubar p / p_w = {:.6}, u_hat(top cell) = {:.6}, phi from {:.6} to {:.6}",
         scene.name,
         s.mu_c,

@@ -16,12 +16,12 @@ use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
 use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{parse_tolerances, run_points, Flagged, RowsOut, Shard};
+use crate::batch::{effective_jobs, parse_tolerances, run_points, Flagged, MapRecord, RowsOut, Shard};
 use crate::case::Case;
 use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::errors_against;
-use crate::output::{write_json, OutputDir};
+use crate::output::write_json;
 use crate::scene::Scene;
 use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
 
@@ -74,8 +74,10 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         shard: args.batch.shard()?,
         resume: args.batch.resume,
     };
+    opts.check()?;
     let dir = args.out.clone().unwrap_or_else(|| default_batch_dir(&case, "sweep", opts.shard));
-    eprintln!(
+    crate::output::check_out_dir(&dir)?;
+    crate::say!(
         "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
         case.name,
         case.grid.cells,
@@ -86,13 +88,13 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         opts.reference_rtol
     );
     let (rows, rec) = sweep(&case, &opts, &dir)?;
-    eprintln!(
+    crate::say!(
         "reference {} ({} steps, {:.3} s) vs {}: max difference u_hat {:.2e}, phi {:.2e}",
         rec.method, rec.steps, rec.wall_seconds, rec.check_method, rec.difference_u_hat, rec.difference_phi
     );
-    eprintln!("{:<18} {:>8} {:>11} {:>11} {:>10} {:>8} {:>8}  status", "method", "rtol", "err u_hat", "err phi", "wall (s)", "steps", "rhs");
+    crate::say!("{:<18} {:>8} {:>11} {:>11} {:>10} {:>8} {:>8}  status", "method", "rtol", "err u_hat", "err phi", "wall (s)", "steps", "rhs");
     for r in &rows {
-        eprintln!(
+        crate::say!(
             "{:<18} {:>8.1e} {:>11.3e} {:>11.3e} {:>10.4} {:>8} {:>8}  {}",
             r.method,
             r.rtol,
@@ -107,12 +109,12 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     if opts.shard.is_whole() {
         print_written(&chart(&dir, &rows)?);
     }
-    eprintln!("wrote {}/sweep.csv", dir.display());
+    crate::say!("wrote {}/sweep.csv", dir.display());
     Ok(())
 }
 
 /// One row of `sweep.csv`.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct SweepRow {
     pub method: String,
     pub rtol: f64,
@@ -172,6 +174,19 @@ pub struct SweepOptions {
     pub resume: bool,
 }
 
+impl SweepOptions {
+    /// The checks of `--repeat` and `--atol-factor`.
+    pub fn check(&self) -> Result<(), InputError> {
+        if self.repeats > 1000 {
+            return Err(InputError::new("--repeat", "at most 1000"));
+        }
+        if !(self.atol_factor > 0.0 && self.atol_factor.is_finite()) {
+            return Err(InputError::new("--atol-factor", "must be positive"));
+        }
+        Ok(())
+    }
+}
+
 /// The reference and its check, as recorded in `sweep.json`.
 #[derive(Clone, Debug, Serialize)]
 pub struct ReferenceRecord {
@@ -213,7 +228,9 @@ fn complete(scene: &Scene, what: &str) -> Result<(Problem, Outcome), RunError> {
     let o = simulate_quiet(&p)?;
     match &o.error {
         Some(e) => {
-            eprintln!("granstokes sweep: the {what} failed at t_hat = {:e}", o.t_hat_reached);
+            if !matches!(e, crate::error::Failure::Interrupted { .. }) {
+                crate::say!("granstokes sweep: the {what} failed at t_hat = {:e}", o.t_hat_reached);
+            }
             Err(RunError::Solver { t_hat: o.t_hat_reached, source: e.clone() })
         }
         None => Ok((p, o)),
@@ -321,12 +338,7 @@ fn measure(scene: &Scene, reference: &[Snapshot], repeats: usize) -> SweepRow {
 /// of the method-major list), in parallel. Writes `sweep.csv` (the header
 /// only in shard 1) and `sweep.json`; returns the rows and the reference.
 pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<SweepRow>, ReferenceRecord), RunError> {
-    if opts.repeats > 1000 {
-        return Err(InputError::new("--repeat", "at most 1000").into());
-    }
-    if !(opts.atol_factor > 0.0 && opts.atol_factor.is_finite()) {
-        return Err(InputError::new("--atol-factor", "must be positive").into());
-    }
+    opts.check()?;
     let scene = case.scene()?;
     let mut points = Vec::new();
     for m in &opts.methods {
@@ -336,12 +348,32 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         }
     }
     let range = opts.shard.range(points.len());
-    let _claimed = OutputDir::claim(out_dir, if opts.resume { &[] } else { &["sweep.csv"] })?;
+    let options = serde_json::json!({
+        "--methods": opts.methods.iter().map(MethodChoice::name).collect::<Vec<_>>(),
+        "--rtol": opts.rtols,
+        "--atol-factor": opts.atol_factor,
+        "--reference-rtol": opts.reference_rtol,
+        "--repeat": opts.repeats,
+        "--max-steps": opts.max_steps,
+    });
+    let record = MapRecord::new("sweep", case, options, opts.shard)?;
+    let json = if opts.shard.is_whole() { "sweep.json".to_string() } else { format!("sweep-shard-{}-of-{}.json", opts.shard.index, opts.shard.count) };
+    let derived = [json.as_str(), "work-precision.svg", "work-precision.png"];
+    let out = RowsOut {
+        what: "sweep",
+        dir: out_dir,
+        table: "sweep.csv",
+        header: opts.shard.writes_header(),
+        resume: opts.resume,
+        jobs: opts.jobs,
+        record: &record,
+        derived: &derived,
+    };
+    let _claimed = out.claim()?;
     crate::interrupt::install()?;
     let (_, refo, rec) = reference(&scene, opts.reference_rtol, opts.atol_factor)?;
-    let path = out_dir.join("sweep.csv");
-    let out = RowsOut { what: "sweep", path: &path, header: opts.shard.writes_header(), resume: opts.resume, jobs: opts.jobs };
     let key = |m: &str, rtol: f64| format!("{m}|{rtol:e}");
+    let range_len = range.len();
     let rows = run_points(
         &out,
         &points[range],
@@ -349,7 +381,7 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         |r: &SweepRow| key(&r.method, r.rtol),
         |c| measure(c, &refo.snapshots, opts.repeats),
     )?;
-    let record = SweepRecord {
+    let record_json = SweepRecord {
         case,
         reference: &rec,
         methods: opts.methods.iter().map(MethodChoice::name).collect(),
@@ -358,10 +390,9 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         repeats: opts.repeats,
         max_steps: opts.max_steps,
         shard: format!("{}/{}", opts.shard.index, opts.shard.count),
-        jobs: opts.jobs.unwrap_or_else(rayon::current_num_threads),
+        jobs: effective_jobs(opts.jobs, range_len),
     };
-    let json = if opts.shard.is_whole() { "sweep.json".to_string() } else { format!("sweep-shard-{}-of-{}.json", opts.shard.index, opts.shard.count) };
-    write_json(&out_dir.join(json), &record)?;
+    write_json(&out_dir.join(json), &record_json)?;
     Ok((rows, rec))
 }
 

@@ -80,6 +80,19 @@ impl Kernels {
     }
 }
 
+/// The smallest absolute tolerance (and first step): below it `1/atol`
+/// overflows and the error weights are not finite.
+pub const MIN_ATOL: f64 = 1e-300;
+
+/// A number as a message shows it: an exponent when very large or small.
+fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A bad option: the field (as in a case's `[solver]` section) and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("`{key}`: {reason}")]
@@ -353,7 +366,14 @@ impl SolverOptions {
     /// says what makes the system differential-algebraic, if it is).
     pub fn validate_in(&self, at: &Fields, dae: Option<&str>) -> Result<(), OptionError> {
         if !(self.rtol > 0.0 && self.rtol < 1.0) {
-            return Err(at.error("rtol", format!("must satisfy 0 < rtol < 1, got {}", self.rtol)));
+            return Err(at.error("rtol", format!("must satisfy 0 < rtol < 1, got {}", num(self.rtol))));
+        }
+        // The error weights 1/(rtol |y| + atol) must be finite.
+        if self.atol > 0.0 && self.atol < MIN_ATOL {
+            return Err(at.error("atol", format!("must be at least {MIN_ATOL:e} (the error weights 1/atol must be finite), got {}", num(self.atol))));
+        }
+        if let Some(h) = self.init_step.filter(|h| *h > 0.0 && *h < MIN_ATOL) {
+            return Err(at.error("init_step", format!("must be at least {MIN_ATOL:e}, got {}", num(h))));
         }
         for (k, v) in [
             ("atol", Some(self.atol)),
@@ -363,7 +383,7 @@ impl SolverOptions {
         ] {
             if let Some(v) = v {
                 if !(v > 0.0 && v.is_finite()) {
-                    return Err(at.error(k, format!("must be > 0 and finite, got {v}")));
+                    return Err(at.error(k, format!("must be > 0 and finite, got {}", num(v))));
                 }
             }
         }
@@ -372,7 +392,7 @@ impl SolverOptions {
         for (k, v) in [("nonlin_conv_coef", self.nonlin_conv_coef), ("eps_lin", self.eps_lin)] {
             if let Some(v) = v {
                 if v >= 1.0 {
-                    return Err(at.error(k, format!("must be below 1 (a fraction of the nonlinear tolerance), got {v}")));
+                    return Err(at.error(k, format!("must be below 1 (a fraction of the nonlinear tolerance), got {}", num(v))));
                 }
             }
         }
@@ -386,7 +406,7 @@ impl SolverOptions {
             return Err(at.error("threads", format!("must be 1, 2 or 0 (two where the machine has two cores), got {}", self.threads)));
         }
         if !(self.delta_gamma_max > 0.0 && self.delta_gamma_max.is_finite()) {
-            return Err(at.error("delta_gamma_max", format!("must be a finite fraction > 0, got {}", self.delta_gamma_max)));
+            return Err(at.error("delta_gamma_max", format!("must be a finite fraction > 0, got {}", num(self.delta_gamma_max))));
         }
         for (k, v) in [("lsetup_frequency", self.lsetup_frequency), ("jac_eval_frequency", self.jac_eval_frequency)] {
             if v < 1 {
