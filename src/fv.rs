@@ -120,7 +120,7 @@ pub enum Model {
 /// The semi-discrete system `y' = f(y)` of one case. The quasi-static
 /// model uses the same unknowns and `f`, but its velocity rows are the
 /// algebraic equations `0 = f_u(y)` (the momentum balance without inertia);
-/// see `solve::build_ida`.
+/// see `solve::ModelSystem` (its mass) and `sundials_wrap::build_ida`.
 #[derive(Clone, Debug)]
 pub struct Discretisation {
     pub p: Params,

@@ -7,10 +7,7 @@ use std::rc::Rc;
 use std::time::Instant;
 
 use sundials_wrap::par;
-use sundials_wrap::{
-    BandAdder, CallbackError, Cvode, Ida, Integrator, JacMatrix, JacobianKind, LinearSolver, LinearSolverKind, Method, Nonlinear, NonlinearKind,
-    Preconditioner, PreconditionerKind, SolverOptions, SparsePattern, Stats, Tolerance,
-};
+use sundials_wrap::{BandAdder, CallbackError, CallbackResult, JacMatrix, Start, Stats, System, TimeStepper, Tolerance};
 
 use crate::diagnosis::Locus;
 use crate::error::RunError;
@@ -266,265 +263,76 @@ pub fn kernel_threads(disc: &Discretisation, scene: &Scene) -> usize {
     }
 }
 
-/// Builds the CVODE integrator the scene's solver options describe.
-pub fn build_integrator(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<Cvode, sundials_wrap::Error> {
-    let s = &scene.solver;
-    let method = match s.integrator {
-        Integrator::Adams => Method::Adams,
-        _ => Method::Bdf,
-    };
-    let d = disc.clone();
-    let mut cv = Cvode::with_kernels(s.kernels, method, 0.0, y0, move |t, y, ydot| {
+/// The discretisation as the system every integrator integrates
+/// (`sundials_wrap::System`): its right-hand side after the watch (a
+/// signal stops the run, the progress bar is told the time), checked
+/// finite, by halves of cells where large; IDA's residual `M y' - f(y)`
+/// fused with it; the analytic Jacobian into any matrix; and for the
+/// quasi-static model the velocity rows as algebraic (`M = 0` there).
+pub struct ModelSystem {
+    pub disc: Discretisation,
+}
+
+impl ModelSystem {
+    pub fn new(disc: &Discretisation) -> Rc<ModelSystem> {
+        Rc::new(ModelSystem { disc: disc.clone() })
+    }
+}
+
+impl System for ModelSystem {
+    fn len(&self) -> usize {
+        self.disc.len()
+    }
+    fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
         watched(t)?;
-        rhs_checked(&d, y, ydot)
-    })?;
-    cv.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
-    cv.set_max_steps(s.max_steps)?;
-    cv.set_threads(kernel_threads(&disc, scene))?;
-    if let Some(q) = s.max_order {
-        cv.set_max_order(q as i32)?;
+        rhs_checked(&self.disc, y, ydot)
     }
-    if let Some(h) = s.init_step {
-        cv.set_init_step(h)?;
-    }
-    if s.nonlinear == NonlinearKind::FixedPoint {
-        cv.set_nonlinear(Nonlinear::FixedPoint { acceleration: 0 })?;
-        return Ok(cv);
-    }
-    let ls = linear_solver(&disc, s)?;
-    let has_matrix = ls.has_matrix();
-    cv.set_linear_solver(ls)?;
-    cv.set_lsetup_frequency(s.lsetup_frequency)?;
-    cv.set_jac_eval_frequency(s.jac_eval_frequency)?;
-    cv.set_delta_gamma_max_lsetup(s.delta_gamma_max)?;
-    if let Some(c) = s.nonlin_conv_coef {
-        cv.set_nonlin_conv_coef(c)?;
-    }
-    if let Some(e) = s.eps_lin {
-        cv.set_eps_lin(e)?;
-    }
-    if s.jacobian == JacobianKind::Analytic && has_matrix {
-        // The band matrix has the discretisation's bandwidths (linear_solver()).
-        cv.set_jacobian_fills_band(s.linear_solver == LinearSolverKind::Band && disc.jacobian_fills_band());
-        let d = disc;
-        cv.set_jacobian(move |_t, y, _fy, jac| {
-            fill_jacobian(&d, y, jac);
-            Ok(())
-        })?;
-    } else if s.jacobian == JacobianKind::Analytic {
-        // GMRES with the exact product: the analytic Jacobian, formed at each
-        // setup into a band array, times v.
-        let band = Rc::new(std::cell::RefCell::new(BandArray::new(&disc)));
-        let (d, b) = (disc, band.clone());
-        cv.set_jac_times(
-            move |_t, y, _fy| {
-                b.borrow_mut().fill(&d, y);
-                Ok(())
-            },
-            move |_t, _y, _fy, v, jv| {
-                band.borrow().times(v, jv);
-                Ok(())
-            },
-        )?;
-    }
-    Ok(cv)
-}
-
-/// The Jacobian in a plain column-major band array (for `J v` products):
-/// column `j` holds rows `j - upper ..= j + lower`.
-struct BandArray {
-    n: usize,
-    upper: usize,
-    lower: usize,
-    data: Vec<f64>,
-}
-
-impl BandArray {
-    fn new(disc: &Discretisation) -> Self {
-        let (upper, lower) = disc.bandwidths();
-        let n = disc.len();
-        BandArray { n, upper, lower, data: vec![0.0; n * (upper + lower + 1)] }
-    }
-
-    /// The analytic Jacobian at `y`, through the same band path as CVODE's
-    /// band matrix (this array is SUNDIALS' band layout without fill-in rows).
-    fn fill(&mut self, disc: &Discretisation, y: &[f64]) {
-        self.data.fill(0.0);
-        let (n, upper, lower) = (self.n, self.upper, self.lower);
-        let mut m = JacMatrix::Band { data: &mut self.data, n, ldim: upper + lower + 1, smu: upper, upper, lower };
-        fill_jacobian(disc, y, &mut m);
-    }
-
-    /// `jv = J v`.
-    fn times(&self, v: &[f64], jv: &mut [f64]) {
-        jv.fill(0.0);
-        let w = self.upper + self.lower + 1;
-        for (j, &vj) in v.iter().enumerate() {
-            let col = &self.data[j * w..(j + 1) * w];
-            let top = j.saturating_sub(self.upper);
-            for i in top..(j + self.lower + 1).min(self.n) {
-                jv[i] += col[i + self.upper - j] * vj;
-            }
-        }
-    }
-}
-
-/// The linear solver the options describe, for this system.
-fn linear_solver(disc: &Discretisation, s: &SolverOptions) -> Result<LinearSolver, sundials_wrap::Error> {
-    let (upper, lower) = disc.bandwidths();
-    Ok(match s.linear_solver {
-        LinearSolverKind::Band => LinearSolver::Band { upper, lower },
-        LinearSolverKind::Dense => LinearSolver::Dense,
-        LinearSolverKind::Klu => LinearSolver::Klu(SparsePattern::from_entries(disc.len(), disc.stencil())?),
-        LinearSolverKind::Gmres => LinearSolver::Spgmr {
-            max_krylov: 30,
-            preconditioner: match s.preconditioner {
-                PreconditionerKind::Band => Preconditioner::Band { upper, lower },
-                PreconditionerKind::None => Preconditioner::None,
-            },
-        },
-    })
-}
-
-/// Builds IDA on the residual `F(y, y') = M y' - f(y)`, `M = diag(id)`:
-/// `id = 1` everywhere for the ODE models (the same system CVODE solves), and
-/// `id = 0` on the velocity rows of the quasi-static model, whose momentum
-/// balance is then the algebraic `0 = f_u(y)`. The iteration matrix is
-/// `cj M - J`, from the same analytic Jacobian. For the quasi-static model,
-/// IDACalcIC makes the initial velocity consistent.
-pub fn build_ida(disc: Rc<Discretisation>, y0: &[f64], scene: &Scene) -> Result<Ida, sundials_wrap::Error> {
-    let s = &scene.solver;
-    let n = disc.len();
-    let quasi = disc.model == Model::QuasiStatic;
-    let id: Vec<f64> = (0..n).map(|k| if quasi && disc.is_velocity(k) { 0.0 } else { 1.0 }).collect();
-    let mut yp0 = vec![0.0; n];
-    disc.rhs(y0, &mut yp0);
-    for (v, m) in yp0.iter_mut().zip(&id) {
-        *v *= m;
-    }
-    let (d, mask) = (disc.clone(), id.clone());
-    let mut ida = Ida::with_kernels(s.kernels, 0.0, y0, &yp0, move |t, y, yp, r| {
+    fn residual(&self, t: f64, y: &[f64], yp: &[f64], mass: &[f64], r: &mut [f64]) -> CallbackResult {
         watched(t)?;
         // F = M y' - f(y), checked finite, by halves of cells where large.
         let residual = |first: usize, part: &mut [f64]| {
             for (k, rk) in part.iter_mut().enumerate() {
-                *rk = mask[first + k] * yp[first + k] - *rk;
+                *rk = mass[first + k] * yp[first + k] - *rk;
             }
             all_finite(part)
         };
-        retry_unless(rhs_by_halves(&d, y, r, residual))
-    })?;
-    ida.set_tolerances(s.rtol, &atol_vector(&disc, scene))?;
-    ida.set_max_steps(s.max_steps)?;
-    ida.set_threads(kernel_threads(&disc, scene))?;
-    if let Some(q) = s.max_order {
-        ida.set_max_order(q as i32)?;
+        retry_unless(rhs_by_halves(&self.disc, y, r, residual))
     }
-    if let Some(h) = s.init_step {
-        ida.set_init_step(h)?;
+    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
+        fill_jacobian(&self.disc, y, jac);
+        Ok(())
     }
-    ida.set_id(&id)?;
-    let ls = linear_solver(&disc, s)?;
-    let has_matrix = ls.has_matrix();
-    ida.set_linear_solver(ls)?;
-    if let Some(c) = s.nonlin_conv_coef {
-        ida.set_nonlin_conv_coef(c)?;
+    fn bandwidths(&self) -> (usize, usize) {
+        self.disc.bandwidths()
     }
-    if let Some(e) = s.eps_lin {
-        ida.set_eps_lin(e)?;
+    fn stencil(&self) -> Vec<(usize, usize)> {
+        self.disc.stencil()
     }
-    if s.jacobian == JacobianKind::Analytic && !has_matrix {
-        // GMRES with the exact product (cj M - J) v, J formed at each setup.
-        let band = Rc::new(std::cell::RefCell::new(BandArray::new(&disc)));
-        let (d, b, mask) = (disc.clone(), band.clone(), id.clone());
-        ida.set_jac_times(
-            move |_t, _cj, y, _yp| {
-                b.borrow_mut().fill(&d, y);
-                Ok(())
-            },
-            move |_t, cj, _y, _yp, v, jv| {
-                band.borrow().times(v, jv);
-                for k in 0..jv.len() {
-                    jv[k] = cj * mask[k] * v[k] - jv[k];
-                }
-                Ok(())
-            },
-        )?;
+    fn jacobian_fills_band(&self) -> bool {
+        self.disc.jacobian_fills_band()
     }
-    if s.jacobian == JacobianKind::Analytic && has_matrix {
-        let (d, mask) = (disc.clone(), id);
-        ida.set_jacobian(move |_t, cj, y, _yp, _r, jac| {
-            fill_jacobian(&d, y, jac);
-            jac.scale(-1.0);
-            for (k, m) in mask.iter().enumerate() {
-                if *m != 0.0 {
-                    jac.add(k, k, cj);
-                }
-            }
-            Ok(())
-        })?;
+    /// The quasi-static model's momentum balance is the algebraic `0 = f_u(y)`.
+    fn mass(&self) -> Option<Vec<f64>> {
+        (self.disc.model == Model::QuasiStatic).then(|| (0..self.disc.len()).map(|k| if self.disc.is_velocity(k) { 0.0 } else { 1.0 }).collect())
     }
-    if quasi {
-        ida.calc_ic(scene.times[0])?;
-    }
-    Ok(ida)
 }
 
-/// One integrator, CVODE or IDA, behind the few calls a run needs.
-enum Stepper {
-    Cvode(Cvode),
-    Ida(Ida),
+/// Where `problem`'s integration starts: the initial state, the absolute
+/// tolerances, the kernels' threads and the first output time.
+pub fn start_of(problem: &Problem) -> Start<'_> {
+    let scene = &problem.scene;
+    Start {
+        t0: 0.0,
+        y0: &problem.y0,
+        atol: atol_vector(&problem.disc, scene),
+        threads: kernel_threads(&problem.disc, scene),
+        first_output: scene.times[0],
+    }
 }
 
-impl Stepper {
-    fn solve(&mut self, t: f64) -> Result<f64, sundials_wrap::Error> {
-        match self {
-            Stepper::Cvode(c) => c.solve(t),
-            Stepper::Ida(i) => i.solve(t),
-        }
-    }
-    fn y(&self) -> &[f64] {
-        match self {
-            Stepper::Cvode(c) => c.y(),
-            Stepper::Ida(i) => i.y(),
-        }
-    }
-    fn t(&self) -> f64 {
-        match self {
-            Stepper::Cvode(c) => c.t(),
-            Stepper::Ida(i) => i.t(),
-        }
-    }
-    fn stats(&self) -> Stats {
-        match self {
-            Stepper::Cvode(c) => c.stats(),
-            Stepper::Ida(i) => i.stats(),
-        }
-    }
-    fn weighted_local_errors(&self) -> Option<Vec<f64>> {
-        match self {
-            Stepper::Cvode(c) => c.weighted_local_errors().ok(),
-            Stepper::Ida(i) => i.weighted_local_errors().ok(),
-        }
-    }
-    /// Restarts from the last accepted state (order 1, a fresh first step)
-    /// with at most `max_order` and the relative tolerance `rtol`.
-    fn restart(&mut self, max_order: i32, rtol: f64, atol: &Tolerance) -> Result<(), sundials_wrap::Error> {
-        let (t, y) = (self.t(), self.y().to_vec());
-        match self {
-            Stepper::Cvode(c) => {
-                c.reinit(t, &y)?;
-                c.set_max_order(max_order)?;
-                c.set_tolerances(rtol, atol)
-            }
-            Stepper::Ida(i) => {
-                let yp = i.yp().to_vec();
-                i.reinit(t, &y, &yp)?;
-                i.set_max_order(max_order)?;
-                i.set_tolerances(rtol, atol)
-            }
-        }
-    }
+/// The integrator the scene's solver options name, for `problem`.
+pub fn integrator(problem: &Problem) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
+    sundials_wrap::build(ModelSystem::new(&problem.disc), &start_of(problem), &problem.scene.solver)
 }
 
 /// An automatic recovery: where the integrator failed, and what it went
@@ -566,14 +374,8 @@ fn next_rung(order: i32, rtol: f64) -> (i32, f64) {
 /// [`Outcome::recoveries`].
 pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
     let start = Instant::now();
-    let disc = Rc::new(problem.disc.clone());
     let scene = &problem.scene;
-    let built = if scene.solver.integrator == Integrator::Ida {
-        build_ida(disc, &problem.y0, scene).map(Stepper::Ida)
-    } else {
-        build_integrator(disc, &problem.y0, scene).map(Stepper::Cvode)
-    };
-    let mut cv = built.map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
+    let mut cv = integrator(problem).map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
     let setup_seconds = start.elapsed().as_secs_f64();
     // The quasi-static model's initial velocity is the consistent one.
     let first = Snapshot { t_hat: 0.0, y: cv.y().to_vec(), steps: 0 };
@@ -584,17 +386,17 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
     let mut recoveries: Vec<Recovery> = Vec::new();
     // The counters of the segments before the last restart.
     let mut before = Stats::default();
-    let total = |before: &Stats, cv: &Stepper| {
+    let total = |before: &Stats, cv: &Box<dyn TimeStepper>| {
         let mut s = before.clone();
         s.accumulate(&cv.stats());
         s
     };
-    let top = if scene.solver.integrator == Integrator::Adams { 12 } else { 5 };
+    let top = cv.capabilities().max_order;
     let (mut order, mut rtol) = (scene.solver.max_order.map_or(top, |q| q as i32), scene.solver.rtol);
     let t0 = Instant::now();
     'times: for &t in &scene.times {
         loop {
-            match cv.solve(t) {
+            match cv.advance(t) {
                 Ok(_) => {
                     if let Some(k) = cv.y().iter().position(|v| !v.is_finite()) {
                         let (kind, cell) = (if problem.disc.is_velocity(k) { "u_hat" } else { "phi" }, problem.disc.cell_of(k));
@@ -612,12 +414,13 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
                         error = Some(Failure::Interrupted { t_hat: cv.t(), signal });
                         break 'times;
                     }
-                    let at = cv.weighted_local_errors().and_then(|w| crate::diagnosis::locus(&problem.disc, cv.y(), &w));
+                    let at = cv.weighted_local_errors().ok().and_then(|w| crate::diagnosis::locus(&problem.disc, cv.y(), &w));
                     if recoverable(&e) && (recoveries.len() as i64) < scene.solver.recoveries {
                         // Counted and recorded only once the restart has happened.
                         let (segment, t_failed) = (cv.stats(), cv.t());
                         let (o, r) = next_rung(order, rtol);
-                        if cv.restart(o, r, &atol_vector(&problem.disc, scene)).is_ok() {
+                        let restarted = cv.restart_here().and_then(|()| cv.set_max_order(o)).and_then(|()| cv.set_tolerances(r, &atol_vector(&problem.disc, scene)));
+                        if restarted.is_ok() {
                             (order, rtol) = (o, r);
                             before.accumulate(&segment);
                             let flag = e.flag_name().unwrap_or("?").to_string();

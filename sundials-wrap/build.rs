@@ -1,6 +1,6 @@
 //! Build script of `sundials-wrap`: checks for Debian's SUNDIALS 6.4 and KLU,
-//! generates bindings for what `sundials-sys` (features cvode, ida) lacks
-//! (KLU linear solver, CVODE's band preconditioner, the version query), builds
+//! generates bindings for what `sundials-sys` (features cvodes, idas) lacks
+//! (KLU linear solver, CVODES' band preconditioner, the version query), builds
 //! the C kernels (csrc/: SUNDIALS' matrix macros as functions and the
 //! optimised replacements of csrc/kernels.h), and links
 //! `libsundials_sunlinsolklu` and `libklu`.

@@ -27,9 +27,9 @@ pub fn probe_sundials() -> SundialsInstall {
     let klu_include = include.join("suitesparse");
     let headers = [
         include.join("sundials/sundials_config.h"),
-        include.join("cvode/cvode.h"),
-        include.join("cvode/cvode_bandpre.h"),
-        include.join("ida/ida.h"),
+        include.join("cvodes/cvodes.h"),
+        include.join("cvodes/cvodes_bandpre.h"),
+        include.join("idas/idas.h"),
         include.join("sunlinsol/sunlinsol_klu.h"),
         klu_include.join("klu.h"),
     ];
@@ -48,8 +48,8 @@ pub fn probe_sundials() -> SundialsInstall {
         )
         .collect();
     let libs = [
-        "libsundials_cvode.so",
-        "libsundials_ida.so",
+        "libsundials_cvodes.so",
+        "libsundials_idas.so",
         "libsundials_nvecserial.so",
         "libsundials_sunlinsolklu.so",
         "libklu.so",

@@ -28,3 +28,18 @@ fn every_case_file_runs_at_every_tolerance() {
         }
     }
 }
+
+/// The default case at the default settings (BDF + band + analytic
+/// Jacobian, rtol 1e-8, atol 1e-10, 200 cells) takes the steps `make run`
+/// prints, 3 916, and ends at the exact steady state's wall friction:
+/// a change of integrator plumbing that moves a step shows here.
+#[test]
+fn the_default_case_takes_the_steps_make_run_prints() {
+    let c = case("fig3-rd2", &["output.per_decade=10"]);
+    let p = Problem::new(&c.scene().unwrap());
+    let o = simulate_quiet(&p).unwrap();
+    assert!(o.ok(), "{:?}", o.error);
+    assert_eq!(o.stats.steps, 3916);
+    let wall = Summary::of(&p.disc, o.last()).wall_friction.unwrap();
+    assert!((wall - 0.411897).abs() < 5e-6, "wall friction {wall}");
+}

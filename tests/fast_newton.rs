@@ -8,7 +8,6 @@
 //! changes within steps, Newton fails and retries, the step and gamma
 //! change all the time) must give the same steps, counters and states.
 
-use std::rc::Rc;
 
 mod common;
 
@@ -25,7 +24,8 @@ fn fast_newton_takes_sundials_newtons_steps() {
         let c = common::case("fig3-rd2", &sets);
         let p = granstokes::solve::Problem::new(&c.scene().unwrap());
         let run = |sundials: bool| {
-            let mut cv = granstokes::solve::build_integrator(Rc::new(p.disc.clone()), &p.y0, &p.scene).unwrap();
+            let system = granstokes::solve::ModelSystem::new(&p.disc);
+            let mut cv = sundials_wrap::build_cvode(system, &granstokes::solve::start_of(&p), &p.scene.solver).unwrap();
             assert!(cv.fast_newton(), "{cells}: the optimised Newton is installed for BDF + band");
             if sundials {
                 cv.use_sundials_newton().unwrap();

@@ -342,13 +342,15 @@ fn a_whole_table_set_changes_only_the_keys_it_names() {
 }
 
 #[test]
-fn plot_draws_a_profile_that_is_not_finite() {
+fn plot_draws_a_profile_beyond_double_precision() {
     let dir = tmpdir("integrity-inf");
     let (code, err) = granstokes(&["run", "fig3-rd2", "--set", "grid.cells=8", "--set", "output.times=[1e-2]", "--out", dir.to_str().unwrap()]);
     assert_eq!(code, Some(0), "{err}");
     let text = read(&dir.join("profiles.csv"));
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    for (k, v) in [(3, "inf"), (4, "-inf"), (12, "nan")] {
+    // Infinite, not a number, and finite but with a range beyond double
+    // precision (1.7e308 - (-1.7e308) overflows).
+    for (k, v) in [(3, "inf"), (10, "-inf"), (11, "1.7e308"), (12, "-1.7e308"), (13, "nan")] {
         let mut f: Vec<String> = lines[k].split(',').map(String::from).collect();
         f[6] = v.into();
         lines[k] = f.join(",");

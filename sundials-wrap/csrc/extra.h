@@ -1,5 +1,5 @@
-/* Declarations that sundials-sys 0.6.2 (features cvode, ida) does not bind. */
+/* Declarations that sundials-sys 0.6.2 (features cvodes, idas) does not bind. */
 #include <sundials/sundials_version.h>
 #include <sunlinsol/sunlinsol_klu.h>
-#include <cvode/cvode_bandpre.h>
+#include <cvodes/cvodes_bandpre.h>
 #include "kernels.h"

@@ -14,7 +14,7 @@
  * last call of CVODE's setup, which is where CVODE sets its own.
  * ---------------------------------------------------------------------- */
 #include <stdlib.h>
-#include <cvode/cvode.h>
+#include <cvodes/cvodes.h>
 #include <sunlinsol/sunlinsol_band.h>
 #include <sunmatrix/sunmatrix_band.h>
 

@@ -3,15 +3,15 @@
 //! semi-discrete system. `cargo run -p sundials-wrap --example heat [N]`.
 
 use sundials_wrap::testproblems::{max_diff, Heat};
-use sundials_wrap::{Cvode, LinearSolver, Method, Tolerance};
+use sundials_wrap::{Cvode, Integrator, LinearSolverKind, PreconditionerKind, Shape, Tolerance};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(100);
     let p = Heat { n };
     let rtol = 1e-8;
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs())?;
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs())?;
     cv.set_tolerances(rtol, &Tolerance::Scalar(1e-12))?;
-    cv.set_linear_solver(LinearSolver::Band { upper: 1, lower: 1 })?;
+    cv.set_linear_solver(LinearSolverKind::Band, PreconditionerKind::None, &Shape::band(p.n, 1, 1))?;
     cv.set_jacobian(p.jac())?;
     println!("heat equation u_t = u_xx, N = {n}, CVODE BDF + band + analytic Jacobian, rtol = {rtol:e}");
     println!("SUNDIALS {} (headers {})", sundials_wrap::library_version(), sundials_wrap::HEADER_VERSION);

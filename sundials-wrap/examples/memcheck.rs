@@ -1,25 +1,31 @@
 //! Exercises every SUNDIALS object the wrapper owns (context, vectors,
 //! dense/band/sparse matrices, dense/band (one and two chains)/KLU/SPGMR solvers with the band
 //! preconditioner, the optimised Newton solver and SUNDIALS' in its place,
-//! the fixed-point nonlinear solver, CVODE and IDA, and the error paths),
-//! for `make memcheck` to run under valgrind.
+//! the fixed-point nonlinear solver, CVODE and IDA, every method that
+//! `build` makes through the one interface, and the error paths), for
+//! `make memcheck` to run under valgrind.
+
+use std::rc::Rc;
 
 use sundials_wrap::testproblems::{Dae, Heat};
-use sundials_wrap::{Cvode, Ida, LinearSolver, Method, Nonlinear, Preconditioner, SparsePattern, Tolerance};
+use sundials_wrap::{
+    build, Cvode, Ida, Integrator, LinearSolverKind as L, MethodChoice, NonlinearKind, PreconditionerKind as P, Shape, SolverOptions, SparsePattern, Start,
+    System, Tolerance,
+};
 
 fn main() {
     let p = Heat { n: 20 };
     let solvers = [
-        LinearSolver::Dense,
-        LinearSolver::Band { upper: 1, lower: 1 },
-        LinearSolver::Klu(SparsePattern::banded(20, 1, 1)),
-        LinearSolver::Spgmr { max_krylov: 10, preconditioner: Preconditioner::Band { upper: 1, lower: 1 } },
+        (L::Dense, P::None, Shape::dense(20)),
+        (L::Band, P::None, Shape::band(20, 1, 1)),
+        (L::Klu, P::None, Shape::sparse(SparsePattern::banded(20, 1, 1))),
+        (L::Gmres, P::Band, Shape::band(20, 1, 1)),
     ];
-    for ls in solvers {
-        let user = ls.has_matrix();
-        let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    for (kind, prec, shape) in solvers {
+        let user = kind != L::Gmres;
+        let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
         cv.set_tolerances(1e-6, &Tolerance::Vector(vec![1e-10; 20])).unwrap();
-        cv.set_linear_solver(ls).unwrap();
+        cv.set_linear_solver(kind, prec, &shape).unwrap();
         if !user {
             // GMRES with a Jacobian-times-vector closure (owned by the callback box).
             let scale = vec![1.0; 20];
@@ -43,8 +49,8 @@ fn main() {
     // The band LU in two chains (the coupled model's widths 3/3, n >= 64;
     // csrc/band_lu.c) and its workspace.
     let wide = Heat { n: 80 };
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
-    cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
+    cv.set_linear_solver(L::Band, P::None, &Shape::band(80, 3, 3)).unwrap();
     cv.set_jacobian(wide.jac()).unwrap();
     cv.solve(0.05).unwrap();
     println!("cvode band 3/3 ok, steps {} (the optimised Newton: {})", cv.stats().steps, cv.fast_newton());
@@ -52,35 +58,35 @@ fn main() {
     // (csrc/pool.c): the pool's thread starts at the first loop that
     // splits and is joined when the integrator is dropped.
     let big = Heat { n: sundials_wrap::par::PAR_MIN + 8 };
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &big.initial(), big.rhs()).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &big.initial(), big.rhs()).unwrap();
     cv.set_threads(2).unwrap();
-    cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+    cv.set_linear_solver(L::Band, P::None, &Shape::band(big.n, 3, 3)).unwrap();
     cv.set_jacobian(big.jac()).unwrap();
     cv.solve(1e-9).unwrap();
     println!("cvode on {} threads ok, steps {}", cv.threads(), cv.stats().steps);
     drop(cv);
     // SUNDIALS' Newton in place of the optimised one, which is then freed.
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
-    cv.set_linear_solver(LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &wide.initial(), wide.rhs()).unwrap();
+    cv.set_linear_solver(L::Band, P::None, &Shape::band(80, 3, 3)).unwrap();
     cv.use_sundials_newton().unwrap();
     cv.set_jacobian(wide.jac()).unwrap();
     cv.solve(0.05).unwrap();
     println!("cvode band 3/3, SUNDIALS' Newton ok, steps {}", cv.stats().steps);
-    let mut fp = Cvode::new(Method::Adams, 0.0, &p.initial(), p.rhs()).unwrap();
-    fp.set_nonlinear(Nonlinear::FixedPoint { acceleration: 2 }).unwrap();
+    let mut fp = Cvode::new(Integrator::Adams, 0.0, &p.initial(), p.rhs()).unwrap();
+    fp.set_nonlinear(NonlinearKind::FixedPoint).unwrap();
     fp.set_max_steps(5).unwrap();
     let e = fp.solve(0.05).unwrap_err();
     println!("fixed point: {}", e.flag_name().unwrap_or("?"));
-    let mut bad = Cvode::new(Method::Bdf, 0.0, &[1.0], |t, y, dy| {
+    let mut bad = Cvode::new(Integrator::Bdf, 0.0, &[1.0], |t, y, dy| {
         assert!(t < 0.1, "deliberate panic");
         dy[0] = -y[0];
         Ok(())
     })
     .unwrap();
-    bad.set_linear_solver(LinearSolver::Dense).unwrap();
+    bad.set_linear_solver(L::Dense, P::None, &Shape::dense(1)).unwrap();
     println!("panic: {}", bad.solve(1.0).is_err());
     let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], Dae::residual).unwrap();
-    ida.set_linear_solver(LinearSolver::Klu(SparsePattern::from_entries(2, [(0, 1), (1, 0)]).unwrap())).unwrap();
+    ida.set_linear_solver(L::Klu, &Shape::sparse(SparsePattern::from_entries(2, [(0, 1), (1, 0)]).unwrap())).unwrap();
     ida.set_jacobian(Dae::jacobian).unwrap();
     ida.set_id(&[1.0, 0.0]).unwrap();
     ida.calc_ic(0.1).unwrap();
@@ -103,11 +109,7 @@ fn main() {
         Ok(())
     })
     .unwrap();
-    ida.set_linear_solver(LinearSolver::Spgmr {
-        max_krylov: 10,
-        preconditioner: Preconditioner::None,
-    })
-    .unwrap();
+    ida.set_linear_solver(L::Gmres, &Shape::band(20, 1, 1)).unwrap();
     let scale = vec![21.0 * 21.0; 20];
     ida.set_jac_times(
         |_t, _cj, _y, _yp| Ok(()),
@@ -123,4 +125,24 @@ fn main() {
     .unwrap();
     ida.solve(0.05).unwrap();
     println!("ida gmres ok, steps {}", ida.stats().steps);
+    // Every method through the one interface (the band array of the exact
+    // J v, IDA's iteration matrix and residual from the system), with a
+    // restart at the state reached.
+    let heat: Rc<dyn System> = Rc::new(Heat { n: 20 });
+    for name in ["bdf-band", "bdf-dense", "bdf-klu", "bdf-gmres-analytic", "bdf-gmres", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-gmres-analytic"] {
+        let options = SolverOptions::default().with_method(&MethodChoice::parse(name).unwrap());
+        let y0 = Heat { n: 20 }.initial();
+        let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-10), threads: 1, first_output: 0.01 };
+        let mut s = build(heat.clone(), &start, &options).unwrap();
+        s.advance(0.01).unwrap();
+        s.restart_here().unwrap();
+        s.advance(0.02).unwrap();
+        println!("{name} through build ok, steps {}", s.stats().steps);
+    }
+    let dae: Rc<dyn System> = Rc::new(Dae);
+    let options = SolverOptions::default().with_method(&MethodChoice::parse("ida-dense").unwrap());
+    let start = Start { t0: 0.0, y0: &[1.0, 5.0], atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.1 };
+    let mut s = build(dae, &start, &options).unwrap();
+    s.advance(1.0).unwrap();
+    println!("the DAE through build ok, y2 = {:.6}", s.y()[1]);
 }

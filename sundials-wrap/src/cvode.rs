@@ -10,8 +10,8 @@ use crate::ffi;
 use crate::linsol::{self, LinSol, NonlinSol};
 use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
-use crate::options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
-use crate::solver_options::Kernels;
+use crate::options::{Shape, Tolerance};
+use crate::solver_options::{Integrator, Kernels, LinearSolverKind, NonlinearKind, PreconditionerKind};
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Right-hand side `f(t, y) -> ydot`.
@@ -46,9 +46,12 @@ pub struct Cvode {
     data: Box<CvData>,
     n: usize,
     t: f64,
-    method: Method,
-    nonlinear: Nonlinear,
-    linear: Option<LinearSolver>,
+    method: Integrator,
+    nonlinear: NonlinearKind,
+    /// The linear solver attached, and its preconditioner.
+    linear: Option<(LinearSolverKind, PreconditionerKind)>,
+    /// A band linear solver's half-bandwidths.
+    band: Option<(usize, usize)>,
     /// Whether `nls` is the optimised Newton solver (`gs_fast_newton`).
     fast_newton: bool,
     ctx: Context,
@@ -206,7 +209,7 @@ impl Cvode {
     /// the optimised kernels (unless the environment says otherwise,
     /// [`Kernels::effective`]).
     pub fn new(
-        method: Method,
+        method: Integrator,
         t0: f64,
         y0: &[f64],
         rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
@@ -215,20 +218,22 @@ impl Cvode {
     }
 
     /// [`Cvode::new`] with the given kernels (`kernels.effective()`): every
-    /// vector, matrix and solver this integrator makes gets them.
+    /// vector, matrix and solver this integrator makes gets them. `method`
+    /// is [`Integrator::Bdf`] or [`Integrator::Adams`].
     pub fn with_kernels(
         kernels: Kernels,
-        method: Method,
+        method: Integrator,
         t0: f64,
         y0: &[f64],
         rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
     ) -> Result<Self> {
+        let lmm = match method {
+            Integrator::Bdf => ffi::CV_BDF,
+            Integrator::Adams => ffi::CV_ADAMS,
+            other => return Err(Error::Invalid(format!("CVODE integrates by BDF or Adams, not {other:?}"))),
+        };
         let ctx = Context::new(kernels.effective())?;
         let y = NVector::from_slice(&ctx, y0)?;
-        let lmm = match method {
-            Method::Bdf => ffi::CV_BDF,
-            Method::Adams => ffi::CV_ADAMS,
-        };
         // SAFETY: ctx is live.
         let mem = CvMem(non_null(unsafe { ffi::CVodeCreate(lmm as _, ctx.raw) }, "CVodeCreate")?);
         let mut data = CvData::new(y0.len(), Box::new(rhs));
@@ -253,8 +258,9 @@ impl Cvode {
             n: y0.len(),
             t: t0,
             method,
-            nonlinear: Nonlinear::Newton,
+            nonlinear: NonlinearKind::Newton,
             linear: None,
+            band: None,
             fast_newton: false,
             ctx,
         })
@@ -268,7 +274,7 @@ impl Cvode {
         self.n == 0
     }
     /// The method this integrator was created with.
-    pub fn method(&self) -> Method {
+    pub fn method(&self) -> Integrator {
         self.method
     }
     /// Lets the kernels (and callbacks that use [`crate::par::join`]) split
@@ -333,20 +339,21 @@ impl Cvode {
         Ok(())
     }
 
-    /// Chooses Newton (the default) or fixed-point iteration.
-    pub fn set_nonlinear(&mut self, nl: Nonlinear) -> Result<()> {
+    /// Chooses Newton (the default) or fixed-point iteration (without
+    /// Anderson acceleration).
+    pub fn set_nonlinear(&mut self, nl: NonlinearKind) -> Result<()> {
         match nl {
-            Nonlinear::Newton => {
+            NonlinearKind::Newton => {
                 if self.nls.is_some() && !self.fast_newton {
                     return Err(Error::Invalid("the nonlinear solver can be chosen once".into()));
                 }
             }
-            Nonlinear::FixedPoint { acceleration } => {
+            NonlinearKind::FixedPoint => {
                 if self.nls.is_some() && !self.fast_newton {
                     return Err(Error::Invalid("the nonlinear solver can be chosen once".into()));
                 }
                 // SAFETY: y and ctx are live.
-                let raw = unsafe { ffi::SUNNonlinSol_FixedPoint(self.y.raw, acceleration as c_int, self.ctx.raw) };
+                let raw = unsafe { ffi::SUNNonlinSol_FixedPoint(self.y.raw, 0, self.ctx.raw) };
                 let nls = NonlinSol(non_null(raw, "SUNNonlinSol_FixedPoint")?);
                 // SAFETY: mem and nls are live; nls outlives mem's use of it.
                 check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
@@ -358,33 +365,39 @@ impl Cvode {
         Ok(())
     }
 
-    /// Attaches the linear solver of the Newton iteration (once). Dense and
-    /// band use SUNDIALS' difference-quotient Jacobian until
-    /// [`Cvode::set_jacobian`] gives one; KLU requires it.
-    pub fn set_linear_solver(&mut self, ls: LinearSolver) -> Result<()> {
+    /// Attaches the linear solver of the Newton iteration (once), made for
+    /// a system of `shape` (GMRES with the preconditioner `prec`, CVODE's
+    /// band preconditioner of `shape`'s widths or none). Dense and band use
+    /// SUNDIALS' difference-quotient Jacobian until [`Cvode::set_jacobian`]
+    /// gives one; KLU requires it.
+    pub fn set_linear_solver(&mut self, kind: LinearSolverKind, prec: PreconditionerKind, shape: &Shape) -> Result<()> {
         if self.ls.is_some() {
             return Err(Error::Invalid("the linear solver can be attached once".into()));
         }
-        if let LinearSolver::Klu(p) = &ls {
-            self.data.pattern = Some(p.clone());
+        if shape.n != self.n {
+            return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {}", shape.n, self.n)));
         }
-        let (mat, lsol) = linsol::make(&self.ctx, &self.y, self.n, &ls)?;
+        if kind == LinearSolverKind::Klu {
+            self.data.pattern = Some(shape.pattern()?.clone());
+        }
+        let (mat, lsol) = linsol::make(&self.ctx, &self.y, kind, prec, shape)?;
         let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
         // SAFETY: mem, lsol and the matrix are live and kept in self.
         check(Package::CvodeLs, unsafe { ffi::CVodeSetLinearSolver(self.mem.0, lsol.0, mraw) }, "CVodeSetLinearSolver")?;
-        if let LinearSolver::Spgmr { preconditioner: Preconditioner::Band { upper, lower }, .. } = &ls {
+        if (kind, prec) == (LinearSolverKind::Gmres, PreconditionerKind::Band) {
             // SAFETY: mem is live with an iterative solver attached.
             check(
                 Package::CvodeLs,
-                unsafe { ffi::CVBandPrecInit(self.mem.0, self.n as _, *upper as _, *lower as _) },
+                unsafe { ffi::CVBandPrecInit(self.mem.0, self.n as _, shape.upper as _, shape.lower as _) },
                 "CVBandPrecInit",
             )?;
         }
         self.ls = Some(lsol);
         self.mat = mat;
-        self.linear = Some(ls);
-        if let (Method::Bdf, Nonlinear::Newton, None, Some(LinearSolver::Band { .. }), true) =
-            (self.method, self.nonlinear, &self.nls, &self.linear, self.ctx.optimised())
+        self.linear = Some((kind, prec));
+        self.band = (kind == LinearSolverKind::Band).then_some((shape.upper, shape.lower));
+        if let (Integrator::Bdf, NonlinearKind::Newton, None, LinearSolverKind::Band, true) =
+            (self.method, self.nonlinear, &self.nls, kind, self.ctx.optimised())
         {
             if let (Some(l), Some(m)) = (&self.ls, &self.mat) {
                 // SAFETY: y, the solver and its matrix are live; the optimised
@@ -436,15 +449,15 @@ impl Cvode {
         &mut self,
         jac: impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static,
     ) -> Result<()> {
-        match &self.linear {
-            Some(l) if l.has_matrix() => {}
-            Some(l) => return Err(Error::Invalid(format!("a user Jacobian needs a matrix; linear solver {} has none", l.name()))),
+        match self.linear {
+            Some((LinearSolverKind::Gmres, _)) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
+            Some(_) => {}
             None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
         }
         self.data.jac = Some(Box::new(jac));
-        if let (Some(LinearSolver::Band { upper, lower }), true) = (&self.linear, self.ctx.optimised()) {
+        if let (Some((upper, lower)), true) = (self.band, self.ctx.optimised()) {
             // The band path through cv_linsys, with a saved Jacobian of our own.
-            let saved = Matrix::band_without_fill(&self.ctx, self.n, *upper, *lower)?;
+            let saved = Matrix::band_without_fill(&self.ctx, self.n, upper, lower)?;
             self.data.saved_jac = saved.raw;
             self.saved_jac = Some(saved);
             // SAFETY: mem is live with a band linear solver; the saved
@@ -467,9 +480,11 @@ impl Cvode {
         setup: impl FnMut(f64, &[f64], &[f64]) -> CallbackResult + 'static,
         times: impl FnMut(f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
     ) -> Result<()> {
-        match &self.linear {
-            Some(LinearSolver::Spgmr { .. }) => {}
-            Some(l) => return Err(Error::Invalid(format!("a Jacobian-times-vector function is for GMRES; linear solver {} has a matrix", l.name()))),
+        match self.linear {
+            Some((LinearSolverKind::Gmres, _)) => {}
+            Some((l, _)) => {
+                return Err(Error::Invalid(format!("a Jacobian-times-vector function is for GMRES; linear solver {} has a matrix", linsol::name(l))))
+            }
             None => return Err(Error::Invalid("attach a linear solver before the Jacobian-times-vector function".into())),
         }
         self.data.jt_setup = Some(Box::new(setup));
@@ -538,10 +553,10 @@ impl Cvode {
     }
 
     fn advance(&mut self, tout: f64, mode: c_int) -> Result<f64> {
-        if self.nonlinear == Nonlinear::Newton && self.ls.is_none() {
+        if self.nonlinear == NonlinearKind::Newton && self.ls.is_none() {
             return Err(Error::Invalid("Newton iteration needs a linear solver (set_linear_solver)".into()));
         }
-        if matches!(self.linear, Some(LinearSolver::Klu(_))) && self.data.jac.is_none() {
+        if matches!(self.linear, Some((LinearSolverKind::Klu, _))) && self.data.jac.is_none() {
             return Err(Error::Invalid("KLU needs a user Jacobian (set_jacobian): SUNDIALS has no difference-quotient sparse Jacobian".into()));
         }
         let mut t = self.t;
@@ -622,7 +637,7 @@ impl Cvode {
                     CVodeGetNumPrecEvals => prec_evals,
                     CVodeGetNumPrecSolves => prec_solves);
             }
-            if matches!(self.linear, Some(LinearSolver::Spgmr { preconditioner: Preconditioner::Band { .. }, .. })) {
+            if self.linear == Some((LinearSolverKind::Gmres, PreconditionerKind::Band)) {
                 read_counters!(m, s; CVBandPrecGetNumRhsEvals => rhs_evals_precond);
             }
             read_step_info!(m, s; CVodeGetLastOrder, CVodeGetLastStep, CVodeGetCurrentTime);

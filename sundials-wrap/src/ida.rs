@@ -11,8 +11,8 @@ use crate::ffi;
 use crate::linsol::{self, LinSol};
 use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
-use crate::options::{LinearSolver, Preconditioner, Tolerance};
-use crate::solver_options::Kernels;
+use crate::options::{Shape, Tolerance};
+use crate::solver_options::{Kernels, LinearSolverKind, PreconditionerKind};
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Residual `F(t, y, y') -> r`.
@@ -42,7 +42,7 @@ pub struct Ida {
     data: Box<IdaData>,
     n: usize,
     t: f64,
-    linear: Option<LinearSolver>,
+    linear: Option<LinearSolverKind>,
     ctx: Context,
 }
 
@@ -171,6 +171,11 @@ impl Ida {
         self.ctx.set_threads(threads)
     }
 
+    /// How many threads the kernels may use (1 or 2).
+    pub fn threads(&self) -> usize {
+        self.ctx.threads()
+    }
+
     pub fn len(&self) -> usize {
         self.n
     }
@@ -222,25 +227,26 @@ impl Ida {
         check(Package::Ida, unsafe { ffi::IDASetSuppressAlg(self.mem.0, on as c_int) }, "IDASetSuppressAlg").map(drop)
     }
 
-    /// Attaches the linear solver (once). SPGMR runs without preconditioner
-    /// here (the band preconditioner is CVODE's).
-    pub fn set_linear_solver(&mut self, ls: LinearSolver) -> Result<()> {
+    /// Attaches the linear solver (once), made for a system of `shape`.
+    /// GMRES runs without preconditioner here (the band preconditioner is
+    /// CVODE's).
+    pub fn set_linear_solver(&mut self, kind: LinearSolverKind, shape: &Shape) -> Result<()> {
         if self.ls.is_some() {
             return Err(Error::Invalid("the linear solver can be attached once".into()));
         }
-        if let LinearSolver::Spgmr { preconditioner: Preconditioner::Band { .. }, .. } = ls {
-            return Err(Error::Invalid("IDA: the band preconditioner is only available with CVODE".into()));
+        if shape.n != self.n {
+            return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {}", shape.n, self.n)));
         }
-        if let LinearSolver::Klu(p) = &ls {
-            self.data.pattern = Some(p.clone());
+        if kind == LinearSolverKind::Klu {
+            self.data.pattern = Some(shape.pattern()?.clone());
         }
-        let (mat, lsol) = linsol::make(&self.ctx, &self.y, self.n, &ls)?;
+        let (mat, lsol) = linsol::make(&self.ctx, &self.y, kind, PreconditionerKind::None, shape)?;
         let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
         // SAFETY: mem, lsol and the matrix are live and kept in self.
         check(Package::IdaLs, unsafe { ffi::IDASetLinearSolver(self.mem.0, lsol.0, mraw) }, "IDASetLinearSolver")?;
         self.ls = Some(lsol);
         self.mat = mat;
-        self.linear = Some(ls);
+        self.linear = Some(kind);
         Ok(())
     }
 
@@ -249,9 +255,9 @@ impl Ida {
         &mut self,
         jac: impl FnMut(f64, f64, &[f64], &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static,
     ) -> Result<()> {
-        match &self.linear {
-            Some(l) if l.has_matrix() => {}
-            Some(l) => return Err(Error::Invalid(format!("a user Jacobian needs a matrix; linear solver {} has none", l.name()))),
+        match self.linear {
+            Some(LinearSolverKind::Gmres) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
+            Some(_) => {}
             None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
         }
         self.data.jac = Some(Box::new(jac));
@@ -268,12 +274,12 @@ impl Ida {
         setup: impl FnMut(f64, f64, &[f64], &[f64]) -> CallbackResult + 'static,
         times: impl FnMut(f64, f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
     ) -> Result<()> {
-        match &self.linear {
-            Some(LinearSolver::Spgmr { .. }) => {}
+        match self.linear {
+            Some(LinearSolverKind::Gmres) => {}
             Some(l) => {
                 return Err(Error::Invalid(format!(
                     "a Jacobian-times-vector function is for GMRES; linear solver {} has a matrix",
-                    l.name()
+                    linsol::name(l)
                 )))
             }
             None => {
@@ -362,7 +368,7 @@ impl Ida {
         if self.ls.is_none() {
             return Err(Error::Invalid("IDA needs a linear solver (set_linear_solver)".into()));
         }
-        if matches!(self.linear, Some(LinearSolver::Klu(_))) && self.data.jac.is_none() {
+        if self.linear == Some(LinearSolverKind::Klu) && self.data.jac.is_none() {
             return Err(Error::Invalid("KLU needs a user Jacobian (set_jacobian)".into()));
         }
         Ok(())

@@ -13,8 +13,8 @@ use crate::ffi;
 use crate::linsol;
 use crate::matrix::Matrix;
 use crate::nvector::NVector;
-use crate::options::LinearSolver;
-use crate::solver_options::Kernels;
+use crate::options::Shape;
+use crate::solver_options::{Kernels, LinearSolverKind, PreconditionerKind};
 
 const N: usize = 37;
 
@@ -168,7 +168,7 @@ fn band_lu_solves_what_sundials_band_lu_solves() {
         for ctx in both() {
             let rhs: Vec<f64> = (0..n).map(|i| (0.2 * i as f64).cos()).collect();
             let y = NVector::from_slice(&ctx, &rhs).unwrap();
-            let (m, ls) = linsol::make(&ctx, &y, n, &LinearSolver::Band { upper, lower }).unwrap();
+            let (m, ls) = linsol::make(&ctx, &y, LinearSolverKind::Band, PreconditionerKind::None, &Shape::band(n, upper, lower)).unwrap();
             let m = m.unwrap();
             // SAFETY: ls and m are live; the solve writes x.
             unsafe {
@@ -264,7 +264,7 @@ fn band_lu_threads(n: usize, small: &[usize]) {
         ctx.set_threads(threads).unwrap();
         let _scope = ctx.enter();
         let y = NVector::from_slice(&ctx, &vec![0.0; n]).unwrap();
-        let (m, ls) = linsol::make(&ctx, &y, n, &LinearSolver::Band { upper: 3, lower: 3 }).unwrap();
+        let (m, ls) = linsol::make(&ctx, &y, LinearSolverKind::Band, PreconditionerKind::None, &Shape::band(n, 3, 3)).unwrap();
         let m = m.unwrap();
         fill_band(&m, n, 3, 3);
         for &i in small {

@@ -3,7 +3,10 @@
 //! It is the only code in granstokes that touches SUNDIALS, and it names no
 //! physics. It offers CVODE (BDF or Adams, Newton or fixed-point iteration)
 //! and IDA (residual form, differential/algebraic id, `IDACalcIC`,
-//! constraints) with dense, band, KLU (sparse CSC) and SPGMR linear solvers.
+//! constraints), linked as CVODES and IDAS, with dense, band, KLU (sparse
+//! CSC) and SPGMR linear solvers. A caller describes its problem as a
+//! [`System`] and gets the integrator its [`SolverOptions`] name from
+//! [`build`], as a [`TimeStepper`] (`stepper`).
 //!
 //! # Ownership
 //!
@@ -39,6 +42,7 @@ pub mod options;
 pub mod par;
 pub mod solver_options;
 pub mod stats;
+pub mod stepper;
 pub mod testproblems;
 
 pub use callback::{CallbackError, CallbackResult};
@@ -46,12 +50,13 @@ pub use cvode::Cvode;
 pub use error::Error;
 pub use ida::Ida;
 pub use matrix::{BandAdder, JacMatrix, SparsePattern};
-pub use options::{LinearSolver, Method, Nonlinear, Preconditioner, Tolerance};
+pub use options::{Shape, Tolerance};
 pub use solver_options::{
     parse_method_list, Fields, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
     SolverOptions,
 };
 pub use stats::Stats;
+pub use stepper::{build, build_cvode, build_ida, BandJacobian, Capabilities, Start, System, TimeStepper};
 
 // sundials-sys builds a vendored SUNDIALS 7 when bindgen cannot read the
 // system headers. The API differs, and the project is specified against

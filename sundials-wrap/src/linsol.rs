@@ -7,7 +7,11 @@ use crate::error::{non_null, Error, Result};
 use crate::ffi;
 use crate::matrix::Matrix;
 use crate::nvector::NVector;
-use crate::options::{LinearSolver, Preconditioner};
+use crate::options::Shape;
+use crate::solver_options::{LinearSolverKind, PreconditionerKind};
+
+/// The Krylov subspace of GMRES (SUNLinSol_SPGMR's `maxl`).
+pub const MAX_KRYLOV: usize = 30;
 
 /// An owned SUNLinearSolver, freed after the integrator memory that used it.
 pub(crate) struct LinSol(pub(crate) ffi::SUNLinearSolver);
@@ -31,18 +35,20 @@ impl Drop for NonlinSol {
     }
 }
 
-/// Makes the matrix (if any) and the linear solver for `ls`.
-pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> Result<(Option<Matrix>, LinSol)> {
+/// Makes the matrix (if any) and the linear solver of `kind` for a
+/// system of `shape` (GMRES with the preconditioner `prec`).
+pub(crate) fn make(ctx: &Context, y: &NVector, kind: LinearSolverKind, prec: PreconditionerKind, shape: &Shape) -> Result<(Option<Matrix>, LinSol)> {
     let c = ctx.raw;
+    let n = shape.n;
     // SAFETY (all constructors below): y, the matrix and ctx are live.
-    Ok(match ls {
-        LinearSolver::Dense => {
+    Ok(match kind {
+        LinearSolverKind::Dense => {
             let m = Matrix::dense(ctx, n)?;
             let r = unsafe { ffi::SUNLinSol_Dense(y.raw, m.raw, c) };
             (Some(m), LinSol(non_null(r, "SUNLinSol_Dense")?))
         }
-        LinearSolver::Band { upper, lower } => {
-            let m = Matrix::band(ctx, n, *upper, *lower)?;
+        LinearSolverKind::Band => {
+            let m = Matrix::band(ctx, n, shape.upper, shape.lower)?;
             let r = unsafe { ffi::SUNLinSol_Band(y.raw, m.raw, c) };
             let r = non_null(r, "SUNLinSol_Band")?;
             if ctx.optimised() {
@@ -53,7 +59,8 @@ pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> R
             }
             (Some(m), LinSol(r))
         }
-        LinearSolver::Klu(p) => {
+        LinearSolverKind::Klu => {
+            let p = shape.pattern()?;
             if p.n() != n {
                 return Err(Error::Invalid(format!("sparse pattern is {0}x{0}, the system has {n} unknowns", p.n())));
             }
@@ -61,15 +68,25 @@ pub(crate) fn make(ctx: &Context, y: &NVector, n: usize, ls: &LinearSolver) -> R
             let r = unsafe { ffi::SUNLinSol_KLU(y.raw, m.raw, c) };
             (Some(m), LinSol(non_null(r, "SUNLinSol_KLU")?))
         }
-        LinearSolver::Spgmr { max_krylov, preconditioner } => {
-            let pt = match preconditioner {
-                Preconditioner::None => ffi::SUN_PREC_NONE,
-                Preconditioner::Band { .. } => ffi::SUN_PREC_LEFT,
+        LinearSolverKind::Gmres => {
+            let pt = match prec {
+                PreconditionerKind::None => ffi::SUN_PREC_NONE,
+                PreconditionerKind::Band => ffi::SUN_PREC_LEFT,
             };
-            let r = unsafe { ffi::SUNLinSol_SPGMR(y.raw, pt as c_int, *max_krylov as c_int, c) };
+            let r = unsafe { ffi::SUNLinSol_SPGMR(y.raw, pt as c_int, MAX_KRYLOV as c_int, c) };
             (None, LinSol(non_null(r, "SUNLinSol_SPGMR")?))
         }
     })
+}
+
+/// A linear solver's short name: `dense`, `band`, `klu`, `gmres`.
+pub(crate) fn name(kind: LinearSolverKind) -> &'static str {
+    match kind {
+        LinearSolverKind::Dense => "dense",
+        LinearSolverKind::Band => "band",
+        LinearSolverKind::Klu => "klu",
+        LinearSolverKind::Gmres => "gmres",
+    }
 }
 
 #[cfg(test)]
@@ -104,7 +121,7 @@ mod tests {
                 .map(|i| (0..n).filter(|&j| inside(i, j)).map(|j| entry(i, j) * x_true[j]).sum())
                 .collect();
             let y = NVector::from_slice(&ctx, &b).unwrap();
-            let (m, ls) = make(&ctx, &y, n, &LinearSolver::Band { upper, lower }).unwrap();
+            let (m, ls) = make(&ctx, &y, LinearSolverKind::Band, PreconditionerKind::None, &Shape::band(n, upper, lower)).unwrap();
             let m = m.unwrap();
             for j in 0..n {
                 for i in 0..n {

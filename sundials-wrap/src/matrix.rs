@@ -121,6 +121,18 @@ impl SparsePattern {
     pub fn nnz(&self) -> usize {
         self.rowval.len()
     }
+    /// The half-bandwidths `(upper, lower)` the pattern spans.
+    pub fn bandwidths(&self) -> (usize, usize) {
+        let (mut upper, mut lower) = (0, 0);
+        for j in 0..self.n {
+            for &i in &self.rowval[self.colptr[j] as usize..self.colptr[j + 1] as usize] {
+                let i = i as usize;
+                upper = upper.max(j.saturating_sub(i));
+                lower = lower.max(i.saturating_sub(j));
+            }
+        }
+        (upper, lower)
+    }
     pub fn colptr(&self) -> &[ffi::sunindextype] {
         &self.colptr
     }

@@ -1,25 +1,9 @@
-//! Solver choices, independent of any problem: the linear solver is an option
-//! of the integrator, not part of the system being solved.
+//! What an integrator needs besides the options' vocabulary
+//! ([`crate::solver_options`]): the absolute tolerance and the structure of
+//! the system's Jacobian that a linear solver is made for.
 
+use crate::error::{Error, Result};
 use crate::matrix::SparsePattern;
-
-/// CVODE's linear multistep method.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Method {
-    /// Backward differentiation formulas, orders 1-5 (stiff problems).
-    Bdf,
-    /// Adams-Moulton, orders 1-12 (non-stiff problems).
-    Adams,
-}
-
-/// CVODE's nonlinear iteration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Nonlinear {
-    /// Newton iteration (SUNNonlinSol_Newton, CVODE's default); needs a linear solver.
-    Newton,
-    /// Fixed-point (functional) iteration with `acceleration` Anderson vectors (0: none).
-    FixedPoint { acceleration: usize },
-}
 
 /// Absolute tolerance: one for all components, or one per component.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,39 +12,33 @@ pub enum Tolerance {
     Vector(Vec<f64>),
 }
 
-/// Preconditioner of the iterative linear solver.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Preconditioner {
-    None,
-    /// SUNDIALS' banded difference-quotient preconditioner (CVBandPrecInit), CVODE only.
-    Band { upper: usize, lower: usize },
-}
-
-/// Linear solver for the Newton iteration.
+/// The structure of a system's Jacobian that its linear solver is made
+/// for: the unknowns, the half-bandwidths (band matrices and the band
+/// preconditioner) and, for KLU, the nonzero pattern.
 #[derive(Clone, Debug, PartialEq)]
-pub enum LinearSolver {
-    /// Dense LU (SUNLinSol_Dense).
-    Dense,
-    /// Band LU (SUNLinSol_Band) with the given half-bandwidths.
-    Band { upper: usize, lower: usize },
-    /// Sparse LU by KLU on the given CSC pattern (needs a user Jacobian).
-    Klu(SparsePattern),
-    /// Restarted GMRES (SUNLinSol_SPGMR), matrix-free.
-    Spgmr { max_krylov: usize, preconditioner: Preconditioner },
+pub struct Shape {
+    pub n: usize,
+    pub upper: usize,
+    pub lower: usize,
+    pub pattern: Option<SparsePattern>,
 }
 
-impl LinearSolver {
-    /// A short name: `dense`, `band`, `klu`, `gmres`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            LinearSolver::Dense => "dense",
-            LinearSolver::Band { .. } => "band",
-            LinearSolver::Klu(_) => "klu",
-            LinearSolver::Spgmr { .. } => "gmres",
-        }
+impl Shape {
+    /// `n` unknowns, full.
+    pub fn dense(n: usize) -> Shape {
+        Shape { n, upper: n.saturating_sub(1), lower: n.saturating_sub(1), pattern: None }
     }
-    /// Whether the solver uses a matrix (and so can take a user Jacobian).
-    pub fn has_matrix(&self) -> bool {
-        !matches!(self, LinearSolver::Spgmr { .. })
+    /// `n` unknowns with half-bandwidths `upper` and `lower`.
+    pub fn band(n: usize, upper: usize, lower: usize) -> Shape {
+        Shape { n, upper, lower, pattern: None }
+    }
+    /// The nonzero pattern (its band's widths as well).
+    pub fn sparse(pattern: SparsePattern) -> Shape {
+        let (upper, lower) = pattern.bandwidths();
+        Shape { n: pattern.n(), upper, lower, pattern: Some(pattern) }
+    }
+    /// The pattern KLU needs.
+    pub(crate) fn pattern(&self) -> Result<&SparsePattern> {
+        self.pattern.as_ref().ok_or_else(|| Error::Invalid("KLU needs the Jacobian's sparse pattern (Shape::sparse)".into()))
     }
 }

@@ -96,3 +96,51 @@ impl Dae {
         Ok(())
     }
 }
+
+/// The heat problem as a [`crate::System`], for [`crate::build`].
+impl crate::System for Heat {
+    fn len(&self) -> usize {
+        self.n
+    }
+    fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
+        self.rhs()(t, y, ydot)
+    }
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
+        self.jac()(t, y, &[], jac)
+    }
+    fn bandwidths(&self) -> (usize, usize) {
+        (1, 1)
+    }
+    fn stencil(&self) -> Vec<(usize, usize)> {
+        (0..self.n).flat_map(|i| [(i, i.saturating_sub(1)), (i, i), (i, (i + 1).min(self.n - 1))]).collect()
+    }
+}
+
+/// The DAE as a [`crate::System`]: `M y' = f(t, y)` with `M = diag(1, 0)`,
+/// `f = (-2 y1 + y2, exp(-t) - y1 - y2)`.
+impl crate::System for Dae {
+    fn len(&self) -> usize {
+        2
+    }
+    fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
+        ydot[0] = -2.0 * y[0] + y[1];
+        ydot[1] = (-t).exp() - y[0] - y[1];
+        Ok(())
+    }
+    fn jacobian(&self, _t: f64, _y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
+        jac.set(0, 0, -2.0);
+        jac.set(0, 1, 1.0);
+        jac.set(1, 0, -1.0);
+        jac.set(1, 1, -1.0);
+        Ok(())
+    }
+    fn bandwidths(&self) -> (usize, usize) {
+        (1, 1)
+    }
+    fn stencil(&self) -> Vec<(usize, usize)> {
+        vec![(0, 0), (0, 1), (1, 0), (1, 1)]
+    }
+    fn mass(&self) -> Option<Vec<f64>> {
+        Some(vec![1.0, 0.0])
+    }
+}

@@ -6,14 +6,14 @@
 use std::cell::Cell;
 use std::rc::Rc;
 
-use sundials_wrap::{CallbackError, Cvode, Error, LinearSolver, Method, Tolerance};
+use sundials_wrap::{CallbackError, Cvode, Error, Integrator, LinearSolverKind, PreconditionerKind, Shape, Tolerance};
 
 fn decay_with(
     f: impl FnMut(f64, &[f64], &mut [f64]) -> sundials_wrap::CallbackResult + 'static,
 ) -> Cvode {
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &[1.0], f).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &[1.0], f).unwrap();
     cv.set_tolerances(1e-8, &Tolerance::Scalar(1e-12)).unwrap();
-    cv.set_linear_solver(LinearSolver::Dense).unwrap();
+    cv.set_linear_solver(LinearSolverKind::Dense, PreconditionerKind::None, &Shape::dense(1)).unwrap();
     cv
 }
 
@@ -81,7 +81,7 @@ fn invalid_arguments_are_errors() {
     });
     assert!(cv.set_tolerances(0.0, &Tolerance::Scalar(1e-8)).is_err());
     assert!(cv.set_tolerances(1e-6, &Tolerance::Vector(vec![1.0, 2.0])).is_err());
-    assert!(cv.set_linear_solver(LinearSolver::Dense).is_err(), "second linear solver");
+    assert!(cv.set_linear_solver(LinearSolverKind::Dense, PreconditionerKind::None, &Shape::dense(1)).is_err(), "second linear solver");
     let e = cv.set_max_order(0).unwrap_err();
     assert_eq!(e.flag_name(), Some("CV_ILL_INPUT"), "{e}");
 }

@@ -5,16 +5,16 @@
 //! y2(0) = 0, y1'(0) = -2.
 
 use sundials_wrap::testproblems::Dae;
-use sundials_wrap::{Ida, LinearSolver, SparsePattern, Tolerance};
+use sundials_wrap::{Ida, LinearSolverKind, Shape, SparsePattern, Tolerance};
 
 fn exact(t: f64) -> [f64; 2] {
     Dae::exact(t)
 }
 
-fn make(ls: LinearSolver, user_jac: bool) -> Ida {
+fn make(ls: (LinearSolverKind, Shape), user_jac: bool) -> Ida {
     let mut ida = Ida::new(0.0, &[1.0, 5.0], &[0.0, 0.0], Dae::residual).unwrap();
     ida.set_tolerances(1e-9, &Tolerance::Scalar(1e-12)).unwrap();
-    ida.set_linear_solver(ls).unwrap();
+    ida.set_linear_solver(ls.0, &ls.1).unwrap();
     if user_jac {
         ida.set_jacobian(Dae::jacobian).unwrap();
     }
@@ -43,15 +43,15 @@ fn check(mut ida: Ida, name: &str) {
 
 #[test]
 fn ida_calc_ic_dense_dq() {
-    check(make(LinearSolver::Dense, false), "dense dq");
+    check(make((LinearSolverKind::Dense, Shape::dense(2)), false), "dense dq");
 }
 
 #[test]
 fn ida_calc_ic_band_user_jacobian() {
-    check(make(LinearSolver::Band { upper: 1, lower: 1 }, true), "band user");
+    check(make((LinearSolverKind::Band, Shape::band(2, 1, 1)), true), "band user");
 }
 
 #[test]
 fn ida_calc_ic_klu() {
-    check(make(LinearSolver::Klu(SparsePattern::from_entries(2, [(0, 1), (1, 0)]).unwrap()), true), "klu");
+    check(make((LinearSolverKind::Klu, Shape::sparse(SparsePattern::from_entries(2, [(0, 1), (1, 0)]).unwrap())), true), "klu");
 }

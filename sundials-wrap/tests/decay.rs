@@ -2,12 +2,12 @@
 //! IDA on the residual `y' + k y = 0`, each within a bound set by its
 //! tolerance; the error must also shrink when the tolerance does.
 
-use sundials_wrap::{Cvode, Ida, LinearSolver, Method, Nonlinear, Tolerance};
+use sundials_wrap::{Cvode, Ida, Integrator, LinearSolverKind, NonlinearKind, PreconditionerKind, Shape, Tolerance};
 
 const K: f64 = 2.0;
 const TIMES: [f64; 4] = [0.1, 0.5, 1.0, 3.0];
 
-fn cvode_error(method: Method, nl: Nonlinear, rtol: f64) -> f64 {
+fn cvode_error(method: Integrator, nl: NonlinearKind, rtol: f64) -> f64 {
     let mut cv = Cvode::new(method, 0.0, &[1.0], |_t, y, dy| {
         dy[0] = -K * y[0];
         Ok(())
@@ -15,8 +15,8 @@ fn cvode_error(method: Method, nl: Nonlinear, rtol: f64) -> f64 {
     .unwrap();
     cv.set_tolerances(rtol, &Tolerance::Scalar(rtol * 1e-4)).unwrap();
     cv.set_nonlinear(nl).unwrap();
-    if nl == Nonlinear::Newton {
-        cv.set_linear_solver(LinearSolver::Dense).unwrap();
+    if nl == NonlinearKind::Newton {
+        cv.set_linear_solver(LinearSolverKind::Dense, PreconditionerKind::None, &Shape::dense(1)).unwrap();
     }
     TIMES
         .iter()
@@ -34,7 +34,7 @@ fn ida_error(rtol: f64) -> f64 {
     })
     .unwrap();
     ida.set_tolerances(rtol, &Tolerance::Scalar(rtol * 1e-4)).unwrap();
-    ida.set_linear_solver(LinearSolver::Dense).unwrap();
+    ida.set_linear_solver(LinearSolverKind::Dense, &Shape::dense(1)).unwrap();
     TIMES
         .iter()
         .map(|&t| {
@@ -58,18 +58,18 @@ fn assert_tolerance_proportional(name: &str, err: impl Fn(f64) -> f64) {
 
 #[test]
 fn cvode_bdf_newton() {
-    assert_tolerance_proportional("BDF", |r| cvode_error(Method::Bdf, Nonlinear::Newton, r));
+    assert_tolerance_proportional("BDF", |r| cvode_error(Integrator::Bdf, NonlinearKind::Newton, r));
 }
 
 #[test]
 fn cvode_adams_newton() {
-    assert_tolerance_proportional("Adams", |r| cvode_error(Method::Adams, Nonlinear::Newton, r));
+    assert_tolerance_proportional("Adams", |r| cvode_error(Integrator::Adams, NonlinearKind::Newton, r));
 }
 
 #[test]
 fn cvode_adams_fixed_point() {
     assert_tolerance_proportional("Adams fixed-point", |r| {
-        cvode_error(Method::Adams, Nonlinear::FixedPoint { acceleration: 0 }, r)
+        cvode_error(Integrator::Adams, NonlinearKind::FixedPoint, r)
     });
 }
 
@@ -80,12 +80,12 @@ fn ida() {
 
 #[test]
 fn one_step_mode_and_stop_time() {
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &[1.0], |_t, y, dy| {
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &[1.0], |_t, y, dy| {
         dy[0] = -K * y[0];
         Ok(())
     })
     .unwrap();
-    cv.set_linear_solver(LinearSolver::Dense).unwrap();
+    cv.set_linear_solver(LinearSolverKind::Dense, PreconditionerKind::None, &Shape::dense(1)).unwrap();
     cv.set_tolerances(1e-8, &Tolerance::Scalar(1e-12)).unwrap();
     cv.set_stop_time(1.0).unwrap();
     let mut steps = 0;

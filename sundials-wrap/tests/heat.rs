@@ -4,7 +4,23 @@
 //! counters must be consistent with the Jacobian used.
 
 use sundials_wrap::testproblems::{max_diff, Heat};
-use sundials_wrap::{Cvode, LinearSolver, Method, Preconditioner, SparsePattern, Stats, Tolerance};
+use sundials_wrap::{Cvode, Integrator, LinearSolverKind as L, PreconditionerKind as P, Shape, SparsePattern, Stats, Tolerance};
+
+/// A linear solver, its preconditioner and the shape it is made for.
+type Ls = (L, P, Shape);
+
+fn dense() -> Ls {
+    (L::Dense, P::None, Shape::dense(N))
+}
+fn band() -> Ls {
+    (L::Band, P::None, Shape::band(N, 1, 1))
+}
+fn klu(n: usize) -> Ls {
+    (L::Klu, P::None, Shape::sparse(SparsePattern::banded(n, 1, 1)))
+}
+fn gmres(p: P) -> Ls {
+    (L::Gmres, p, Shape::band(N, 1, 1))
+}
 
 const N: usize = 60;
 const RTOL: f64 = 1e-7;
@@ -18,12 +34,12 @@ enum Jac {
 
 /// Runs the heat problem; returns the max error over the output times
 /// relative to the peak of the solution, and the statistics.
-fn run(ls: LinearSolver, jac: Jac) -> (f64, Stats) {
+fn run(ls: Ls, jac: Jac) -> (f64, Stats) {
     let p = Heat { n: N };
-    let ls_is_gmres = matches!(ls, LinearSolver::Spgmr { .. });
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    let ls_is_gmres = ls.0 == L::Gmres;
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
     cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
-    cv.set_linear_solver(ls).unwrap();
+    cv.set_linear_solver(ls.0, ls.1, &ls.2).unwrap();
     match (jac, ls_is_gmres) {
         (Jac::User, false) => cv.set_jacobian(p.jac()).unwrap(),
         (Jac::User, true) => {
@@ -59,8 +75,8 @@ fn run(ls: LinearSolver, jac: Jac) -> (f64, Stats) {
 /// that gets the Jacobian or the solve wrong beyond what Newton absorbs.
 const BOUND: f64 = 20.0 * RTOL;
 
-fn check(name: &str, ls: LinearSolver, jac: Jac) -> Stats {
-    let has_matrix = ls.has_matrix();
+fn check(name: &str, ls: Ls, jac: Jac) -> Stats {
+    let has_matrix = ls.0 != L::Gmres;
     let (err, s) = run(ls, jac);
     assert!(err < BOUND, "{name}: relative error {err:e} exceeds {BOUND:e}");
     assert!(s.steps > 0 && s.rhs_evals >= s.steps, "{name}: {s:?}");
@@ -74,34 +90,34 @@ fn check(name: &str, ls: LinearSolver, jac: Jac) -> Stats {
 
 #[test]
 fn dense_user_jacobian() {
-    let s = check("dense user", LinearSolver::Dense, Jac::User);
+    let s = check("dense user", dense(), Jac::User);
     assert!(s.jac_evals > 0);
     assert_eq!(s.rhs_evals_jac, 0, "a user Jacobian costs no RHS evaluations");
 }
 
 #[test]
 fn dense_difference_quotient() {
-    let s = check("dense dq", LinearSolver::Dense, Jac::Dq);
+    let s = check("dense dq", dense(), Jac::Dq);
     // One RHS evaluation per column per Jacobian.
     assert_eq!(s.rhs_evals_jac, s.jac_evals * N as i64);
 }
 
 #[test]
 fn band_user_jacobian() {
-    let s = check("band user", LinearSolver::Band { upper: 1, lower: 1 }, Jac::User);
+    let s = check("band user", band(), Jac::User);
     assert_eq!(s.rhs_evals_jac, 0);
 }
 
 #[test]
 fn band_difference_quotient() {
-    let s = check("band dq", LinearSolver::Band { upper: 1, lower: 1 }, Jac::Dq);
+    let s = check("band dq", band(), Jac::Dq);
     // Curtis-Powell-Reid grouping: upper + lower + 1 RHS evaluations per Jacobian.
     assert_eq!(s.rhs_evals_jac, s.jac_evals * 3);
 }
 
 #[test]
 fn klu_user_jacobian() {
-    let s = check("klu", LinearSolver::Klu(SparsePattern::banded(N, 1, 1)), Jac::User);
+    let s = check("klu", klu(N), Jac::User);
     assert!(s.jac_evals > 0);
     assert_eq!(s.rhs_evals_jac, 0);
 }
@@ -110,12 +126,12 @@ fn klu_user_jacobian() {
 fn gmres_unpreconditioned_and_band_preconditioned() {
     let none = check(
         "gmres none",
-        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::None },
+        gmres(P::None),
         Jac::Dq,
     );
     let band = check(
         "gmres band",
-        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::Band { upper: 1, lower: 1 } },
+        gmres(P::Band),
         Jac::Dq,
     );
     assert!(none.lin_iters > 0 && band.lin_iters > 0);
@@ -127,14 +143,14 @@ fn gmres_unpreconditioned_and_band_preconditioned() {
     assert!(none.rhs_evals_jac > 0, "{none:?}");
     let user = check(
         "gmres none, user J v",
-        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::None },
+        gmres(P::None),
         Jac::User,
     );
     assert_eq!(user.rhs_evals_jac, 0, "{user:?}");
     assert!(user.lin_iters > 0);
     let user_band = check(
         "gmres band, user J v",
-        LinearSolver::Spgmr { max_krylov: N, preconditioner: Preconditioner::Band { upper: 1, lower: 1 } },
+        gmres(P::Band),
         Jac::User,
     );
     assert_eq!(user_band.rhs_evals_jac, 0, "{user_band:?}");
@@ -144,16 +160,16 @@ fn gmres_unpreconditioned_and_band_preconditioned() {
 fn every_solver_agrees() {
     let p = Heat { n: N };
     let solvers = [
-        (LinearSolver::Dense, Jac::User),
-        (LinearSolver::Band { upper: 1, lower: 1 }, Jac::Dq),
-        (LinearSolver::Klu(SparsePattern::banded(N, 1, 1)), Jac::User),
+        (dense(), Jac::User),
+        (band(), Jac::Dq),
+        (klu(N), Jac::User),
     ];
     let finals: Vec<Vec<f64>> = solvers
         .into_iter()
         .map(|(ls, jac)| {
-            let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+            let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
             cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
-            cv.set_linear_solver(ls).unwrap();
+            cv.set_linear_solver(ls.0, ls.1, &ls.2).unwrap();
             if let Jac::User = jac {
                 cv.set_jacobian(p.jac()).unwrap();
             }
@@ -170,8 +186,9 @@ fn every_solver_agrees() {
 #[test]
 fn klu_without_jacobian_is_refused() {
     let p = Heat { n: 5 };
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
-    cv.set_linear_solver(LinearSolver::Klu(SparsePattern::banded(5, 1, 1))).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    let (k, pr, s) = klu(5);
+    cv.set_linear_solver(k, pr, &s).unwrap();
     let e = cv.solve(0.1).unwrap_err();
     assert!(e.to_string().contains("KLU needs a user Jacobian"), "{e}");
 }
@@ -179,8 +196,8 @@ fn klu_without_jacobian_is_refused() {
 #[test]
 fn jacobian_entry_outside_the_band_is_reported_not_crashing() {
     let p = Heat { n: 6 };
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
-    cv.set_linear_solver(LinearSolver::Band { upper: 1, lower: 1 }).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    cv.set_linear_solver(L::Band, P::None, &Shape::band(6, 1, 1)).unwrap();
     cv.set_jacobian(|_t, _y, _f, j| {
         j.set(0, 5, 1.0);
         Ok(())
@@ -221,11 +238,7 @@ fn ida_gmres_with_the_users_product() {
     })
     .unwrap();
     ida.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
-    ida.set_linear_solver(LinearSolver::Spgmr {
-        max_krylov: 30,
-        preconditioner: Preconditioner::None,
-    })
-    .unwrap();
+    ida.set_linear_solver(L::Gmres, &Shape::band(N, 1, 1)).unwrap();
     let c = 1.0 / (p.h() * p.h());
     ida.set_jac_times(
         |_t, _cj, _y, _yp| Ok(()),
@@ -259,10 +272,9 @@ fn ida_gmres_with_the_users_product() {
 #[test]
 fn reinit_goes_on_from_the_state_reached() {
     let p = Heat { n: N };
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &p.initial(), p.rhs()).unwrap();
     cv.set_tolerances(RTOL, &Tolerance::Scalar(1e-12)).unwrap();
-    cv.set_linear_solver(LinearSolver::Band { upper: 1, lower: 1 })
-        .unwrap();
+    cv.set_linear_solver(L::Band, P::None, &Shape::band(N, 1, 1)).unwrap();
     cv.set_jacobian(p.jac()).unwrap();
     cv.solve(TIMES[0]).unwrap();
     let mut total = cv.stats();

@@ -4,7 +4,7 @@
 //! to the explicit stability limit (about 1e-4 here), cannot get there
 //! within a bounded number of steps and fails with a named flag.
 
-use sundials_wrap::{Cvode, LinearSolver, Method, Nonlinear, Tolerance};
+use sundials_wrap::{Cvode, Integrator, LinearSolverKind, NonlinearKind, PreconditionerKind, Shape, Tolerance};
 
 fn robertson(_t: f64, y: &[f64], dy: &mut [f64]) -> sundials_wrap::CallbackResult {
     dy[0] = -0.04 * y[0] + 1e4 * y[1] * y[2];
@@ -20,9 +20,9 @@ const MAX_STEPS: i64 = 5000;
 
 #[test]
 fn bdf_newton_solves_robertson() {
-    let mut cv = Cvode::new(Method::Bdf, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
+    let mut cv = Cvode::new(Integrator::Bdf, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
     cv.set_tolerances(1e-8, &Tolerance::Vector(vec![1e-12, 1e-16, 1e-12])).unwrap();
-    cv.set_linear_solver(LinearSolver::Dense).unwrap();
+    cv.set_linear_solver(LinearSolverKind::Dense, PreconditionerKind::None, &Shape::dense(3)).unwrap();
     cv.set_max_steps(MAX_STEPS).unwrap();
     assert_eq!(cv.solve(40.0).unwrap(), 40.0);
     for k in 0..3 {
@@ -37,9 +37,9 @@ fn bdf_newton_solves_robertson() {
 
 #[test]
 fn adams_fixed_point_cannot_solve_robertson() {
-    let mut cv = Cvode::new(Method::Adams, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
+    let mut cv = Cvode::new(Integrator::Adams, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
     cv.set_tolerances(1e-8, &Tolerance::Vector(vec![1e-12, 1e-16, 1e-12])).unwrap();
-    cv.set_nonlinear(Nonlinear::FixedPoint { acceleration: 0 }).unwrap();
+    cv.set_nonlinear(NonlinearKind::FixedPoint).unwrap();
     cv.set_max_steps(MAX_STEPS).unwrap();
     let err = cv.solve(40.0).unwrap_err();
     let name = err.flag_name().unwrap_or_default().to_string();
@@ -60,9 +60,9 @@ fn adams_fixed_point_cannot_solve_robertson() {
 fn optimised_newton_takes_sundials_newtons_steps() {
     use sundials_wrap::Kernels;
     let run = |kernels: Kernels, sundials_newton: bool| {
-        let mut cv = Cvode::with_kernels(kernels, Method::Bdf, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
+        let mut cv = Cvode::with_kernels(kernels, Integrator::Bdf, 0.0, &[1.0, 0.0, 0.0], robertson).unwrap();
         cv.set_tolerances(1e-8, &Tolerance::Vector(vec![1e-12, 1e-16, 1e-12])).unwrap();
-        cv.set_linear_solver(LinearSolver::Band { upper: 2, lower: 2 }).unwrap();
+        cv.set_linear_solver(LinearSolverKind::Band, PreconditionerKind::None, &Shape::band(3, 2, 2)).unwrap();
         assert_eq!(cv.fast_newton(), kernels == Kernels::Optimised && kernels.effective() == Kernels::Optimised);
         if sundials_newton {
             cv.use_sundials_newton().unwrap();

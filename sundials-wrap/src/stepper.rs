@@ -1,0 +1,353 @@
+//! One interface to every integrator. A caller describes its problem once,
+//! as a [`System`] (the right-hand side, its Jacobian and structure, which
+//! components are algebraic), and [`build`] makes the integrator that a
+//! [`SolverOptions`] names, configured by those options, as a
+//! [`TimeStepper`]: advance to a time, read the state and the statistics,
+//! change the tolerances and the maximum order, restart from the state
+//! reached, and say what it can do. [`build`] is the one place that looks at
+//! the integrator's kind; a new integrator is one more implementation of
+//! [`TimeStepper`] and one more arm there.
+//!
+//! The Jacobian-times-vector product for GMRES with an analytic Jacobian is
+//! formed here, from the system's Jacobian in a band array ([`BandJacobian`]),
+//! and IDA's residual and iteration matrix from the right-hand side and its
+//! Jacobian, so that a system needs to know none of them.
+
+use std::cell::RefCell;
+use std::rc::Rc;
+
+use crate::callback::CallbackResult;
+use crate::error::{Error, Result};
+use crate::matrix::{JacMatrix, SparsePattern};
+use crate::options::{Shape, Tolerance};
+use crate::solver_options::{Integrator, JacobianKind, LinearSolverKind, NonlinearKind, SolverOptions};
+use crate::stats::Stats;
+use crate::{Cvode, Ida};
+
+/// A problem `M y' = f(t, y)`, `M = diag(mass)`, as every integrator sees it.
+pub trait System {
+    /// The unknowns.
+    fn len(&self) -> usize;
+    /// `ydot = f(t, y)`. `Err(Recoverable)` asks for a smaller step.
+    fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult;
+    /// IDA's residual `r = M y' - f(t, y)`; by default [`System::rhs`],
+    /// then the mass (a system may fuse the two).
+    fn residual(&self, t: f64, y: &[f64], yp: &[f64], mass: &[f64], r: &mut [f64]) -> CallbackResult {
+        self.rhs(t, y, r)?;
+        for ((rk, &m), &ypk) in r.iter_mut().zip(mass).zip(yp) {
+            *rk = m * ypk - *rk;
+        }
+        Ok(())
+    }
+    /// `J = df/dy` at `(t, y)`, added into a zeroed matrix of any kind
+    /// (dense, band or sparse; the band path may hand over the previous
+    /// Jacobian when [`System::jacobian_fills_band`] says every band entry
+    /// is assigned).
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult;
+    /// The half-bandwidths `(upper, lower)` of `J`.
+    fn bandwidths(&self) -> (usize, usize);
+    /// The `(row, column)` entries `J` may have (for KLU).
+    fn stencil(&self) -> Vec<(usize, usize)>;
+    /// Whether [`System::jacobian`] assigns every entry of a band matrix
+    /// before it adds anything.
+    fn jacobian_fills_band(&self) -> bool {
+        false
+    }
+    /// `M`'s diagonal: 1 for a differential component, 0 for an algebraic
+    /// one; `None` for an ODE (`M = I`).
+    fn mass(&self) -> Option<Vec<f64>> {
+        None
+    }
+}
+
+/// What an integrator can do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    /// The highest order of its method.
+    pub max_order: i32,
+    /// It integrates algebraic components (a DAE).
+    pub algebraic: bool,
+    /// Its library integrates forward sensitivities (CVODES, IDAS).
+    pub sensitivities: bool,
+}
+
+/// An integrator made by [`build`], behind the calls a run needs.
+pub trait TimeStepper {
+    /// Integrates to `tout` (interpolated output); returns the time reached.
+    fn advance(&mut self, tout: f64) -> Result<f64>;
+    /// The time last returned.
+    fn t(&self) -> f64;
+    /// The state at [`TimeStepper::t`].
+    fn y(&self) -> &[f64];
+    /// The counters since the last (re)start.
+    fn stats(&self) -> Stats;
+    /// The last step's local error estimate times the error weights, per component.
+    fn weighted_local_errors(&self) -> Result<Vec<f64>>;
+    fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()>;
+    fn set_max_order(&mut self, q: i32) -> Result<()>;
+    /// Restarts from the state last returned (order 1, a fresh first step;
+    /// the counters start again), keeping every option.
+    fn restart_here(&mut self) -> Result<()>;
+    fn capabilities(&self) -> Capabilities;
+    /// The threads its kernels use (1 or 2).
+    fn threads(&self) -> usize;
+}
+
+/// Where an integration starts, besides the options.
+#[derive(Clone, Debug)]
+pub struct Start<'a> {
+    pub t0: f64,
+    pub y0: &'a [f64],
+    pub atol: Tolerance,
+    /// The kernels' threads (1, or 2 for large systems).
+    pub threads: usize,
+    /// The first output time (the scale of IDA's consistent initial conditions).
+    pub first_output: f64,
+}
+
+/// Makes and configures the integrator `options` name for `system`.
+pub fn build(system: Rc<dyn System>, start: &Start, options: &SolverOptions) -> Result<Box<dyn TimeStepper>> {
+    let algebraic = system.mass().is_some_and(|m| m.contains(&0.0));
+    options.validate(algebraic).map_err(|e| Error::Invalid(e.to_string()))?;
+    match options.integrator {
+        Integrator::Bdf | Integrator::Adams => Ok(Box::new(build_cvode(system, start, options)?)),
+        Integrator::Ida => Ok(Box::new(build_ida(system, start, options)?)),
+    }
+}
+
+/// The shape of `system`'s Jacobian that a `kind` linear solver needs.
+fn shape(system: &dyn System, kind: LinearSolverKind) -> Result<Shape> {
+    let (upper, lower) = system.bandwidths();
+    Ok(match kind {
+        LinearSolverKind::Klu => {
+            let p = SparsePattern::from_entries(system.len(), system.stencil())?;
+            Shape { n: system.len(), upper, lower, pattern: Some(p) }
+        }
+        _ => Shape::band(system.len(), upper, lower),
+    })
+}
+
+/// CVODE (BDF or Adams) configured by `s`: the [`build`] of those.
+pub fn build_cvode(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Cvode> {
+    let sys = system.clone();
+    let mut cv = Cvode::with_kernels(s.kernels, s.integrator, start.t0, start.y0, move |t, y, ydot| sys.rhs(t, y, ydot))?;
+    cv.set_tolerances(s.rtol, &start.atol)?;
+    cv.set_max_steps(s.max_steps)?;
+    cv.set_threads(start.threads)?;
+    if let Some(q) = s.max_order {
+        cv.set_max_order(q as i32)?;
+    }
+    if let Some(h) = s.init_step {
+        cv.set_init_step(h)?;
+    }
+    if s.nonlinear == NonlinearKind::FixedPoint {
+        cv.set_nonlinear(NonlinearKind::FixedPoint)?;
+        return Ok(cv);
+    }
+    cv.set_linear_solver(s.linear_solver, s.preconditioner, &shape(&*system, s.linear_solver)?)?;
+    cv.set_lsetup_frequency(s.lsetup_frequency)?;
+    cv.set_jac_eval_frequency(s.jac_eval_frequency)?;
+    cv.set_delta_gamma_max_lsetup(s.delta_gamma_max)?;
+    if let Some(c) = s.nonlin_conv_coef {
+        cv.set_nonlin_conv_coef(c)?;
+    }
+    if let Some(e) = s.eps_lin {
+        cv.set_eps_lin(e)?;
+    }
+    match (s.jacobian, s.linear_solver) {
+        (JacobianKind::Dq, _) => {}
+        (JacobianKind::Analytic, LinearSolverKind::Gmres) => {
+            // The exact product: the analytic Jacobian, formed at each setup
+            // into a band array, times v.
+            let band = Rc::new(RefCell::new(BandJacobian::new(&*system)));
+            let b = band.clone();
+            cv.set_jac_times(
+                move |t, y, _fy| b.borrow_mut().fill(&*system, t, y),
+                move |_t, _y, _fy, v, jv| {
+                    band.borrow().times(v, jv);
+                    Ok(())
+                },
+            )?;
+        }
+        (JacobianKind::Analytic, kind) => {
+            cv.set_jacobian_fills_band(kind == LinearSolverKind::Band && system.jacobian_fills_band());
+            cv.set_jacobian(move |t, y, _fy, jac| system.jacobian(t, y, jac))?;
+        }
+    }
+    Ok(cv)
+}
+
+/// IDA on the residual `F(y, y') = M y' - f(y)` configured by `s`, with
+/// `y'(0) = M f(y0)` and the iteration matrix `cj M - J`: the [`build`] of
+/// `ida`. With algebraic components, `IDACalcIC` makes the initial state
+/// consistent.
+pub fn build_ida(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Ida> {
+    let n = system.len();
+    let mass = Rc::new(system.mass().unwrap_or_else(|| vec![1.0; n]));
+    let mut yp0 = vec![0.0; n];
+    system.rhs(start.t0, start.y0, &mut yp0).map_err(|e| Error::Invalid(format!("the right-hand side at the start: {e:?}")))?;
+    for (v, m) in yp0.iter_mut().zip(mass.iter()) {
+        *v *= m;
+    }
+    let (sys, m) = (system.clone(), mass.clone());
+    let mut ida = Ida::with_kernels(s.kernels, start.t0, start.y0, &yp0, move |t, y, yp, r| sys.residual(t, y, yp, &m, r))?;
+    ida.set_tolerances(s.rtol, &start.atol)?;
+    ida.set_max_steps(s.max_steps)?;
+    ida.set_threads(start.threads)?;
+    if let Some(q) = s.max_order {
+        ida.set_max_order(q as i32)?;
+    }
+    if let Some(h) = s.init_step {
+        ida.set_init_step(h)?;
+    }
+    ida.set_id(&mass)?;
+    ida.set_linear_solver(s.linear_solver, &shape(&*system, s.linear_solver)?)?;
+    if let Some(c) = s.nonlin_conv_coef {
+        ida.set_nonlin_conv_coef(c)?;
+    }
+    if let Some(e) = s.eps_lin {
+        ida.set_eps_lin(e)?;
+    }
+    match (s.jacobian, s.linear_solver) {
+        (JacobianKind::Dq, _) => {}
+        (JacobianKind::Analytic, LinearSolverKind::Gmres) => {
+            // The exact product (cj M - J) v, J formed at each setup.
+            let band = Rc::new(RefCell::new(BandJacobian::new(&*system)));
+            let (b, sys, m) = (band.clone(), system.clone(), mass.clone());
+            ida.set_jac_times(
+                move |t, _cj, y, _yp| b.borrow_mut().fill(&*sys, t, y),
+                move |_t, cj, _y, _yp, v, jv| {
+                    band.borrow().times(v, jv);
+                    for k in 0..jv.len() {
+                        jv[k] = cj * m[k] * v[k] - jv[k];
+                    }
+                    Ok(())
+                },
+            )?;
+        }
+        (JacobianKind::Analytic, _) => {
+            let (sys, m) = (system.clone(), mass.clone());
+            ida.set_jacobian(move |t, cj, y, _yp, _r, jac| {
+                sys.jacobian(t, y, jac)?;
+                jac.scale(-1.0);
+                for (k, mk) in m.iter().enumerate() {
+                    if *mk != 0.0 {
+                        jac.add(k, k, cj * mk);
+                    }
+                }
+                Ok(())
+            })?;
+        }
+    }
+    if mass.contains(&0.0) {
+        ida.calc_ic(start.first_output)?;
+    }
+    Ok(ida)
+}
+
+/// A system's Jacobian in a plain column-major band array, for `J v`
+/// products: column `j` holds rows `j - upper ..= j + lower` (SUNDIALS'
+/// band layout without the fill-in rows).
+pub struct BandJacobian {
+    n: usize,
+    upper: usize,
+    lower: usize,
+    data: Vec<f64>,
+}
+
+impl BandJacobian {
+    pub fn new(system: &dyn System) -> Self {
+        let (upper, lower) = system.bandwidths();
+        let n = system.len();
+        BandJacobian { n, upper, lower, data: vec![0.0; n * (upper + lower + 1)] }
+    }
+
+    /// The system's Jacobian at `(t, y)`.
+    pub fn fill(&mut self, system: &dyn System, t: f64, y: &[f64]) -> CallbackResult {
+        self.data.fill(0.0);
+        let (n, upper, lower) = (self.n, self.upper, self.lower);
+        let mut m = JacMatrix::Band { data: &mut self.data, n, ldim: upper + lower + 1, smu: upper, upper, lower };
+        system.jacobian(t, y, &mut m)
+    }
+
+    /// `jv = J v`.
+    pub fn times(&self, v: &[f64], jv: &mut [f64]) {
+        jv.fill(0.0);
+        let w = self.upper + self.lower + 1;
+        for (j, &vj) in v.iter().enumerate() {
+            let col = &self.data[j * w..(j + 1) * w];
+            let top = j.saturating_sub(self.upper);
+            for i in top..(j + self.lower + 1).min(self.n) {
+                jv[i] += col[i + self.upper - j] * vj;
+            }
+        }
+    }
+}
+
+impl TimeStepper for Cvode {
+    fn advance(&mut self, tout: f64) -> Result<f64> {
+        self.solve(tout)
+    }
+    fn t(&self) -> f64 {
+        Cvode::t(self)
+    }
+    fn y(&self) -> &[f64] {
+        Cvode::y(self)
+    }
+    fn stats(&self) -> Stats {
+        Cvode::stats(self)
+    }
+    fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+        Cvode::weighted_local_errors(self)
+    }
+    fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+        Cvode::set_tolerances(self, rtol, atol)
+    }
+    fn set_max_order(&mut self, q: i32) -> Result<()> {
+        Cvode::set_max_order(self, q)
+    }
+    fn restart_here(&mut self) -> Result<()> {
+        let (t, y) = (Cvode::t(self), Cvode::y(self).to_vec());
+        self.reinit(t, &y)
+    }
+    fn capabilities(&self) -> Capabilities {
+        Capabilities { max_order: if self.method() == Integrator::Adams { 12 } else { 5 }, algebraic: false, sensitivities: true }
+    }
+    fn threads(&self) -> usize {
+        Cvode::threads(self)
+    }
+}
+
+impl TimeStepper for Ida {
+    fn advance(&mut self, tout: f64) -> Result<f64> {
+        self.solve(tout)
+    }
+    fn t(&self) -> f64 {
+        Ida::t(self)
+    }
+    fn y(&self) -> &[f64] {
+        Ida::y(self)
+    }
+    fn stats(&self) -> Stats {
+        Ida::stats(self)
+    }
+    fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+        Ida::weighted_local_errors(self)
+    }
+    fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+        Ida::set_tolerances(self, rtol, atol)
+    }
+    fn set_max_order(&mut self, q: i32) -> Result<()> {
+        Ida::set_max_order(self, q)
+    }
+    fn restart_here(&mut self) -> Result<()> {
+        let (t, y, yp) = (Ida::t(self), Ida::y(self).to_vec(), self.yp().to_vec());
+        self.reinit(t, &y, &yp)
+    }
+    fn capabilities(&self) -> Capabilities {
+        Capabilities { max_order: 5, algebraic: true, sensitivities: true }
+    }
+    fn threads(&self) -> usize {
+        Ida::threads(self)
+    }
+}

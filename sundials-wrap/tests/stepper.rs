@@ -1,0 +1,107 @@
+//! Every integrator through the one interface (`build`, `TimeStepper`):
+//! each method the options name reaches the heat problem's exact solution
+//! within the bound of `heat.rs`, a DAE its exact solution from an
+//! inconsistent start, a restart at the state reached goes on to the same
+//! solution, the capabilities say what each integrator is, and options
+//! that cannot work are refused before anything is made.
+
+use std::rc::Rc;
+
+use sundials_wrap::testproblems::{max_diff, Dae, Heat};
+use sundials_wrap::{build, BandJacobian, JacMatrix, MethodChoice, SolverOptions, Start, System, Tolerance};
+
+const N: usize = 40;
+const RTOL: f64 = 1e-7;
+/// As in heat.rs: BDF's and Adams' global error on this damped linear
+/// problem stays within a few rtol; 20 rtol fails any wrong Jacobian or solve.
+const BOUND: f64 = 20.0 * RTOL;
+
+fn options(name: &str) -> SolverOptions {
+    let mut o = SolverOptions::default().with_method(&MethodChoice::parse(name).unwrap());
+    o.rtol = RTOL;
+    o.max_steps = 100_000;
+    o
+}
+
+#[test]
+fn every_method_reaches_the_exact_solution_through_build() {
+    let p = Heat { n: N };
+    let y0 = p.initial();
+    let system: Rc<dyn System> = Rc::new(p);
+    for name in ["bdf-band", "bdf-dense", "bdf-klu", "bdf-band-dq", "bdf-gmres", "bdf-gmres-analytic", "bdf-gmres-noprec", "adams-band", "ida-band", "ida-dense", "ida-klu", "ida-band-dq", "ida-gmres", "ida-gmres-analytic"] {
+        let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.01 };
+        let mut s = build(system.clone(), &start, &options(name)).unwrap();
+        let mut err: f64 = 0.0;
+        for t in [0.01, 0.05, 0.1] {
+            assert_eq!(s.advance(t).unwrap(), t);
+            let exact = p.exact(t);
+            err = err.max(max_diff(s.y(), &exact) / exact.iter().cloned().fold(0.0, f64::max));
+        }
+        assert!(err < BOUND, "{name}: relative error {err:e}");
+        let st = s.stats();
+        assert!(st.steps > 0 && st.rhs_evals >= st.steps, "{name}: {st:?}");
+        if name.ends_with("analytic") || !(name.contains("dq") || name.contains("gmres")) {
+            assert_eq!(st.rhs_evals_jac, 0, "{name}: an analytic Jacobian costs no right-hand sides: {st:?}");
+        }
+        let c = s.capabilities();
+        assert_eq!((c.max_order, c.algebraic), if name.starts_with("adams") { (12, false) } else if name.starts_with("ida") { (5, true) } else { (5, false) }, "{name}");
+        assert!(c.sensitivities, "{name}: CVODES and IDAS integrate sensitivities");
+    }
+}
+
+#[test]
+fn a_restart_here_goes_on_to_the_same_solution() {
+    let p = Heat { n: N };
+    let y0 = p.initial();
+    for name in ["bdf-band", "ida-band", "adams-band"] {
+        let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.01 };
+        let mut s = build(Rc::new(p), &start, &options(name)).unwrap();
+        s.advance(0.02).unwrap();
+        s.restart_here().unwrap();
+        assert_eq!(s.stats().steps, 0, "{name}: a restart resets the counters");
+        s.set_max_order(2).unwrap();
+        s.set_tolerances(RTOL / 10.0, &Tolerance::Scalar(1e-12)).unwrap();
+        s.advance(0.1).unwrap();
+        let exact = p.exact(0.1);
+        let err = max_diff(s.y(), &exact) / exact.iter().cloned().fold(0.0, f64::max);
+        assert!(err < BOUND && s.stats().last_order <= 2, "{name}: {err:e}, order {}", s.stats().last_order);
+    }
+}
+
+#[test]
+fn a_dae_starts_consistent_and_stays_exact() {
+    // (Unpreconditioned GMRES, with difference quotients or the exact
+    // product alike, stalls on this DAE at t = 3e-8: not among them.)
+    for name in ["ida-dense", "ida-band", "ida-klu", "ida-band-dq"] {
+        let mut o = options(name);
+        o.rtol = 1e-9;
+        let start = Start { t0: 0.0, y0: &[1.0, 5.0], atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.1 };
+        let mut s = build(Rc::new(Dae), &start, &o).unwrap();
+        assert!(s.y()[1].abs() < 1e-9, "{name}: IDACalcIC makes y2(0) = 0, got {}", s.y()[1]);
+        for t in [0.1, 0.5, 1.0, 2.0] {
+            s.advance(t).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let e = Dae::exact(t);
+            assert!(max_diff(s.y(), &e) < 1e-7, "{name} at {t}: {:?} against {e:?}", s.y());
+        }
+    }
+    // CVODE cannot integrate algebraic components: refused by the options' rule.
+    let start = Start { t0: 0.0, y0: &[1.0, 5.0], atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.1 };
+    let e = build(Rc::new(Dae), &start, &options("bdf-band")).err().unwrap();
+    assert!(e.to_string().contains("ida"), "{e}");
+}
+
+#[test]
+fn the_band_arrays_product_is_the_jacobians() {
+    let p = Heat { n: 9 };
+    let mut b = BandJacobian::new(&p);
+    b.fill(&p, 0.0, &p.initial()).unwrap();
+    let v: Vec<f64> = (0..9).map(|i| (i as f64 * 0.7).sin()).collect();
+    let mut jv = vec![0.0; 9];
+    b.times(&v, &mut jv);
+    let mut dense = vec![0.0; 81];
+    p.jacobian(0.0, &p.initial(), &mut JacMatrix::Dense { data: &mut dense, n: 9 }).unwrap();
+    for i in 0..9 {
+        let want: f64 = (0..9).map(|j| dense[j * 9 + i] * v[j]).sum();
+        assert!((jv[i] - want).abs() <= 1e-12 * want.abs().max(1.0), "row {i}: {} against {want}", jv[i]);
+    }
+}
