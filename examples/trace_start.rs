@@ -24,7 +24,7 @@ fn main() {
     let scene = case.scene().unwrap_or_else(|e| panic!("{e}"));
     let p = Problem::new(&scene);
     let d = &p.disc;
-    let mut cv = sundials_wrap::build_cvode(ModelSystem::new(d), &start_of(&p), &scene.solver).unwrap();
+    let mut cv = sundials_wrap::build_cvode(ModelSystem::new(d, std::sync::Arc::new(granstokes::solve::Unwatched)), &start_of(&p), &scene.solver).unwrap();
     let t_end = std::env::var("TRACE_END").ok().map(|v| v.parse::<f64>().unwrap()).unwrap_or(case.output.times[0]);
     let trace_at: Option<i64> = std::env::var("TRACE_AT").ok().and_then(|v| v.parse().ok());
     let (a, b) = std::env::var("TRACE_CELLS")

@@ -78,7 +78,30 @@ pub enum Failure {
     Interrupted { t_hat: f64, signal: i32 },
 }
 
+/// A failure as `run.json` records it: the SUNDIALS function, the flag
+/// and its name, and the message.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FailureRecord {
+    pub function: String,
+    pub flag: Option<i32>,
+    pub flag_name: Option<String>,
+    pub message: String,
+}
+
 impl Failure {
+    /// The record of this failure.
+    pub fn record(&self) -> FailureRecord {
+        FailureRecord {
+            function: match self {
+                Failure::Solver(sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. }) => func.to_string(),
+                _ => String::new(),
+            },
+            flag: self.flag(),
+            flag_name: self.flag_name().map(str::to_string),
+            message: self.to_string(),
+        }
+    }
+
     /// A short name: SUNDIALS' flag (`CV_TOO_MUCH_WORK`), `NON_FINITE` or `INTERRUPTED`.
     pub fn flag_name(&self) -> Option<&str> {
         match self {

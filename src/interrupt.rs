@@ -1,10 +1,10 @@
-//! SIGINT and SIGTERM during a run: the first stops the integration at the
-//! next right-hand side evaluation (the run then reports `interrupted` and
-//! keeps what it wrote); a second ends the process at once. Only commands
-//! that install the handler ([`install`]) are affected; without it the
-//! signals keep their default action. A host process with its own SIGINT
-//! handler (the Python package) makes only the flag ([`init_flag`]) and sets
-//! it from a handler of its own ([`note`]), which then calls the host's.
+//! SIGINT and SIGTERM during a command: the first stops the integration at
+//! the next right-hand side evaluation (through the commands' `Watch`,
+//! `commands::Signals`: the run then reports `interrupted` and keeps what
+//! it wrote); a second ends the process at once. Only commands that install
+//! the handler ([`install`]) are affected; without it the signals keep
+//! their default action. The process-wide state of the command line, not
+//! of the layers below it (the Python package has a watch of its own).
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -27,28 +27,6 @@ pub fn install() -> std::io::Result<()> {
     }
     let _ = SIGNAL.set(signal);
     Ok(())
-}
-
-/// Makes the flag without installing any handler, for a host that
-/// installs its own and calls [`note`] from it (the Python package, whose
-/// handler chains to Python's). Not with [`install`].
-pub fn init_flag() {
-    SIGNAL.get_or_init(|| Arc::new(AtomicUsize::new(0)));
-}
-
-/// Records the signal `sig` (async-signal-safe: one atomic store; nothing
-/// happens before [`init_flag`] or [`install`]).
-pub fn note(sig: i32) {
-    if let Some(s) = SIGNAL.get() {
-        s.store(sig as usize, Ordering::Relaxed);
-    }
-}
-
-/// Forgets a signal received (for a host that handled it).
-pub fn clear() {
-    if let Some(s) = SIGNAL.get() {
-        s.store(0, Ordering::Relaxed);
-    }
 }
 
 /// The signal received since [`install`], if any.

@@ -72,9 +72,9 @@ pub fn rhomboid(scene: &Scene, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// Max-norm errors `(phi, u_hat)` of the final state of a run against the
 /// exact steady state of docs/model.md §4 at the cell centres.
-pub fn steady_errors(scene: &Scene) -> Result<(f64, f64, Outcome, Problem), RunError> {
+pub fn steady_errors(scene: &Scene, watch: std::sync::Arc<dyn crate::solve::Watch>) -> Result<(f64, f64, Outcome, Problem), RunError> {
     let problem = Problem::new(scene);
-    let outcome = crate::solve::simulate_quiet(&problem)?;
+    let outcome = crate::solve::simulate_watched(&problem, watch)?;
     if let Some(e) = &outcome.error {
         return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
     }

@@ -4,6 +4,7 @@
 //! SUNDIALS; this is the one place where the two meet.
 
 use std::rc::Rc;
+use std::sync::Arc;
 use std::time::Instant;
 
 use sundials_wrap::par;
@@ -184,16 +185,43 @@ fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_w
     retry_unless(rhs_by_halves(disc, y, ydot, |_, part| all_finite(part)))
 }
 
-/// What every right-hand side and residual evaluation at `t` first does:
-/// stop the integration after a signal (`interrupt`), and tell the progress
-/// bar where it is.
-#[inline]
-fn watched(t: f64) -> sundials_wrap::CallbackResult {
-    if crate::interrupt::received().is_some() {
-        return Err(CallbackError::Fatal);
+/// What a run consults while it integrates, from the integrator's
+/// callbacks (on any thread): whether it is to stop (a signal, for the
+/// command line; Ctrl-C in Python) and where it is (a progress bar). It is
+/// the caller's: the integration layer holds no state of its own.
+pub trait Watch: Send + Sync {
+    /// The signal that asks the run to stop, once one has.
+    fn stop(&self) -> Option<i32>;
+    /// The integrator evaluated its right-hand side at `t_hat`.
+    fn note(&self, _t_hat: f64) {}
+}
+
+/// A run nobody stops or watches (tests, benchmarks).
+pub struct Unwatched;
+
+impl Watch for Unwatched {
+    fn stop(&self) -> Option<i32> {
+        None
     }
-    crate::progress::note(t);
-    Ok(())
+}
+
+/// What a caller of [`run`] gives it: the [`Watch`], and what to do with
+/// each output state as soon as it is reached (the initial one first; an
+/// error stops the run).
+pub trait Observer {
+    fn watch(&self) -> Arc<dyn Watch>;
+    fn output(&mut self, _disc: &Discretisation, _s: &Snapshot) -> Result<(), RunError> {
+        Ok(())
+    }
+}
+
+/// An [`Observer`] that only watches.
+pub struct Watching(pub Arc<dyn Watch>);
+
+impl Observer for Watching {
+    fn watch(&self) -> Arc<dyn Watch> {
+        self.0.clone()
+    }
 }
 
 /// SUNDIALS' band storage as the discretisation's [`JacobianSink`]: entries
@@ -271,11 +299,24 @@ pub fn kernel_threads(disc: &Discretisation, scene: &Scene) -> usize {
 /// quasi-static model the velocity rows as algebraic (`M = 0` there).
 pub struct ModelSystem {
     pub disc: Discretisation,
+    watch: Arc<dyn Watch>,
 }
 
 impl ModelSystem {
-    pub fn new(disc: &Discretisation) -> Rc<ModelSystem> {
-        Rc::new(ModelSystem { disc: disc.clone() })
+    pub fn new(disc: &Discretisation, watch: Arc<dyn Watch>) -> Rc<ModelSystem> {
+        Rc::new(ModelSystem { disc: disc.clone(), watch })
+    }
+
+    /// What every right-hand side and residual evaluation at `t` first
+    /// does: stop the integration when the watch says so, and tell it where
+    /// the integration is.
+    #[inline]
+    fn watched(&self, t: f64) -> CallbackResult {
+        if self.watch.stop().is_some() {
+            return Err(CallbackError::Fatal);
+        }
+        self.watch.note(t);
+        Ok(())
     }
 }
 
@@ -284,11 +325,11 @@ impl System for ModelSystem {
         self.disc.len()
     }
     fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
-        watched(t)?;
+        self.watched(t)?;
         rhs_checked(&self.disc, y, ydot)
     }
     fn residual(&self, t: f64, y: &[f64], yp: &[f64], mass: &[f64], r: &mut [f64]) -> CallbackResult {
-        watched(t)?;
+        self.watched(t)?;
         // F = M y' - f(y), checked finite, by halves of cells where large.
         let residual = |first: usize, part: &mut [f64]| {
             for (k, rk) in part.iter_mut().enumerate() {
@@ -331,8 +372,68 @@ pub fn start_of(problem: &Problem) -> Start<'_> {
 }
 
 /// The integrator the scene's solver options name, for `problem`.
-pub fn integrator(problem: &Problem) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
-    sundials_wrap::build(ModelSystem::new(&problem.disc), &start_of(problem), &problem.scene.solver)
+pub fn integrator(problem: &Problem, watch: Arc<dyn Watch>) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
+    sundials_wrap::build(ModelSystem::new(&problem.disc, watch), &start_of(problem), &problem.scene.solver)
+}
+
+/// What ran: the solver options as the integrator was given them (with
+/// the threads it used), the model, the system's size and widths, and the
+/// absolute tolerances of the two fields.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Ran {
+    pub options: sundials_wrap::SolverOptions,
+    pub model: Model,
+    pub unknowns: usize,
+    pub bandwidths: (usize, usize),
+    /// The absolute tolerances used for u_hat and phi ([`effective_atol`]).
+    pub atol_u: f64,
+    pub atol_phi: f64,
+    /// The threads the kernels used ([`kernel_threads`]).
+    pub threads: usize,
+    pub sundials_version: String,
+}
+
+impl Ran {
+    pub fn of(problem: &Problem) -> Ran {
+        let (d, scene) = (&problem.disc, &problem.scene);
+        let (atol_u, atol_phi) = effective_atol(d, scene);
+        let threads = kernel_threads(d, scene);
+        let mut options = scene.solver.clone();
+        options.threads = threads as i64;
+        Ran {
+            options,
+            model: scene.model,
+            unknowns: d.len(),
+            bandwidths: d.bandwidths(),
+            atol_u,
+            atol_phi,
+            threads,
+            sundials_version: sundials_wrap::library_version(),
+        }
+    }
+}
+
+/// A run: what ran, what it produced, and its warnings.
+#[derive(Debug)]
+pub struct Report {
+    pub ran: Ran,
+    pub outcome: Outcome,
+    /// A layer that creeps below the regularisation's scale (`diagnosis::creep_warning`).
+    pub warnings: Vec<String>,
+}
+
+/// The one run entry of the command line and the Python package:
+/// integrates `problem` through its output times ([`simulate`]), handing
+/// each output state to `observer` and stopping when its watch says so,
+/// and reports what ran, the outcome and the warnings.
+pub fn run(problem: &Problem, observer: &mut dyn Observer) -> Result<Report, RunError> {
+    let ran = Ran::of(problem);
+    let watch = observer.watch();
+    let outcome = simulate(problem, watch, &mut |s| observer.output(&problem.disc, s))?;
+    let disc = &problem.disc;
+    let creep = outcome.snapshots.iter().map(|s| (s.t_hat, crate::diagnosis::creeping_fraction(disc, &s.y)));
+    let warnings = crate::diagnosis::creep_warning(disc.p.rheology.i_min, creep).into_iter().collect();
+    Ok(Report { ran, outcome, warnings })
 }
 
 /// An automatic recovery: where the integrator failed, and what it went
@@ -372,10 +473,10 @@ fn next_rung(order: i32, rtol: f64) -> (i32, f64) {
 /// down the recovery ladder ([`next_rung`]), at most
 /// `solver.recoveries` times; each restart is kept in
 /// [`Outcome::recoveries`].
-pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
+pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
     let start = Instant::now();
     let scene = &problem.scene;
-    let mut cv = integrator(problem).map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
+    let mut cv = integrator(problem, watch.clone()).map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
     let setup_seconds = start.elapsed().as_secs_f64();
     // The quasi-static model's initial velocity is the consistent one.
     let first = Snapshot { t_hat: 0.0, y: cv.y().to_vec(), steps: 0 };
@@ -410,7 +511,7 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
                     break;
                 }
                 Err(e) => {
-                    if let Some(signal) = crate::interrupt::received() {
+                    if let Some(signal) = watch.stop() {
                         error = Some(Failure::Interrupted { t_hat: cv.t(), signal });
                         break 'times;
                     }
@@ -444,7 +545,12 @@ pub fn simulate(problem: &Problem, on_output: &mut dyn FnMut(&Snapshot) -> Resul
     Ok(Outcome { snapshots, stats, error, failed_at, recoveries, t_hat_reached, setup_seconds, integrate_seconds })
 }
 
-/// [`simulate`] without output callbacks.
+/// [`simulate`] without output callbacks, stopped by `watch`.
+pub fn simulate_watched(problem: &Problem, watch: Arc<dyn Watch>) -> Result<Outcome, RunError> {
+    simulate(problem, watch, &mut |_| Ok(()))
+}
+
+/// [`simulate`] without output callbacks, unwatched.
 pub fn simulate_quiet(problem: &Problem) -> Result<Outcome, RunError> {
-    simulate(problem, &mut |_| Ok(()))
+    simulate_watched(problem, Arc::new(Unwatched))
 }

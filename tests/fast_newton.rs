@@ -24,7 +24,7 @@ fn fast_newton_takes_sundials_newtons_steps() {
         let c = common::case("fig3-rd2", &sets);
         let p = granstokes::solve::Problem::new(&c.scene().unwrap());
         let run = |sundials: bool| {
-            let system = granstokes::solve::ModelSystem::new(&p.disc);
+            let system = granstokes::solve::ModelSystem::new(&p.disc, std::sync::Arc::new(granstokes::solve::Unwatched));
             let mut cv = sundials_wrap::build_cvode(system, &granstokes::solve::start_of(&p), &p.scene.solver).unwrap();
             assert!(cv.fast_newton(), "{cells}: the optimised Newton is installed for BDF + band");
             if sundials {

@@ -11,7 +11,7 @@ use std::path::Path;
 use granstokes::case::Case;
 use granstokes::error::{Failure, InputError, RunError};
 use granstokes::scene::Scene;
-use granstokes::solve::{simulate_quiet, Outcome, Problem};
+use granstokes::solve::{Problem, Report, Watching};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use rayon::prelude::*;
@@ -88,7 +88,7 @@ fn bytes(py: Python<'_>, v: &[f64]) -> PyObject {
 struct Solved {
     case: Case,
     problem: Problem,
-    outcome: Outcome,
+    report: Report,
 }
 
 fn solve(spec: &Spec) -> Result<Solved, RunError> {
@@ -99,8 +99,8 @@ fn solve(spec: &Spec) -> Result<Solved, RunError> {
 
 fn solve_scene(case: Case, scene: &Scene) -> Result<Solved, RunError> {
     let problem = Problem::new(scene);
-    let outcome = simulate_quiet(&problem)?;
-    Ok(Solved { case, problem, outcome })
+    let report = granstokes::solve::run(&problem, &mut Watching(sigint::watch()))?;
+    Ok(Solved { case, problem, report })
 }
 
 /// A result dict: the arrays (rows are output times, columns cells), the
@@ -123,7 +123,8 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
     };
     let disc = &s.problem.disc;
     let n = disc.n;
-    let snaps = &s.outcome.snapshots;
+    let outcome = &s.report.outcome;
+    let snaps = &outcome.snapshots;
     let t_hat: Vec<f64> = snaps.iter().map(|x| x.t_hat).collect();
     let mut u = Vec::with_capacity(snaps.len() * n);
     let mut phi = Vec::with_capacity(snaps.len() * n);
@@ -139,26 +140,27 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
     d.set_item("cells", n)?;
     d.set_item("depth", disc.p.depth)?;
     d.set_item("u_w", disc.p.u_w)?;
-    d.set_item("status", if s.outcome.ok() { "ok" } else { "failed" })?;
+    d.set_item("status", if outcome.ok() { "ok" } else { "failed" })?;
     let stats = serde_json::json!({
-        "solver": s.outcome.stats,
-        "recoveries": s.outcome.recoveries,
-        "setup_seconds": s.outcome.setup_seconds,
-        "integrate_seconds": s.outcome.integrate_seconds,
-        "t_hat_reached": s.outcome.t_hat_reached,
-        "warnings": granstokes::diagnosis::creep_warning(disc.p.rheology.i_min, snaps.iter().map(|x| (x.t_hat, granstokes::diagnosis::creeping_fraction(disc, &x.y)))).into_iter().collect::<Vec<_>>(),
+        "solver": outcome.stats,
+        "ran": s.report.ran,
+        "recoveries": outcome.recoveries,
+        "setup_seconds": outcome.setup_seconds,
+        "integrate_seconds": outcome.integrate_seconds,
+        "t_hat_reached": outcome.t_hat_reached,
+        "warnings": s.report.warnings,
     });
     d.set_item("stats", stats.to_string())?;
     let mut resolved = s.case.clone();
     resolved.model = s.problem.scene.model.into();
     d.set_item("case", serde_json::to_string(&resolved).map_err(to_py)?)?;
-    if let Some(f) = &s.outcome.error {
+    if let Some(f) = &outcome.error {
         let err = PyDict::new(py);
         err.set_item("kind", if matches!(f, Failure::Interrupted { .. }) { "interrupted" } else { "solver" })?;
         err.set_item("flag", f.flag_name())?;
-        err.set_item("t_hat", s.outcome.t_hat_reached)?;
+        err.set_item("t_hat", outcome.t_hat_reached)?;
         err.set_item("message", f.to_string())?;
-        err.set_item("failed_at", s.outcome.failed_at.as_ref().map(|a| serde_json::to_string(a).unwrap_or_default()))?;
+        err.set_item("failed_at", outcome.failed_at.as_ref().map(|a| serde_json::to_string(a).unwrap_or_default()))?;
         d.set_item("error", err)?;
     }
     Ok(d.into_any().unbind())

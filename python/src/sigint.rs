@@ -1,14 +1,31 @@
 //! Ctrl-C during a solve. While at least one solve runs, SIGINT goes to
-//! [`on_sigint`], which sets granstokes' interrupt flag (the integration
-//! stops at the next right-hand side, `granstokes::interrupt`) and then
+//! [`on_sigint`], which sets this package's flag (read by [`watch`], the
+//! integration's `Watch`: it stops at the next right-hand side) and then
 //! calls the handler that was there before — Python's, which makes the
 //! interpreter raise `KeyboardInterrupt` once the call returns. When the
 //! last solve ends the previous handler is put back, so that a handler the
 //! user installs with `signal.signal` between calls is the one chained to.
 
 use std::os::raw::c_int;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The signal received during the solves running (0: none).
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+/// The solves' watch: stopped by a SIGINT received while they run.
+struct Flag;
+
+impl granstokes::solve::Watch for Flag {
+    fn stop(&self) -> Option<i32> {
+        Some(SIGNAL.load(Ordering::Relaxed)).filter(|s| *s != 0)
+    }
+}
+
+/// The watch of a solve that Ctrl-C stops (while a [`Guard`] lives).
+pub fn watch() -> Arc<dyn granstokes::solve::Watch> {
+    Arc::new(Flag)
+}
 
 /// The handler before ours (`sa_handler`, a plain `fn(c_int)` or
 /// `SIG_DFL`/`SIG_IGN`), read by [`on_sigint`].
@@ -18,7 +35,7 @@ static PREVIOUS: AtomicUsize = AtomicUsize::new(0);
 static ACTIVE: Mutex<(usize, Option<libc::sigaction>)> = Mutex::new((0, None));
 
 extern "C" fn on_sigint(sig: c_int) {
-    granstokes::interrupt::note(sig);
+    SIGNAL.store(sig, Ordering::Relaxed);
     let prev = PREVIOUS.load(Ordering::Relaxed);
     if prev != libc::SIG_DFL && prev != libc::SIG_IGN && prev != 0 {
         // SAFETY: a handler installed with sa_handler (not SA_SIGINFO: see
@@ -33,10 +50,9 @@ pub struct Guard;
 
 impl Guard {
     pub fn new() -> Guard {
-        granstokes::interrupt::init_flag();
         let mut active = ACTIVE.lock().unwrap_or_else(|e| e.into_inner());
         if active.0 == 0 {
-            granstokes::interrupt::clear();
+            SIGNAL.store(0, Ordering::Relaxed);
             // SAFETY: plain sigaction calls on zeroed structs; the handler
             // only stores atomics and calls the previous handler.
             unsafe {

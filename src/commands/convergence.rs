@@ -137,7 +137,7 @@ pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path, resume: 
         }
         let c = Scene { cells: n, times: vec![t_end], ..scene.clone() };
         let bar = crate::progress::RunBar::start(t_end, t_end);
-        let result = steady_errors(&c);
+        let result = steady_errors(&c, super::signals());
         drop(bar);
         let (ep, eu, o, _) = result?;
         let (op, ou) = match rows.iter().find(|r| 2 * r.cells == n) {
@@ -249,7 +249,7 @@ pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow
         let problem = crate::solve::Problem::new(scene);
         let bar =
             crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
-        let o = crate::solve::simulate_quiet(&problem);
+        let o = crate::solve::simulate_watched(&problem, super::signals());
         drop(bar);
         let o = o?;
         if let Some(crate::error::Failure::Interrupted { t_hat, signal }) = &o.error {

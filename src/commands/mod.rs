@@ -13,6 +13,7 @@ use sundials_wrap::{parse_method_list, MethodChoice};
 use crate::batch::Shard;
 use crate::case::{parse_set, Case};
 use crate::error::InputError;
+use crate::solve::Watch;
 
 pub mod cases;
 pub mod convergence;
@@ -105,6 +106,24 @@ pub fn print_written(files: &[PathBuf]) {
         let names: Vec<String> = files.iter().filter_map(|f| f.file_name()).map(|f| f.to_string_lossy().into_owned()).collect();
         crate::say!("charts: {}", names.join(", "));
     }
+}
+
+/// The command line's [`Watch`]: SIGINT and SIGTERM (`crate::interrupt`)
+/// stop a run, and the progress bar (`crate::progress`) follows it.
+pub struct Signals;
+
+impl Watch for Signals {
+    fn stop(&self) -> Option<i32> {
+        crate::interrupt::received()
+    }
+    fn note(&self, t_hat: f64) {
+        crate::progress::note(t_hat);
+    }
+}
+
+/// The command line's watch, shared.
+pub fn signals() -> std::sync::Arc<dyn Watch> {
+    std::sync::Arc::new(Signals)
 }
 
 /// Writes data to stdout; a closed pipe (`granstokes cases | head`) ends the

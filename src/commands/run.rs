@@ -17,10 +17,9 @@ use super::{default_out_dir, print_written, steady, CaseArgs};
 use crate::case::Case;
 use crate::chart::{save, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
 use crate::error::{Failure, RunError};
-use crate::fv::Model;
 use crate::output::{read_columns, write_json, HistoryWriter, OutputDir, ProfileWriter, Summary};
 use crate::scene::Scene;
-use crate::solve::{simulate, Outcome, Problem};
+use crate::solve::{Observer, Outcome, Problem, Ran, Snapshot, Watch};
 
 /// `granstokes run`'s options.
 #[derive(clap::Args, Debug)]
@@ -107,27 +106,6 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     result.map(drop)
 }
 
-#[derive(Serialize)]
-struct SolverRecord<'a> {
-    options: &'a crate::case::Solver,
-    model: Model,
-    unknowns: usize,
-    bandwidths: (usize, usize),
-    /// The absolute tolerances used for u_hat and phi (see solve::effective_atol).
-    atol_u: f64,
-    atol_phi: f64,
-    /// The threads the kernels used (solve::kernel_threads).
-    threads: usize,
-    sundials_version: String,
-}
-
-#[derive(Serialize)]
-struct FailureRecord {
-    function: String,
-    flag: Option<i32>,
-    flag_name: Option<String>,
-    message: String,
-}
 
 #[derive(Serialize)]
 struct WallTime {
@@ -141,10 +119,11 @@ struct RunRecord<'a> {
     granstokes_version: &'static str,
     case: &'a Case,
     derived: Derived,
-    solver: SolverRecord<'a>,
+    /// The solver options as they ran, the model, the tolerances used.
+    solver: &'a Ran,
     status: &'static str,
     t_hat_reached: f64,
-    failure: Option<FailureRecord>,
+    failure: Option<crate::error::FailureRecord>,
     /// Where the integrator failed (see solve::Outcome::failed_at).
     failed_at: Option<crate::diagnosis::Locus>,
     recoveries: Vec<crate::solve::Recovery>,
@@ -205,22 +184,13 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
     let problem = Problem::new(scene);
     let mut resolved = case.clone();
     resolved.model = scene.model.into();
-    let (atol_u, atol_phi) = crate::solve::effective_atol(&problem.disc, scene);
+    let ran = Ran::of(&problem);
     let no_stats = sundials_wrap::Stats::default();
     let mut record = RunRecord {
         granstokes_version: env!("CARGO_PKG_VERSION"),
         case: &resolved,
         derived: Derived { h: problem.disc.p.h, depth: problem.disc.p.depth, a_reg: problem.disc.p.rheology.a_reg, cells: problem.disc.n },
-        solver: SolverRecord {
-            options: &case.solver,
-            model: scene.model,
-            unknowns: problem.disc.len(),
-            bandwidths: problem.disc.bandwidths(),
-            atol_u,
-            atol_phi,
-            threads: crate::solve::kernel_threads(&problem.disc, &scene),
-            sundials_version: sundials_wrap::library_version(),
-        },
+        solver: &ran,
         status: "running",
         t_hat_reached: 0.0,
         failure: None,
@@ -233,23 +203,14 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
     };
     let json = out_dir.join("run.json");
     write_json(&json, &record)?;
-    let mut profiles = ProfileWriter::create(out_dir)?;
-    let mut history = HistoryWriter::create(out_dir)?;
-    let mut summaries = Vec::new();
-    let simulated = simulate(&problem, &mut |s| {
-        profiles.write(&problem.disc, s)?;
-        let sum = Summary::of(&problem.disc, s);
-        history.write(&sum)?;
-        summaries.push(sum);
-        Ok(())
-    });
-    let outcome = match simulated {
-        Ok(o) => o,
+    let mut files = Files { profiles: ProfileWriter::create(out_dir)?, history: HistoryWriter::create(out_dir)?, summaries: Vec::new() };
+    let report = match crate::solve::run(&problem, &mut files) {
+        Ok(r) => r,
         Err(e) => {
             // An output error (a full disk, ...): say so in run.json if it can still be written.
             record.status = "failed";
-            record.failure = Some(FailureRecord { function: String::new(), flag: None, flag_name: None, message: e.to_string() });
-            record.history = summaries.clone();
+            record.failure = Some(crate::error::FailureRecord { function: String::new(), flag: None, flag_name: None, message: e.to_string() });
+            record.history = files.summaries.clone();
             // On a full disk there may be no room for a second copy: then in place.
             if write_json(&json, &record).is_err() {
                 let _ = std::fs::write(&json, serde_json::to_string_pretty(&record).unwrap_or_default());
@@ -257,24 +218,17 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
             return Err(e);
         }
     };
+    let outcome = &report.outcome;
     record.status = status_of(outcome.error.as_ref());
     record.t_hat_reached = outcome.t_hat_reached;
-    record.failure = outcome.error.as_ref().map(|e| FailureRecord {
-        function: match e {
-            Failure::Solver(sundials_wrap::Error::Sundials { func, .. } | sundials_wrap::Error::CallbackPanic { func, .. }) => func.to_string(),
-            _ => String::new(),
-        },
-        flag: e.flag(),
-        flag_name: e.flag_name().map(str::to_string),
-        message: e.to_string(),
-    });
+    record.failure = outcome.error.as_ref().map(Failure::record);
     record.failed_at = outcome.failed_at.clone();
     record.recoveries = outcome.recoveries.clone();
-    record.warnings = crate::diagnosis::creep_warning(problem.disc.p.rheology.i_min, summaries.iter().map(|s| (s.t_hat, s.creeping_fraction))).into_iter().collect();
+    record.warnings = report.warnings.clone();
     record.stats = &outcome.stats;
     record.wall_time_s =
         WallTime { setup: outcome.setup_seconds, integration: outcome.integrate_seconds, total: started.elapsed().as_secs_f64() };
-    record.history = summaries.clone();
+    record.history = files.summaries.clone();
     write_json(&json, &record)?;
     if let Some(e) = &outcome.error {
         print_recoveries(&outcome.recoveries);
@@ -286,14 +240,35 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
             source: e.clone(),
         });
     }
-    let warnings = record.warnings.clone();
+    let warnings = report.warnings.clone();
     Ok(RunReport {
-        outcome,
+        outcome: report.outcome,
         problem,
         out_dir: out_dir.to_path_buf(),
-        history: summaries,
+        history: files.summaries,
         warnings,
     })
+}
+
+/// `run`'s observer: each output state's rows into `profiles.csv` and
+/// `history.csv` as soon as it is reached; the signals stop the run.
+struct Files {
+    profiles: ProfileWriter,
+    history: HistoryWriter,
+    summaries: Vec<Summary>,
+}
+
+impl Observer for Files {
+    fn watch(&self) -> std::sync::Arc<dyn Watch> {
+        super::signals()
+    }
+    fn output(&mut self, disc: &crate::fv::Discretisation, s: &Snapshot) -> Result<(), RunError> {
+        self.profiles.write(disc, s)?;
+        let sum = Summary::of(disc, s);
+        self.history.write(&sum)?;
+        self.summaries.push(sum);
+        Ok(())
+    }
 }
 
 /// A place in the layer: cell, depth, state and class.

@@ -23,7 +23,7 @@ use crate::case::Case;
 use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
 use crate::error::{InputError, RunError};
 use crate::oracle::steady_distance;
-use crate::solve::{simulate_quiet, Problem};
+use crate::solve::{simulate_watched, Problem};
 
 /// `granstokes stability`'s options.
 #[derive(clap::Args, Debug)]
@@ -202,7 +202,7 @@ fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), 
     };
     let problem = Problem::new(&scene);
     let t0 = Instant::now();
-    let o = match simulate_quiet(&problem) {
+    let o = match simulate_watched(&problem, super::signals()) {
         Ok(o) => o,
         Err(e) => {
             row.flag = e.to_string();

@@ -23,7 +23,7 @@ use crate::error::{InputError, RunError};
 use crate::oracle::errors_against;
 use crate::output::write_json;
 use crate::scene::Scene;
-use crate::solve::{simulate_quiet, Outcome, Problem, Snapshot};
+use crate::solve::{simulate_watched, Outcome, Problem, Snapshot};
 
 /// `granstokes sweep`'s options.
 #[derive(clap::Args, Debug)]
@@ -225,7 +225,7 @@ fn with_tolerance(scene: &Scene, rtol: f64, atol: f64, max_steps: i64) -> Scene 
 
 fn complete(scene: &Scene, what: &str) -> Result<(Problem, Outcome), RunError> {
     let p = Problem::new(scene);
-    let o = simulate_quiet(&p)?;
+    let o = simulate_watched(&p, super::signals())?;
     match &o.error {
         Some(e) => {
             if !matches!(e, crate::error::Failure::Interrupted { .. }) {
@@ -293,7 +293,7 @@ fn measure(scene: &Scene, reference: &[Snapshot], repeats: usize) -> SweepRow {
     let mut last = None;
     for k in 0..=repeats {
         let t0 = Instant::now();
-        let o = match simulate_quiet(&p) {
+        let o = match simulate_watched(&p, super::signals()) {
             Ok(o) => o,
             Err(e) => {
                 row.flag = e.to_string();
