@@ -22,6 +22,8 @@ run: deps
 test: deps
 	@scripts/deps.sh python3-venv
 	$(CARGO) test --release --workspace
+	# sundials-wrap built without its optimised kernels (the feature `kernels`).
+	$(CARGO) test --release -p sundials-wrap --no-default-features
 	scripts/memcheck.sh
 	scripts/vectorised.sh
 	scripts/python_test.sh

@@ -400,6 +400,7 @@ impl Ran {
         let threads = kernel_threads(d, scene);
         let mut options = scene.solver.clone();
         options.threads = threads as i64;
+        options.kernels = options.kernels.effective();
         Ran {
             options,
             model: scene.model,

@@ -7,9 +7,13 @@
 
 include!("probe.rs");
 
-/// The C kernels, one file per family (csrc/kernels.h states each one's
-/// contract); they compile only against SUNDIALS 6.4.x headers.
-const KERNELS: [&str; 6] = ["macros.c", "pool.c", "vector_ops.c", "band_lu.c", "band_matrix.c", "newton.c"];
+/// The C files always built: SUNDIALS' element macros as functions and the
+/// two-thread pool with the floating-point mode.
+const ALWAYS: [&str; 2] = ["macros.c", "pool.c"];
+/// The optimised kernels, one file per family (csrc/kernels.h states each
+/// one's contract), built with the feature `kernels`; they compile only
+/// against SUNDIALS 6.4.x headers.
+const KERNELS: [&str; 4] = ["vector_ops.c", "band_lu.c", "band_matrix.c", "newton.c"];
 
 fn main() {
     let s = probe_sundials();
@@ -42,8 +46,10 @@ fn main() {
         });
     bindings.write_to_file(out.join("extra.rs")).expect("write extra.rs");
 
+    let kernels = std::env::var_os("CARGO_FEATURE_KERNELS").is_some();
+    let files = ALWAYS.iter().chain(if kernels { KERNELS.iter() } else { [].iter() });
     cc::Build::new()
-        .files(KERNELS.iter().map(|f| format!("csrc/{f}")))
+        .files(files.map(|f| format!("csrc/{f}")))
         .include(&s.include)
         .include(&s.klu_include)
         .warnings(true)

@@ -18,6 +18,28 @@
 
 mod common;
 
+/// Each setting installs what it says: the optimised kernels into the
+/// integrator's objects (read from its state vector's ops table, as
+/// sundials-wrap's kernel tests read every object's), SUNDIALS' own with
+/// `solver.kernels = "sundials"`, for CVODE and IDA; and `Ran` records them.
+#[test]
+fn the_kernels_asked_for_are_installed() {
+    use std::sync::Arc;
+    use sundials_wrap::Kernels;
+    for integrator in ["bdf", "ida", "adams"] {
+        for kernels in [Kernels::Optimised, Kernels::Sundials] {
+            let c = common::case("fig3-rd2", &["grid.cells=20", &format!("solver.integrator={integrator}")]);
+            let mut scene = c.scene().unwrap();
+            scene.solver.kernels = kernels;
+            let p = granstokes::solve::Problem::new(&scene);
+            let s = granstokes::solve::integrator(&p, Arc::new(granstokes::solve::Unwatched)).unwrap();
+            assert!(sundials_wrap::fast::BUILT, "the test suite runs with the kernels built (the default feature)");
+            assert_eq!(s.kernels(), kernels, "{integrator}: asked for {kernels:?}");
+            assert_eq!(granstokes::solve::Ran::of(&p).options.kernels, kernels);
+        }
+    }
+}
+
 fn run(case: &granstokes::case::Case, plain: bool) -> granstokes::solve::Outcome {
     let mut scene = case.scene().unwrap();
     scene.solver.kernels = if plain { sundials_wrap::Kernels::Sundials } else { sundials_wrap::Kernels::Optimised };

@@ -723,21 +723,64 @@ static int fast_band_free(SUNLinearSolver S) {
   return SUNLS_SUCCESS;
 }
 
-/* Installs the band LU above into a SUNLinSol_Band; returns 1 if it did.
- * Its content becomes a GsBand, whose first fields are SUNDIALS' own (so
- * SUNDIALS' band functions still read them), with the two-chain
- * workspace after them, freed by fast_band_free. */
-int gs_fast_band_solver(SUNLinearSolver S) {
-  if (S == NULL || SUNLinSolGetID(S) != SUNLINEARSOLVER_BAND || S->ops->solve == fast_band_solve) return 0;
+static SUNLinearSolver_Type fast_band_gettype(SUNLinearSolver S) {
+  (void)S;
+  return SUNLINEARSOLVER_DIRECT;
+}
+
+static SUNLinearSolver_ID fast_band_getid(SUNLinearSolver S) {
+  (void)S;
+  return SUNLINEARSOLVER_CUSTOM;
+}
+
+static int fast_band_initialize(SUNLinearSolver S) {
+  ((SUNLinearSolverContent_Band)S->content)->last_flag = SUNLS_SUCCESS;
+  return SUNLS_SUCCESS;
+}
+
+static sunindextype fast_band_lastflag(SUNLinearSolver S) { return ((SUNLinearSolverContent_Band)S->content)->last_flag; }
+
+static int fast_band_space(SUNLinearSolver S, long int *lenrw, long int *leniw) {
+  *lenrw = 0;
+  *leniw = 2 + ((SUNLinearSolverContent_Band)S->content)->N;
+  return SUNLS_SUCCESS;
+}
+
+/* The band LU above as a linear solver of its own, made as SUNDIALS'
+ * documentation describes for a user's solver (SUNLinSolNewEmpty and its
+ * ops): a direct solver for the band matrix A (its storage's upper width
+ * at least min(n - 1, mu + ml), for the fill-in) and vectors like y. Its
+ * content is a GsBand, whose first fields are those of SUNLinSol_Band's
+ * content (N, the pivots, the last flag), with the two-chain workspace
+ * after them, freed by fast_band_free. NULL for another matrix or on
+ * failure. */
+SUNLinearSolver gs_band_solver(N_Vector y, SUNMatrix A, SUNContext ctx) {
+  if (y == NULL || A == NULL || SUNMatGetID(A) != SUNMATRIX_BAND) return NULL;
+  sunindextype n = SM_COLUMNS_B(A), mu = SM_UBAND_B(A), ml = SM_LBAND_B(A);
+  sunindextype need = mu + ml < n - 1 ? mu + ml : n - 1;
+  if (SM_ROWS_B(A) != n || SM_SUBAND_B(A) < need || N_VGetLength(y) != n) return NULL;
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (S == NULL) return NULL;
   GsBand *g = calloc(1, sizeof(GsBand));
-  if (g == NULL) return 0;
-  g->band = *(SUNLinearSolverContent_Band)S->content;
-  free(S->content);
+  sunindextype *pivots = g == NULL ? NULL : malloc((size_t)n * sizeof(sunindextype));
+  if (pivots == NULL) {
+    free(g);
+    SUNLinSolFreeEmpty(S);
+    return NULL;
+  }
+  g->band.N = n;
+  g->band.pivots = pivots;
+  g->band.last_flag = SUNLS_SUCCESS;
   S->content = g;
+  S->ops->gettype = fast_band_gettype;
+  S->ops->getid = fast_band_getid;
+  S->ops->initialize = fast_band_initialize;
   S->ops->setup = fast_band_setup;
   S->ops->solve = fast_band_solve;
+  S->ops->lastflag = fast_band_lastflag;
+  S->ops->space = fast_band_space;
   S->ops->free = fast_band_free;
-  return 1;
+  return S;
 }
 
 int gs_is_fast_band_solver(SUNLinearSolver S) { return S != NULL && S->ops->solve == fast_band_solve; }

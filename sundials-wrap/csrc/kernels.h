@@ -83,17 +83,19 @@ int gs_split(sunindextype n, void (*range)(void *ctx, sunindextype lo, sunindext
 void gs_fast_vector_ops(N_Vector v);
 
 /* ---- band_lu.c ---------------------------------------------------------
- * Replaces SUNLinSol_Band's setup and solve (SUNLinSolSetup_Band,
- * SUNLinSolSolve_Band; SUNDIALS' bandGBTRF/bandGBTRS): LU with partial
- * pivoting in the same storage and pivots array. Not bit for bit: U is
+ * A band linear solver of its own (SUNLinSolNewEmpty: a direct solver,
+ * SUNLINEARSOLVER_CUSTOM) in place of SUNLinSol_Band, for the band matrix
+ * A and vectors like y; its setup and solve replace SUNLinSolSetup_Band
+ * and SUNLinSolSolve_Band (SUNDIALS' bandGBTRF/bandGBTRS): LU with partial
+ * pivoting in the matrix's storage and a pivots array. Not bit for bit: U is
  * stored as D U' (unit upper triangular U' and the pivots' reciprocals),
  * multiply-adds may be fused, and for widths 3/3 at n >= 64 the two-chain
  * LU pivots within each block and within the 3x3 separator (from
  * GS_PAR_MIN unknowns on, the blocks' setups and sweeps are gs_par2's two
  * halves: the same operations); the solution solves A x = b to rounding
  * (tested to 1e-12 of the x that made b).
- * Returns 1 if installed, 0 if S is not a (plain) SUNLinSol_Band. */
-int gs_fast_band_solver(SUNLinearSolver S);
+ * NULL if A is not a square band matrix with room for the fill-in. */
+SUNLinearSolver gs_band_solver(N_Vector y, SUNMatrix A, SUNContext ctx);
 
 /* ---- band_matrix.c -----------------------------------------------------
  * Installs into a band matrix (and its clones): SUNMatZero_Band,
@@ -108,8 +110,8 @@ int gs_fast_band_matrix(SUNMatrix A);
 int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma);
 
 /* ---- newton.c ----------------------------------------------------------
- * A Newton solver for CVODE's BDF with a band solver that
- * gs_fast_band_solver installed into (ls) and its matrix (a); y a template.
+ * A Newton solver for CVODE's BDF with a band solver made by
+ * gs_band_solver (ls) and its matrix (a); y a template.
  * Replaces SUNNonlinSol_Newton with the same iteration, counters,
  * convergence test and retry, solving in place (no cvLsSolve copies):
  * the same iterates and steps as SUNDIALS' Newton, bit for bit (tested).

@@ -18,7 +18,7 @@
 #define FMA
 #endif
 
-/* Whether S has gs_fast_band_solver's ops. */
+/* Whether S is a solver made by gs_band_solver. */
 int gs_is_fast_band_solver(SUNLinearSolver S);
 /* x <- scale A^-1 b with the factors of S's last setup (x may be b). */
 void gs_band_solve_into(SUNLinearSolver S, SUNMatrix A, N_Vector b, N_Vector x, realtype scale);

@@ -27,7 +27,7 @@ typedef struct {
   SUNNonlinSolConvTestFn ctest;
   void *ctest_data;
   N_Vector delta;
-  SUNLinearSolver ls; /* a band solver with gs_fast_band_solver's ops */
+  SUNLinearSolver ls; /* a band solver made by gs_band_solver */
   SUNMatrix a;        /* its matrix */
   realtype gammap;    /* gamma at the last setup (0: none yet) */
   int maxiters, curiter;
@@ -164,7 +164,7 @@ static int gn_getnumconvfails(SUNNonlinearSolver S, long *n) {
 }
 
 /* The Newton solver above for CVODE, solving with ls (a band solver that
- * gs_fast_band_solver installed into) and its matrix a; y a template
+ * gs_band_solver made) and its matrix a; y a template
  * vector. NULL if ls is not such a solver or on failure. */
 SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a) {
   if (y == NULL || ls == NULL || a == NULL || !gs_is_fast_band_solver(ls) || SUNMatGetID(a) != SUNMATRIX_BAND)

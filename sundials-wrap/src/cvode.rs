@@ -197,7 +197,7 @@ unsafe extern "C" fn cv_linsys(
     } else {
         *jcur = 0;
     }
-    if ffi::gs_band_linsys(a, saved, gamma) != 0 {
+    if crate::fast::band_linsys(a, saved, gamma) != 0 {
         return -1;
     }
     0
@@ -290,9 +290,11 @@ impl Cvode {
         self.ctx.threads()
     }
 
-    /// The kernels its vectors, matrices and solvers run.
+    /// The kernels its vectors, matrices and solvers run, as read from its
+    /// state vector's ops table (the context installs them into every
+    /// object it makes).
     pub fn kernels(&self) -> Kernels {
-        self.ctx.kernels
+        self.y.kernels()
     }
 
     /// Relative tolerance and scalar or per-component absolute tolerance.
@@ -403,7 +405,7 @@ impl Cvode {
                 // SAFETY: y, the solver and its matrix are live; the optimised
                 // Newton keeps pointers to the latter two, which self keeps
                 // as long as mem (and drops after it).
-                let raw = unsafe { ffi::gs_fast_newton(self.y.raw, l.0, m.raw) };
+                let raw = unsafe { crate::fast::newton(self.y.raw, l.0, m.raw) };
                 if !raw.is_null() {
                     let nls = NonlinSol(raw);
                     // SAFETY: mem and nls are live; nls outlives mem's use of it.

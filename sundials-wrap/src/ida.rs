@@ -176,6 +176,11 @@ impl Ida {
         self.ctx.threads()
     }
 
+    /// The kernels its objects run, as read from its state vector's ops table.
+    pub fn kernels(&self) -> Kernels {
+        self.y.kernels()
+    }
+
     pub fn len(&self) -> usize {
         self.n
     }

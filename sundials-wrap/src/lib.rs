@@ -29,11 +29,12 @@
 
 mod callback;
 mod context;
+pub mod fast;
 mod linsol;
 pub mod cvode;
 pub mod error;
 mod ffi;
-#[cfg(test)]
+#[cfg(all(test, feature = "kernels"))]
 mod kernel_tests;
 pub mod ida;
 pub mod matrix;

@@ -49,14 +49,13 @@ pub(crate) fn make(ctx: &Context, y: &NVector, kind: LinearSolverKind, prec: Pre
         }
         LinearSolverKind::Band => {
             let m = Matrix::band(ctx, n, shape.upper, shape.lower)?;
-            let r = unsafe { ffi::SUNLinSol_Band(y.raw, m.raw, c) };
-            let r = non_null(r, "SUNLinSol_Band")?;
-            if ctx.optimised() {
-                // SAFETY: r is a live SUNLinSol_Band; its setup and solve
-                // become the optimised band LU (csrc/band_lu.c), same
-                // storage and pivots.
-                unsafe { ffi::gs_fast_band_solver(r) };
-            }
+            let r = if ctx.optimised() {
+                // The optimised band LU (csrc/band_lu.c), a solver of its own
+                // in the matrix's storage.
+                non_null(unsafe { crate::fast::band_solver(y.raw, m.raw, c) }, "gs_band_solver")?
+            } else {
+                non_null(unsafe { ffi::SUNLinSol_Band(y.raw, m.raw, c) }, "SUNLinSol_Band")?
+            };
             (Some(m), LinSol(r))
         }
         LinearSolverKind::Klu => {
@@ -89,7 +88,8 @@ pub(crate) fn name(kind: LinearSolverKind) -> &'static str {
     }
 }
 
-#[cfg(test)]
+// The optimised band LU's own tests (kernel_tests.rs has the others).
+#[cfg(all(test, feature = "kernels"))]
 mod tests {
     use super::*;
 

@@ -50,7 +50,7 @@ impl Matrix {
         let raw = non_null(make(), name)?;
         if ctx.optimised() {
             // SAFETY: a live band matrix.
-            unsafe { ffi::gs_fast_band_matrix(raw) };
+            unsafe { crate::fast::band_matrix(raw) };
         }
         Ok(Matrix { raw })
     }

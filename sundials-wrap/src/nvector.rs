@@ -19,11 +19,23 @@ impl NVector {
             // SAFETY: raw is a live serial vector; this swaps its ops table
             // for the optimised kernels (csrc/vector_ops.c), which the
             // vectors that SUNDIALS clones from it inherit.
-            unsafe { ffi::gs_fast_vector_ops(raw) };
+            unsafe { crate::fast::vector_ops(raw) };
         }
         let mut v = NVector { raw, len: data.len() };
         v.as_mut_slice().copy_from_slice(data);
         Ok(v)
+    }
+
+    /// Which kernels this vector's ops table holds: SUNDIALS' serial
+    /// linear sum, or the optimised one installed in its place.
+    pub(crate) fn kernels(&self) -> crate::Kernels {
+        // SAFETY: a live vector's ops table, read only.
+        let sum = unsafe { (*(*self.raw).ops).nvlinearsum }.map(|f| f as usize);
+        if sum == Some(ffi::N_VLinearSum_Serial as *const () as usize) {
+            crate::Kernels::Sundials
+        } else {
+            crate::Kernels::Optimised
+        }
     }
 
     pub(crate) fn as_slice(&self) -> &[f64] {

@@ -66,16 +66,13 @@ pub enum Kernels {
 }
 
 impl Kernels {
-    /// This choice, unless the environment variable `GRANSTOKES_PLAIN_SUNDIALS`
-    /// is set (to anything but `0`), which forces SUNDIALS' own kernels; the
-    /// variable is read once per process.
+    /// This choice where the build has the optimised kernels (the cargo
+    /// feature `kernels`, on by default), SUNDIALS' own otherwise.
     pub fn effective(self) -> Kernels {
-        static PLAIN: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        let plain = *PLAIN.get_or_init(|| std::env::var("GRANSTOKES_PLAIN_SUNDIALS").is_ok_and(|v| !v.is_empty() && v != "0"));
-        if plain {
-            Kernels::Sundials
-        } else {
+        if crate::fast::BUILT {
             self
+        } else {
+            Kernels::Sundials
         }
     }
 }

@@ -91,6 +91,8 @@ pub trait TimeStepper {
     fn capabilities(&self) -> Capabilities;
     /// The threads its kernels use (1 or 2).
     fn threads(&self) -> usize;
+    /// The kernels installed into its objects (read from its state vector).
+    fn kernels(&self) -> crate::Kernels;
 }
 
 /// Where an integration starts, besides the options.
@@ -316,6 +318,9 @@ impl TimeStepper for Cvode {
     fn threads(&self) -> usize {
         Cvode::threads(self)
     }
+    fn kernels(&self) -> crate::Kernels {
+        Cvode::kernels(self)
+    }
 }
 
 impl TimeStepper for Ida {
@@ -349,5 +354,8 @@ impl TimeStepper for Ida {
     }
     fn threads(&self) -> usize {
         Ida::threads(self)
+    }
+    fn kernels(&self) -> crate::Kernels {
+        Ida::kernels(self)
     }
 }
