@@ -9,8 +9,8 @@
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 
-use granstokes::case::Case;
-use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::io::Case;
+use granstokes::integration::{simulate_quiet, Problem};
 
 fn problem(cells: usize, rtol: f64) -> Problem {
     let sets = [
@@ -53,7 +53,7 @@ fn model(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("jacobian-band", cells), &cells, |b, _| {
             b.iter(|| {
                 let mut m = sundials_wrap::JacMatrix::Band { data: &mut saved, n: y.len(), ldim: w, smu: u, upper: u, lower: l };
-                granstokes::solve::fill_jacobian(&p.disc, black_box(&y), &mut m);
+                granstokes::integration::fill_jacobian(&p.disc, black_box(&y), &mut m);
             })
         });
     }

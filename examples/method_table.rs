@@ -9,8 +9,8 @@
 //!      solver.max_steps=50000: a method that needs more is reported as
 //!      failing with CV_TOO_MUCH_WORK)
 
-use granstokes::case::{parse_set, Case};
-use granstokes::solve::{simulate_quiet, Outcome, Problem};
+use granstokes::io::{parse_set, Case};
+use granstokes::integration::{simulate_quiet, Outcome, Problem};
 
 fn run(name: &str, sets: &[String]) -> (Problem, Outcome) {
     let sets: Vec<_> = sets.iter().map(|s| parse_set(s).expect("KEY=VALUE")).collect();

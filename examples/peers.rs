@@ -15,10 +15,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use granstokes::case::Case;
-use granstokes::solve::{simulate_quiet, velocity_atol_cap, Problem};
+use granstokes::io::Case;
+use granstokes::integration::{simulate_quiet, velocity_atol_cap, Problem};
 use granstokes::commands::sweep::reference;
-use granstokes::oracle::errors_against;
+use granstokes::integration::errors_against;
 use sundials_wrap::MethodChoice;
 use serde_json::json;
 
@@ -155,7 +155,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 /// (x86-64 with both) and sundials-wrap's kernels.
 fn paths() -> serde_json::Value {
     #[cfg(target_arch = "x86_64")]
-    let simd = granstokes::lanes::avx2_fma();
+    let simd = granstokes::physics::avx2_fma();
     #[cfg(not(target_arch = "x86_64"))]
     let simd = false;
     json!({ "avx2_fma_face_loops": simd, "kernels": format!("{:?}", sundials_wrap::Kernels::Optimised.effective()) })

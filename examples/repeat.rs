@@ -9,8 +9,8 @@
 //! to one time, it measures a part of the solve (the start from rest up to
 //! that time).
 
-use granstokes::case::{parse_set, Case};
-use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::io::{parse_set, Case};
+use granstokes::integration::{simulate_quiet, Problem};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();

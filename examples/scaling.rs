@@ -15,10 +15,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use granstokes::case::Case;
-use granstokes::chart::{save, Axis, LineChart, Panel, Series, Style};
-use granstokes::solve::{simulate_quiet, Problem};
-use granstokes::output::write_rows;
+use granstokes::io::Case;
+use granstokes::io::{save, Axis, LineChart, Panel, Series, Style};
+use granstokes::integration::{simulate_quiet, Problem};
+use granstokes::io::write_rows;
 use sundials_wrap::MethodChoice;
 
 const STEPS: i64 = 300;
@@ -92,7 +92,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     scene.times = vec![1e5];
                 }
                 let p = Problem::new(&scene);
-                let threads = granstokes::solve::kernel_threads(&p.disc, &p.scene);
+                let threads = granstokes::integration::kernel_threads(&p.disc, &p.scene);
                 let t0 = Instant::now();
                 let o = simulate_quiet(&p)?;
                 let wall = t0.elapsed().as_secs_f64();
@@ -155,7 +155,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             series.push(Series::new("N^1 (linear)", vec![(n0, w0), (n1, w0 * n1 / n0)], Style::Dashed, None));
         }
         let chart = LineChart::new(&format!("fig3-rd2, BDF, rtol 1e-6: {title}"), Axis::log("cells N"), Axis::log("wall time (s)"), series);
-        panels.push(Panel::Line(chart.legend(granstokes::chart::Corner::UpperLeft)));
+        panels.push(Panel::Line(chart.legend(granstokes::io::Corner::UpperLeft)));
     }
     save(&out.join("scaling"), &panels, 640, 520)?;
     println!("wrote {}/scaling.csv, scaling.svg, scaling.png", out.display());

@@ -13,8 +13,8 @@
 //! all) after step K: velocity, concentration, I, the right-hand side and
 //! the weighted local errors (the two-field models).
 
-use granstokes::case::{parse_set, Case};
-use granstokes::solve::{start_of, ModelSystem, Problem};
+use granstokes::io::{parse_set, Case};
+use granstokes::integration::{start_of, ModelSystem, Problem};
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
@@ -24,7 +24,7 @@ fn main() {
     let scene = case.scene().unwrap_or_else(|e| panic!("{e}"));
     let p = Problem::new(&scene);
     let d = &p.disc;
-    let mut cv = sundials_wrap::build_cvode(ModelSystem::new(d, std::sync::Arc::new(granstokes::solve::Unwatched)), &start_of(&p), &scene.solver).unwrap();
+    let mut cv = sundials_wrap::build_cvode(ModelSystem::new(d, std::sync::Arc::new(granstokes::integration::Unwatched)), &start_of(&p), &scene.solver).unwrap();
     let t_end = std::env::var("TRACE_END").ok().map(|v| v.parse::<f64>().unwrap()).unwrap_or(case.output.times[0]);
     let trace_at: Option<i64> = std::env::var("TRACE_AT").ok().and_then(|v| v.parse().ok());
     let (a, b) = std::env::var("TRACE_CELLS")

@@ -20,10 +20,10 @@
 //! on where one rung's error happens to fall (the achieved error scatters
 //! by a factor of 1.5-4 about that line from rung to rung).
 
-use granstokes::case::{parse_set, Case};
-use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::io::{parse_set, Case};
+use granstokes::integration::{simulate_quiet, Problem};
 use granstokes::commands::sweep::reference;
-use granstokes::oracle::errors_against;
+use granstokes::integration::errors_against;
 use sundials_wrap::MethodChoice;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -76,7 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if landed || all {
                 if detail {
                     for (a, b) in o.snapshots.iter().zip(&refo.snapshots).skip(1) {
-                        let (du, dp) = granstokes::oracle::state_difference(&problem, &a.y, &b.y);
+                        let (du, dp) = granstokes::integration::state_difference(&problem, &a.y, &b.y);
                         let d = &problem.disc;
                         let worst = |f: &dyn Fn(&[f64], usize) -> f64| (0..d.n).max_by(|&i, &j| (f(&a.y, i) - f(&b.y, i)).abs().total_cmp(&(f(&a.y, j) - f(&b.y, j)).abs())).unwrap();
                         let (wu, wp) = (worst(&|y, i| d.u(y, i)), worst(&|y, i| d.phi(y, i)));

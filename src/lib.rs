@@ -3,9 +3,16 @@
 //! size segregation — solved with SUNDIALS through `sundials-wrap`.
 //! The model it implements is `docs/model.md`.
 //!
-//! Data flow: [`case::Case`] (TOML) → [`params::Params`] →
-//! [`fv::Discretisation`] → [`solve::Problem`] → CVODE → [`solve::Outcome`]
-//! → [`output`] (CSV profiles, JSON run record).
+//! Four layers, each a folder with one face (its `mod.rs`), each
+//! importing only those below it (docs/design.md): [`physics`] (mu(I), the
+//! mixture, the exact solutions, the finite volumes), [`integration`] (a
+//! scene, the integrators through sundials-wrap, the oracles), [`io`] (the
+//! case file, CSV and JSON, charts) and [`commands`].
+//!
+//! Data flow: [`io::Case`] (TOML) → [`physics::Params`] →
+//! [`physics::Discretisation`] → [`integration::Problem`] →
+//! `sundials_wrap::build` → [`integration::Report`] → [`io`] (CSV
+//! profiles, JSON run record).
 
 /// Functions `fn name() -> T { value }` for `#[serde(default = "name")]`.
 #[macro_export]
@@ -26,26 +33,10 @@ macro_rules! say {
     }};
 }
 
-pub mod analytic;
-pub mod batch;
-pub mod case;
-pub mod chart;
 pub mod commands;
-pub mod diagnosis;
-pub mod error;
-pub mod fv;
-pub mod initial;
-pub mod interrupt;
-pub mod lanes;
-pub mod oracle;
-pub mod output;
-pub mod params;
-pub mod progress;
-pub mod rheology;
-pub mod roots;
-pub mod scales;
-pub mod scene;
-pub mod solve;
+pub mod integration;
+pub mod io;
+pub mod physics;
 
 /// Version of the SUNDIALS headers the main crate was built against.
 pub const SUNDIALS_HEADERS: &str = env!("GRANSTOKES_SUNDIALS_HEADERS");

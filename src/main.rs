@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use granstokes::commands::{cases, convergence, plot, run, scales, stability, steady, sweep};
-use granstokes::error::RunError;
+use granstokes::integration::RunError;
 
 #[derive(Parser)]
 #[command(name = "granstokes", version, about = "Sheared bidisperse granular layer (the granular Stokes' first problem): \
@@ -52,7 +52,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    granstokes::progress::set_quiet(cli.quiet);
+    granstokes::commands::progress::set_quiet(cli.quiet);
     let result = match &cli.command {
         Command::Run(a) => run::execute(a),
         Command::Steady(a) => steady::execute(a),

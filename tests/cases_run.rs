@@ -7,9 +7,9 @@
 
 mod common;
 use common::case;
-use granstokes::case::builtin_cases;
-use granstokes::output::Summary;
-use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::io::builtin_cases;
+use granstokes::io::Summary;
+use granstokes::integration::{simulate_quiet, Problem};
 
 #[test]
 fn every_case_file_runs_at_every_tolerance() {

@@ -5,9 +5,9 @@
 
 mod common;
 use common::{case, run};
-use granstokes::output::Summary;
+use granstokes::io::Summary;
 
-fn check(c: &granstokes::case::Case) -> (f64, f64, f64) {
+fn check(c: &granstokes::io::Case) -> (f64, f64, f64) {
     let (p, o) = run(c);
     let mean0 = Summary::of(&p.disc, &o.snapshots[0]).phi_mean;
     let (mut drift, mut lo, mut hi) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);

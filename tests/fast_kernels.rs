@@ -31,20 +31,20 @@ fn the_kernels_asked_for_are_installed() {
             let c = common::case("fig3-rd2", &["grid.cells=20", &format!("solver.integrator={integrator}")]);
             let mut scene = c.scene().unwrap();
             scene.solver.kernels = kernels;
-            let p = granstokes::solve::Problem::new(&scene);
-            let s = granstokes::solve::integrator(&p, Arc::new(granstokes::solve::Unwatched)).unwrap();
+            let p = granstokes::integration::Problem::new(&scene);
+            let s = granstokes::integration::integrator(&p, Arc::new(granstokes::integration::Unwatched)).unwrap();
             assert!(sundials_wrap::fast::BUILT, "the test suite runs with the kernels built (the default feature)");
             assert_eq!(s.kernels(), kernels, "{integrator}: asked for {kernels:?}");
-            assert_eq!(granstokes::solve::Ran::of(&p).options.kernels, kernels);
+            assert_eq!(granstokes::integration::Ran::of(&p).options.kernels, kernels);
         }
     }
 }
 
-fn run(case: &granstokes::case::Case, plain: bool) -> granstokes::solve::Outcome {
+fn run(case: &granstokes::io::Case, plain: bool) -> granstokes::integration::Outcome {
     let mut scene = case.scene().unwrap();
     scene.solver.kernels = if plain { sundials_wrap::Kernels::Sundials } else { sundials_wrap::Kernels::Optimised };
-    let p = granstokes::solve::Problem::new(&scene);
-    let o = granstokes::solve::simulate_quiet(&p).unwrap();
+    let p = granstokes::integration::Problem::new(&scene);
+    let o = granstokes::integration::simulate_quiet(&p).unwrap();
     assert!(o.ok(), "{:?}", o.error);
     o
 }

@@ -22,10 +22,10 @@ fn fast_newton_takes_sundials_newtons_steps() {
             sets.extend(["solver.lsetup_frequency=20", "solver.jac_eval_frequency=51", "solver.delta_gamma_max=0.3"]);
         }
         let c = common::case("fig3-rd2", &sets);
-        let p = granstokes::solve::Problem::new(&c.scene().unwrap());
+        let p = granstokes::integration::Problem::new(&c.scene().unwrap());
         let run = |sundials: bool| {
-            let system = granstokes::solve::ModelSystem::new(&p.disc, std::sync::Arc::new(granstokes::solve::Unwatched));
-            let mut cv = sundials_wrap::build_cvode(system, &granstokes::solve::start_of(&p), &p.scene.solver).unwrap();
+            let system = granstokes::integration::ModelSystem::new(&p.disc, std::sync::Arc::new(granstokes::integration::Unwatched));
+            let mut cv = sundials_wrap::build_cvode(system, &granstokes::integration::start_of(&p), &p.scene.solver).unwrap();
             assert!(cv.fast_newton(), "{cells}: the optimised Newton is installed for BDF + band");
             if sundials {
                 cv.use_sundials_newton().unwrap();

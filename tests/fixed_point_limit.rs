@@ -8,7 +8,7 @@
 
 mod common;
 use common::case;
-use granstokes::solve::{simulate_quiet, Problem};
+use granstokes::integration::{simulate_quiet, Problem};
 
 fn steps(n: usize, extra: &[&str]) -> i64 {
     let cells = format!("grid.cells={n}");

@@ -34,14 +34,14 @@ fn profile_from_file_is_interpolated() {
         assert!((x - expect).abs() < 1e-15, "cell {i}: {x} vs {expect}");
     }
     std::fs::write(&path, "z_hat,phi_s\n0.0,0.2\n1.0,1.8\n").unwrap();
-    let sets = [granstokes::case::parse_set("initial.kind=file").unwrap(), granstokes::case::parse_set(&format!("initial.file=\"{}\"", path.display())).unwrap()];
-    let c = granstokes::case::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap();
+    let sets = [granstokes::io::parse_set("initial.kind=file").unwrap(), granstokes::io::parse_set(&format!("initial.file=\"{}\"", path.display())).unwrap()];
+    let c = granstokes::io::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap();
     let e = c.scene().unwrap_err();
     assert_eq!(e.key, "initial.file");
     assert!(e.reason.contains("outside [0, 1]"), "{}", e.reason);
     // A profile that does not span the layer is refused, not extrapolated.
     std::fs::write(&path, "z_hat,phi_s\n0.2,0.2\n0.8,0.8\n").unwrap();
-    let c = granstokes::case::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap();
+    let c = granstokes::io::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap();
     let e = c.scene().unwrap_err();
     assert_eq!(e.key, "initial.file");
     assert!(e.reason.contains("cover [0, 1]"), "{}", e.reason);

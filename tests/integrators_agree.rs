@@ -5,7 +5,7 @@
 
 mod common;
 use common::case;
-use granstokes::solve::{simulate_quiet, Outcome, Problem};
+use granstokes::integration::{simulate_quiet, Outcome, Problem};
 
 const RTOL: f64 = 1e-6;
 /// Global error over the run, through the start from rest, relative to

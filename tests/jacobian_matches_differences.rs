@@ -3,8 +3,8 @@
 //! states near rest (tiny shear rates, in the chord region I < I_min of
 //! docs/model.md §2 and just above it), for every model and wall condition.
 
-use granstokes::case::{parse_set, Case, ModelKind};
-use granstokes::solve::Problem;
+use granstokes::io::{parse_set, Case, ModelKind};
+use granstokes::integration::Problem;
 use sundials_wrap::JacMatrix;
 
 /// A small deterministic generator (no dependency needed).
@@ -46,7 +46,7 @@ fn compare(c: &Case, scale_u: f64, rng: &mut Lcg) -> f64 {
     let mut data = vec![0.0; n * n];
     {
         let mut jm = JacMatrix::Dense { data: &mut data, n };
-        granstokes::solve::fill_jacobian(d, &y, &mut jm);
+        granstokes::integration::fill_jacobian(d, &y, &mut jm);
     }
     let (mut fp, mut fm) = (vec![0.0; n], vec![0.0; n]);
     let mut worst: f64 = 0.0;
@@ -130,12 +130,12 @@ fn band_jacobian_equals_dense_jacobian() {
             y[2 * i + 1] = rng.next();
         }
         let mut dense = vec![0.0; n * n];
-        granstokes::solve::fill_jacobian(d, &y, &mut JacMatrix::Dense { data: &mut dense, n });
+        granstokes::integration::fill_jacobian(d, &y, &mut JacMatrix::Dense { data: &mut dense, n });
         let (upper, lower) = d.bandwidths();
         let (smu, ldim) = (upper + lower, upper + 2 * lower + 1);
         // Where it assigns every band entry, it must not read what the matrix held.
         let mut band = vec![if d.jacobian_fills_band() { f64::NAN } else { 0.0 }; n * ldim];
-        granstokes::solve::fill_jacobian(d, &y, &mut JacMatrix::Band { data: &mut band, n, ldim, smu, upper, lower });
+        granstokes::integration::fill_jacobian(d, &y, &mut JacMatrix::Band { data: &mut band, n, ldim, smu, upper, lower });
         for j in 0..n {
             for i in 0..n {
                 let b = if i + upper >= j && i <= j + lower { band[j * ldim + smu + i - j] } else { 0.0 };

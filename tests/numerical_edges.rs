@@ -9,9 +9,9 @@
 mod common;
 
 use common::{case, granstokes, tmpdir};
-use granstokes::case::{builtin_cases, Case};
-use granstokes::oracle::steady_state;
-use granstokes::solve::{simulate_quiet, Outcome, Problem};
+use granstokes::io::{builtin_cases, Case};
+use granstokes::integration::steady_state;
+use granstokes::integration::{simulate_quiet, Outcome, Problem};
 
 /// Runs a case, finished or not.
 fn run(c: &Case) -> (Problem, Outcome) {

@@ -9,8 +9,8 @@
 
 mod common;
 use common::{case, run};
-use granstokes::oracle::steady_state;
-use granstokes::scales::Scales;
+use granstokes::integration::steady_state;
+use granstokes::physics::Scales;
 
 #[test]
 fn quasi_static_agrees_with_coupled_after_t_nu_and_is_exact_at_steady_state() {
@@ -56,8 +56,8 @@ fn quasi_static_agrees_with_coupled_after_t_nu_and_is_exact_at_steady_state() {
 
 #[test]
 fn quasi_static_needs_ida() {
-    let sets = [granstokes::case::parse_set("model=quasi-static").unwrap()];
-    let e = granstokes::case::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap_err();
+    let sets = [granstokes::io::parse_set("model=quasi-static").unwrap()];
+    let e = granstokes::io::Case::from_table(Default::default(), &sets, std::path::Path::new(".")).unwrap_err();
     assert_eq!(e.key, "solver.integrator");
     assert!(e.reason.contains("ida"), "{}", e.reason);
 }

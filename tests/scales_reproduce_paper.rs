@@ -2,7 +2,7 @@
 
 mod common;
 use common::case;
-use granstokes::scales::Scales;
+use granstokes::physics::Scales;
 
 fn scales(name: &str, sets: &[&str]) -> Scales {
     let c = case(name, sets);

@@ -6,7 +6,7 @@
 
 mod common;
 use common::{case, orders, run, steady_errors};
-use granstokes::analytic::paper_logistic;
+use granstokes::physics::paper_logistic;
 
 const GRIDS: [usize; 4] = [50, 100, 200, 400];
 

@@ -4,7 +4,7 @@
 
 mod common;
 use common::{case, orders, steady_errors};
-use granstokes::analytic::{g_inverse, g_of_phi, paper_logistic, SteadyConcentration};
+use granstokes::physics::{g_inverse, g_of_phi, paper_logistic, SteadyConcentration};
 
 #[test]
 fn exact_profile_is_the_papers_logistic_for_e_zero() {
@@ -26,7 +26,7 @@ fn exact_profile_has_zero_flux_and_the_right_mean() {
         let p = c.params();
         let sc = SteadyConcentration::new(&p, 0.5);
         let eps = p.eps();
-        let mean = granstokes::analytic::integrate(&|z| sc.phi(z), 0.0, p.depth, 2000) / p.depth;
+        let mean = granstokes::physics::integrate(&|z| sc.phi(z), 0.0, p.depth, 2000) / p.depth;
         assert!((mean - 0.5).abs() < 1e-12, "{sets:?}: mean {mean}");
         // dphi/dz = k(z) phi (1 - phi) (1 + eps (1 - phi)), checked by central differences.
         for k in 1..10 {

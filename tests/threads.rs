@@ -11,7 +11,7 @@
 
 mod common;
 
-use granstokes::solve::{kernel_threads, simulate_quiet, Outcome, Problem};
+use granstokes::integration::{kernel_threads, simulate_quiet, Outcome, Problem};
 
 /// Cells for a system just above the kernels' split size: two unknowns a
 /// cell, 100 cells more than half of `par::PAR_MIN`.

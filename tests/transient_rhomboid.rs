@@ -5,8 +5,8 @@
 
 mod common;
 use common::{case, run};
-use granstokes::oracle::{rhomboid, steady_state};
-use granstokes::scales::Scales;
+use granstokes::integration::{rhomboid, steady_state};
+use granstokes::physics::Scales;
 
 #[test]
 fn velocity_after_the_momentum_transient_is_the_rhomboid() {

@@ -8,10 +8,10 @@
 
 use std::path::Path;
 
-use granstokes::case::Case;
-use granstokes::error::{Failure, InputError, RunError};
-use granstokes::scene::Scene;
-use granstokes::solve::{Problem, Report, Watching};
+use granstokes::io::Case;
+use granstokes::integration::{Failure, InputError, RunError};
+use granstokes::integration::Scene;
+use granstokes::integration::{Problem, Report, Watching};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use rayon::prelude::*;
@@ -99,7 +99,7 @@ fn solve(spec: &Spec) -> Result<Solved, RunError> {
 
 fn solve_scene(case: Case, scene: &Scene) -> Result<Solved, RunError> {
     let problem = Problem::new(scene);
-    let report = granstokes::solve::run(&problem, &mut Watching(sigint::watch()))?;
+    let report = granstokes::integration::run(&problem, &mut Watching(sigint::watch()))?;
     Ok(Solved { case, problem, report })
 }
 
@@ -173,7 +173,7 @@ fn to_py(e: impl std::fmt::Display) -> PyErr {
 /// The names of the built-in cases.
 #[pyfunction]
 fn cases() -> Vec<String> {
-    granstokes::case::builtin_cases()
+    granstokes::io::builtin_cases()
 }
 
 /// The resolved case (JSON), or an error dict.
@@ -219,7 +219,7 @@ fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>
             }
         }
     }
-    let jobs = granstokes::batch::effective_jobs(jobs, resolved.len());
+    let jobs = granstokes::integration::effective_jobs(jobs, resolved.len());
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(to_py)?;
     let guard = sigint::Guard::new();
     let results: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| resolved.into_par_iter().map(|(c, s)| solve_scene(c, &s)).collect()));
@@ -236,7 +236,7 @@ fn steady(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: Str
         Err(e) => return input_error(py, &e),
     };
     let d = PyDict::new(py);
-    let s = match py.allow_threads(|| granstokes::oracle::steady_state(&scene).finite()) {
+    let s = match py.allow_threads(|| granstokes::integration::steady_state(&scene).finite()) {
         Ok(s) => s,
         Err(e) => {
             let err = PyDict::new(py);
@@ -266,7 +266,7 @@ fn steady(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: Str
 fn scales(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
     match (Spec { spec, table, sets }).scene() {
         Ok((_, scene)) => {
-            let sc = granstokes::scales::Scales::new(&scene.params, scene.phibar());
+            let sc = granstokes::physics::Scales::new(&scene.params, scene.phibar());
             Ok(serde_json::to_string(&sc).map_err(to_py)?.into_pyobject(py)?.into_any().unbind())
         }
         Err(e) => input_error(py, &e),

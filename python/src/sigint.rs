@@ -16,14 +16,14 @@ static SIGNAL: AtomicI32 = AtomicI32::new(0);
 /// The solves' watch: stopped by a SIGINT received while they run.
 struct Flag;
 
-impl granstokes::solve::Watch for Flag {
+impl granstokes::integration::Watch for Flag {
     fn stop(&self) -> Option<i32> {
         Some(SIGNAL.load(Ordering::Relaxed)).filter(|s| *s != 0)
     }
 }
 
 /// The watch of a solve that Ctrl-C stops (while a [`Guard`] lives).
-pub fn watch() -> Arc<dyn granstokes::solve::Watch> {
+pub fn watch() -> Arc<dyn granstokes::integration::Watch> {
     Arc::new(Flag)
 }
 

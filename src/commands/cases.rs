@@ -2,8 +2,8 @@
 //! `data/cases/`), one line each with its description, on stdout.
 
 use super::emit;
-use crate::case::{builtin_cases, Case};
-use crate::error::RunError;
+use crate::io::{builtin_cases, Case};
+use crate::integration::RunError;
 
 /// Runs the command.
 pub fn execute() -> Result<(), RunError> {

@@ -10,14 +10,14 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::{default_out_dir, CaseArgs};
-use crate::batch::{MapRecord, RowsOut, Shard};
-use crate::case::{Case, MAX_CELLS};
-use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
-use crate::error::{InputError, RunError};
-use crate::oracle::steady_errors;
-use crate::output::{read_existing_rows, OutputDir, RowStream};
-use crate::scales::Scales;
-use crate::scene::Scene;
+use crate::commands::batch::{MapRecord, RowsOut, Shard};
+use crate::io::{Case, MAX_CELLS};
+use crate::io::{save, Axis, LineChart, Panel, Series, Style, H, W};
+use crate::integration::{InputError, RunError};
+use crate::integration::steady_errors;
+use crate::io::{read_existing_rows, OutputDir, RowStream};
+use crate::physics::Scales;
+use crate::integration::Scene;
 
 /// `granstokes convergence`'s options.
 #[derive(clap::Args, Debug)]
@@ -116,7 +116,7 @@ pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path, resume: 
         derived: &["convergence.svg", "convergence.png"],
     };
     let _claimed = out.claim()?;
-    crate::interrupt::install()?;
+    crate::commands::interrupt::install()?;
     let path = out.path();
     let mut rows: Vec<ConvergenceRow> = if resume { read_existing_rows(&path, true)? } else { Vec::new() };
     for (k, r) in rows.iter().enumerate() {
@@ -136,7 +136,7 @@ pub fn convergence(case: &Case, from: usize, to: usize, out_dir: &Path, resume: 
             continue;
         }
         let c = Scene { cells: n, times: vec![t_end], ..scene.clone() };
-        let bar = crate::progress::RunBar::start(t_end, t_end);
+        let bar = crate::commands::progress::RunBar::start(t_end, t_end);
         let result = steady_errors(&c, super::signals());
         drop(bar);
         let (ep, eu, o, _) = result?;
@@ -229,7 +229,7 @@ pub struct IMinRow {
 /// its flag. Writes `i_min.csv`.
 pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow>, RunError> {
     let _claimed = OutputDir::claim(out_dir, &["i_min.csv"])?;
-    crate::interrupt::install()?;
+    crate::commands::interrupt::install()?;
     let mut stream = RowStream::open(&out_dir.join("i_min.csv"), true, false)?;
     crate::say!(
         "{:>8} {:>16} {:>11} {:>11} {:>11} {:>11} {:>8} {:>7} {:>8}",
@@ -246,29 +246,29 @@ pub fn i_min_sensitivity(scenes: &[Scene], out_dir: &Path) -> Result<Vec<IMinRow
     let mut rows = Vec::new();
     let mut previous: Option<Vec<f64>> = None;
     for scene in scenes {
-        let problem = crate::solve::Problem::new(scene);
+        let problem = crate::integration::Problem::new(scene);
         let bar =
-            crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
-        let o = crate::solve::simulate_watched(&problem, super::signals());
+            crate::commands::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
+        let o = crate::integration::simulate_watched(&problem, super::signals());
         drop(bar);
         let o = o?;
-        if let Some(crate::error::Failure::Interrupted { t_hat, signal }) = &o.error {
+        if let Some(crate::integration::Failure::Interrupted { t_hat, signal }) = &o.error {
             return Err(RunError::Solver {
                 t_hat: *t_hat,
-                source: crate::error::Failure::Interrupted {
+                source: crate::integration::Failure::Interrupted {
                     t_hat: *t_hat,
                     signal: *signal,
                 },
             });
         }
         let y = &o.last().y;
-        let sum = crate::output::Summary::of(&problem.disc, o.last());
+        let sum = crate::io::Summary::of(&problem.disc, o.last());
         let (cu, cp) = match (&previous, o.ok()) {
-            (Some(prev), true) => crate::oracle::state_difference(&problem, y, prev),
+            (Some(prev), true) => crate::integration::state_difference(&problem, y, prev),
             _ => (f64::NAN, f64::NAN),
         };
         let (ep, eu) = if o.ok() {
-            crate::oracle::steady_distance(&problem, y)
+            crate::integration::steady_distance(&problem, y)
         } else {
             (f64::NAN, f64::NAN)
         };

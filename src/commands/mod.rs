@@ -10,14 +10,17 @@ use std::path::PathBuf;
 
 use sundials_wrap::{parse_method_list, MethodChoice};
 
-use crate::batch::Shard;
-use crate::case::{parse_set, Case};
-use crate::error::InputError;
-use crate::solve::Watch;
+use crate::commands::batch::Shard;
+use crate::io::{parse_set, Case};
+use crate::integration::InputError;
+use crate::integration::Watch;
 
+pub mod batch;
 pub mod cases;
 pub mod convergence;
+pub mod interrupt;
 pub mod plot;
+pub mod progress;
 pub mod run;
 pub mod scales;
 pub mod stability;
@@ -108,16 +111,16 @@ pub fn print_written(files: &[PathBuf]) {
     }
 }
 
-/// The command line's [`Watch`]: SIGINT and SIGTERM (`crate::interrupt`)
-/// stop a run, and the progress bar (`crate::progress`) follows it.
+/// The command line's [`Watch`]: SIGINT and SIGTERM (`commands::interrupt`)
+/// stop a run, and the progress bar (`commands::progress`) follows it.
 pub struct Signals;
 
 impl Watch for Signals {
     fn stop(&self) -> Option<i32> {
-        crate::interrupt::received()
+        crate::commands::interrupt::received()
     }
     fn note(&self, t_hat: f64) {
-        crate::progress::note(t_hat);
+        crate::commands::progress::note(t_hat);
     }
 }
 

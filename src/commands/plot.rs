@@ -11,8 +11,8 @@
 use std::path::{Path, PathBuf};
 
 use super::{convergence, print_written, run, scales, stability, sweep};
-use crate::error::{InputError, RunError};
-use crate::output::read_rows;
+use crate::integration::{InputError, RunError};
+use crate::io::read_rows;
 
 /// `granstokes plot`'s options.
 #[derive(clap::Args, Debug)]

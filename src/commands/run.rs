@@ -14,12 +14,12 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::{default_out_dir, print_written, steady, CaseArgs};
-use crate::case::Case;
-use crate::chart::{save, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
-use crate::error::{Failure, RunError};
-use crate::output::{read_columns, write_json, HistoryWriter, OutputDir, ProfileWriter, Summary};
-use crate::scene::Scene;
-use crate::solve::{Observer, Outcome, Problem, Ran, Snapshot, Watch};
+use crate::io::Case;
+use crate::io::{save, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
+use crate::integration::{Failure, RunError};
+use crate::io::{read_columns, write_json, HistoryWriter, OutputDir, ProfileWriter, Summary};
+use crate::integration::Scene;
+use crate::integration::{Observer, Outcome, Problem, Ran, Snapshot, Watch};
 
 /// `granstokes run`'s options.
 #[derive(clap::Args, Debug)]
@@ -46,8 +46,8 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         case.name,
         case.grid.cells,
         match scene.params.wall {
-            crate::params::WallCondition::Velocity => "velocity",
-            crate::params::WallCondition::Stress => "stress",
+            crate::physics::WallCondition::Velocity => "velocity",
+            crate::physics::WallCondition::Stress => "stress",
         },
         case.resolved_model(),
         case.solver.options.integrator,
@@ -56,8 +56,8 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         case.solver.options.rtol,
         case.solver.options.atol
     );
-    crate::interrupt::install()?;
-    let bar = crate::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
+    crate::commands::interrupt::install()?;
+    let bar = crate::commands::progress::RunBar::start(scene.times[0], scene.times[scene.times.len() - 1]);
     let result = run_case(&case, &scene, &dir);
     if let Some(b) = bar {
         b.finish();
@@ -98,7 +98,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         })?;
         steady::print_steady(&scene, &s);
         let drawn = charts(&dir)?;
-        if let Some(signal) = crate::interrupt::received() {
+        if let Some(signal) = crate::commands::interrupt::received() {
             return Err(stopped(signal));
         }
         print_written(&drawn);
@@ -123,10 +123,10 @@ struct RunRecord<'a> {
     solver: &'a Ran,
     status: &'static str,
     t_hat_reached: f64,
-    failure: Option<crate::error::FailureRecord>,
+    failure: Option<crate::integration::FailureRecord>,
     /// Where the integrator failed (see solve::Outcome::failed_at).
-    failed_at: Option<crate::diagnosis::Locus>,
-    recoveries: Vec<crate::solve::Recovery>,
+    failed_at: Option<crate::integration::Locus>,
+    recoveries: Vec<crate::integration::Recovery>,
     warnings: Vec<String>,
     stats: &'a sundials_wrap::Stats,
     wall_time_s: WallTime,
@@ -204,12 +204,12 @@ pub fn run_case(case: &Case, scene: &Scene, out_dir: &Path) -> Result<RunReport,
     let json = out_dir.join("run.json");
     write_json(&json, &record)?;
     let mut files = Files { profiles: ProfileWriter::create(out_dir)?, history: HistoryWriter::create(out_dir)?, summaries: Vec::new() };
-    let report = match crate::solve::run(&problem, &mut files) {
+    let report = match crate::integration::run(&problem, &mut files) {
         Ok(r) => r,
         Err(e) => {
             // An output error (a full disk, ...): say so in run.json if it can still be written.
             record.status = "failed";
-            record.failure = Some(crate::error::FailureRecord { function: String::new(), flag: None, flag_name: None, message: e.to_string() });
+            record.failure = Some(crate::integration::FailureRecord { function: String::new(), flag: None, flag_name: None, message: e.to_string() });
             record.history = files.summaries.clone();
             // On a full disk there may be no room for a second copy: then in place.
             if write_json(&json, &record).is_err() {
@@ -262,7 +262,7 @@ impl Observer for Files {
     fn watch(&self) -> std::sync::Arc<dyn Watch> {
         super::signals()
     }
-    fn output(&mut self, disc: &crate::fv::Discretisation, s: &Snapshot) -> Result<(), RunError> {
+    fn output(&mut self, disc: &crate::physics::Discretisation, s: &Snapshot) -> Result<(), RunError> {
         self.profiles.write(disc, s)?;
         let sum = Summary::of(disc, s);
         self.history.write(&sum)?;
@@ -272,7 +272,7 @@ impl Observer for Files {
 }
 
 /// A place in the layer: cell, depth, state and class.
-fn describe(at: &crate::diagnosis::Locus) -> String {
+fn describe(at: &crate::integration::Locus) -> String {
     format!(
         "cell {} (z_hat = {:.4}): phi = {:.4}, u_hat = {:.4e}, I = {:.3e}, {}",
         at.cell, at.z_hat, at.phi, at.u_hat, at.inertial_number, at.class
@@ -280,7 +280,7 @@ fn describe(at: &crate::diagnosis::Locus) -> String {
 }
 
 /// The automatic recoveries, one line each.
-fn print_recoveries(r: &[crate::solve::Recovery]) {
+fn print_recoveries(r: &[crate::integration::Recovery]) {
     for r in r {
         let place =
             r.at.as_ref()

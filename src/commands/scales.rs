@@ -8,12 +8,12 @@ use std::path::{Path, PathBuf};
 use clap::ValueEnum;
 
 use super::{default_out_dir, emit, CaseArgs};
-use crate::batch::GridAxis;
-use crate::case::Case;
-use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, H, W};
-use crate::error::{InputError, RunError};
-use crate::output::{read_columns, AtPath, OutputDir};
-use crate::scales::Scales;
+use crate::commands::batch::GridAxis;
+use crate::io::Case;
+use crate::io::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, H, W};
+use crate::integration::{InputError, RunError};
+use crate::io::{read_columns, AtPath, OutputDir};
+use crate::physics::Scales;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Format {
@@ -84,7 +84,7 @@ pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usiz
     let _claimed = OutputDir::claim(out_dir, &["scales-map.csv", "sc-map.svg", "sc-map.png", "pe_sr-map.svg", "pe_sr-map.png"])?;
     let path = out_dir.join("scales-map.csv");
     let points = table.len();
-    crate::output::write_whole(&path, |tmp| -> Result<(), RunError> {
+    crate::io::write_whole(&path, |tmp| -> Result<(), RunError> {
         let mut w = csv::Writer::from_path(tmp)?;
         w.write_record(["key_x", "x", "key_y", "y"].into_iter().chain(Scales::COLUMNS))?;
         for (x, y, value) in &table {

@@ -18,12 +18,12 @@ use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
 use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{run_points, Flagged, GridAxis, MapRecord, RowsOut, Shard};
-use crate::case::Case;
-use crate::chart::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
-use crate::error::{InputError, RunError};
-use crate::oracle::steady_distance;
-use crate::solve::{simulate_watched, Problem};
+use crate::commands::batch::{run_points, Flagged, GridAxis, MapRecord, RowsOut, Shard};
+use crate::io::Case;
+use crate::io::{axis_for, save, uniq, Axis, Fill, GridChart, Panel, Series, Style, H, W};
+use crate::integration::{InputError, RunError};
+use crate::integration::steady_distance;
+use crate::integration::{simulate_watched, Problem};
 
 /// `granstokes stability`'s options.
 #[derive(clap::Args, Debug)]
@@ -239,7 +239,7 @@ fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), 
     }
     row.phi_min = lo;
     row.phi_max = hi;
-    let (_, atol_phi) = crate::solve::effective_atol(d, &scene);
+    let (_, atol_phi) = crate::integration::effective_atol(d, &scene);
     let bound = 10.0 * (scene.solver.rtol + atol_phi);
     if let Some(e) = &o.error {
         let flag = e.flag_name().map(str::to_string).unwrap_or_else(|| e.to_string());
@@ -310,7 +310,7 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
         derived: &CHART_FILES,
     };
     let _claimed = out.claim()?;
-    crate::interrupt::install()?;
+    crate::commands::interrupt::install()?;
     let y_of = |at: (f64, f64)| if opts.axes.len() > 1 { at.1 } else { f64::NAN };
     let key = |m: &str, x: f64, y: f64| format!("{m}|{x:e}|{y:e}");
     let rows = run_points(

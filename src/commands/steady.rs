@@ -7,11 +7,11 @@
 use std::path::{Path, PathBuf};
 
 use super::{default_out_dir, CaseArgs};
-use crate::error::RunError;
-use crate::oracle::{rhomboid, steady_state, Steady};
-use crate::output::{write_columns, write_json, OutputDir};
-use crate::scales::Scales;
-use crate::scene::Scene;
+use crate::integration::RunError;
+use crate::integration::{rhomboid, steady_state, Steady};
+use crate::io::{write_columns, write_json, OutputDir};
+use crate::physics::Scales;
+use crate::integration::Scene;
 
 /// `granstokes steady`'s options.
 #[derive(clap::Args, Debug)]
@@ -32,7 +32,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("steady"));
     let scene = case.scene()?;
     let _claimed = OutputDir::claim(&dir, STEADY_FILES)?;
-    crate::interrupt::install()?;
+    crate::commands::interrupt::install()?;
     print_steady(&scene, &write_steady(&scene, &dir)?);
     crate::say!("wrote {}/{{steady.csv,rhomboid.csv,scales.json}}", dir.display());
     Ok(())
@@ -43,7 +43,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
 const SAY_FROM_CELLS: usize = 20_000;
 
 /// Runs `work` on a thread of its own while watching for SIGINT or
-/// SIGTERM (`crate::interrupt`): a signal returns at once, as interrupted
+/// SIGTERM (`commands::interrupt`): a signal returns at once, as interrupted
 /// (what `work` would have written is not written; the process then ends).
 pub fn interruptible<T: Send + 'static>(work: impl FnOnce() -> T + Send + 'static) -> Result<T, RunError> {
     let (tx, rx) = std::sync::mpsc::channel();
@@ -54,7 +54,7 @@ pub fn interruptible<T: Send + 'static>(work: impl FnOnce() -> T + Send + 'stati
         match rx.recv_timeout(std::time::Duration::from_millis(20)) {
             Ok(v) => return Ok(v),
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                if let Some(signal) = crate::interrupt::received() {
+                if let Some(signal) = crate::commands::interrupt::received() {
                     return Err(RunError::Interrupted { signal });
                 }
             }

@@ -16,14 +16,15 @@ use serde::{Deserialize, Serialize};
 use sundials_wrap::MethodChoice;
 
 use super::{default_batch_dir, parse_methods, print_written, BatchArgs, CaseArgs};
-use crate::batch::{effective_jobs, parse_tolerances, run_points, Flagged, MapRecord, RowsOut, Shard};
-use crate::case::Case;
-use crate::chart::{save, Axis, LineChart, Panel, Series, Style, H, W};
-use crate::error::{InputError, RunError};
-use crate::oracle::errors_against;
-use crate::output::write_json;
-use crate::scene::Scene;
-use crate::solve::{simulate_watched, Outcome, Problem, Snapshot};
+use crate::commands::batch::{parse_tolerances, run_points, Flagged, MapRecord, RowsOut, Shard};
+use crate::integration::effective_jobs;
+use crate::io::Case;
+use crate::io::{save, Axis, LineChart, Panel, Series, Style, H, W};
+use crate::integration::{InputError, RunError};
+use crate::integration::errors_against;
+use crate::io::write_json;
+use crate::integration::Scene;
+use crate::integration::{simulate_watched, Outcome, Problem, Snapshot};
 
 /// `granstokes sweep`'s options.
 #[derive(clap::Args, Debug)]
@@ -76,7 +77,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     };
     opts.check()?;
     let dir = args.out.clone().unwrap_or_else(|| default_batch_dir(&case, "sweep", opts.shard));
-    crate::output::check_out_dir(&dir)?;
+    crate::io::check_out_dir(&dir)?;
     crate::say!(
         "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
         case.name,
@@ -228,7 +229,7 @@ fn complete(scene: &Scene, what: &str) -> Result<(Problem, Outcome), RunError> {
     let o = simulate_watched(&p, super::signals())?;
     match &o.error {
         Some(e) => {
-            if !matches!(e, crate::error::Failure::Interrupted { .. }) {
+            if !matches!(e, crate::integration::Failure::Interrupted { .. }) {
                 crate::say!("granstokes sweep: the {what} failed at t_hat = {:e}", o.t_hat_reached);
             }
             Err(RunError::Solver { t_hat: o.t_hat_reached, source: e.clone() })
@@ -370,7 +371,7 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         derived: &derived,
     };
     let _claimed = out.claim()?;
-    crate::interrupt::install()?;
+    crate::commands::interrupt::install()?;
     let (_, refo, rec) = reference(&scene, opts.reference_rtol, opts.atol_factor)?;
     let key = |m: &str, rtol: f64| format!("{m}|{rtol:e}");
     let range_len = range.len();

@@ -2,8 +2,8 @@
 //! overrides, run it, and measure its distance from the exact solutions.
 #![allow(dead_code)]
 
-use granstokes::case::{parse_set, Case};
-use granstokes::solve::{simulate_quiet, Outcome, Problem};
+use granstokes::io::{parse_set, Case};
+use granstokes::integration::{simulate_quiet, Outcome, Problem};
 
 /// A built-in case (or the defaults when `name` is empty) with overrides.
 pub fn case(name: &str, sets: &[&str]) -> Case {
@@ -27,7 +27,7 @@ pub fn run(c: &Case) -> (Problem, Outcome) {
 /// Max-norm errors of the final state against docs/model.md §4.1–4.2:
 /// (phi, u_hat), at the cell centres.
 pub fn steady_errors(c: &Case) -> (f64, f64) {
-    let (ep, eu, _, _) = granstokes::oracle::steady_errors(&c.scene().unwrap(), std::sync::Arc::new(granstokes::solve::Unwatched)).unwrap_or_else(|e| panic!("{}: {e}", c.name));
+    let (ep, eu, _, _) = granstokes::integration::steady_errors(&c.scene().unwrap(), std::sync::Arc::new(granstokes::integration::Unwatched)).unwrap_or_else(|e| panic!("{}: {e}", c.name));
     (ep, eu)
 }
 

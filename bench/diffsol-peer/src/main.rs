@@ -18,8 +18,8 @@ use std::rc::Rc;
 use std::time::Instant;
 
 use diffsol::{FaerSparseLU, FaerSparseMat, OdeBuilder, OdeSolverMethod, Vector};
-use granstokes::case::Case;
-use granstokes::solve::Problem;
+use granstokes::io::Case;
+use granstokes::integration::Problem;
 use serde_json::{json, Value};
 
 type M = FaerSparseMat<f64>;
@@ -126,7 +126,7 @@ fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool) -> RunRe
 /// Max over the output times (after t = 0) of granstokes' own max-norm differences.
 fn errors(p: &Problem, states: &[Vec<f64>], reference: &[Vec<f64>]) -> (f64, f64) {
     states.iter().zip(reference).skip(1).fold((f64::NAN, f64::NAN), |(eu, ep), (s, r)| {
-        let (a, b) = granstokes::oracle::state_difference(p, s, r);
+        let (a, b) = granstokes::integration::state_difference(p, s, r);
         (eu.max(a), ep.max(b))
     })
 }

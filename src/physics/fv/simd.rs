@@ -9,7 +9,7 @@
 //! `scripts/vectorised.sh` checks that the AVX2 builds are four-wide.
 
 #[cfg(target_arch = "x86_64")]
-use crate::lanes;
+use crate::physics::lanes;
 
 use super::{Discretisation, JacobianSink};
 

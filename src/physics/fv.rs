@@ -35,11 +35,11 @@ pub use jacobian::JacobianSink;
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::WallCondition;
+use crate::physics::params::WallCondition;
 #[cfg(target_arch = "x86_64")]
-use crate::lanes::F4;
-use crate::lanes::Real;
-use crate::params::Params;
+use crate::physics::lanes::F4;
+use crate::physics::lanes::Real;
+use crate::physics::params::Params;
 
 /// One face's stress and segregation flux, with their derivatives with
 /// respect to at most four unknowns (`(index, value)` pairs).
@@ -528,8 +528,8 @@ impl Discretisation {
 #[cfg(test)]
 mod tests {
     use super::{Discretisation, Model};
-    use crate::initial::{InitialKind, InitialProfile};
-    use crate::params::Params;
+    use crate::physics::initial::{InitialKind, InitialProfile};
+    use crate::physics::params::Params;
 
     /// The paper's figure 3 case (R_d = 2, graded) on `cells` cells, at rest.
     fn fig3(cells: usize) -> (Discretisation, Vec<f64>) {

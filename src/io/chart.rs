@@ -30,9 +30,9 @@ pub struct ChartError {
     pub reason: String,
 }
 
-impl From<ChartError> for crate::error::RunError {
+impl From<ChartError> for crate::integration::RunError {
     fn from(e: ChartError) -> Self {
-        crate::error::RunError::Chart(e.to_string())
+        crate::integration::RunError::Chart(e.to_string())
     }
 }
 
@@ -290,7 +290,7 @@ pub fn save(stem: &Path, panels: &[Panel], width: u32, height: u32) -> Result<Ve
     // Each file is drawn into a temporary one and renamed when complete:
     // a chart on disk is whole (a full disk leaves none).
     let whole = |path: &Path, draw: &dyn Fn(&Path) -> Result<(), String>| -> Result<(), ChartError> {
-        crate::output::write_whole(path, |tmp| draw(tmp).map_err(|r| crate::error::RunError::Chart(r))).map_err(|e| err(path, e.to_string()))
+        crate::io::output::write_whole(path, |tmp| draw(tmp).map_err(|r| crate::integration::RunError::Chart(r))).map_err(|e| err(path, e.to_string()))
     };
     whole(&svg, &|tmp| {
         let root = SVGBackend::new(tmp, size).into_drawing_area();

@@ -12,7 +12,7 @@
 //!    `m(phi) = 1/(1 - chi_mu phi)` (exact) or the paper's empirical (3.4)
 //!    `(1 - 2.7 (1 - phi) chi_mu)/(1 - chi_mu phi)`.
 
-use crate::params::{Params, PressureProfile, WallCondition};
+use crate::physics::params::{Params, PressureProfile, WallCondition};
 
 /// Which friction factor `m(phi)` of §4.3.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,7 +109,7 @@ impl SteadyConcentration {
             while mean(hi).0 < 0.0 {
                 hi *= 2.0;
             }
-            let g = crate::roots::newton_bracketed(mean, lo, hi, 0.5 * (lo + hi), 1e-15);
+            let g = crate::physics::roots::newton_bracketed(mean, lo, hi, 0.5 * (lo + hi), 1e-15);
             sc.g0 = Some(g);
         }
         sc

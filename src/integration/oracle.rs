@@ -3,12 +3,12 @@
 //! quadrature, no time stepping), and the max-norm distances of computed
 //! states from them and from each other.
 
-use crate::analytic::{steady_velocity, FrictionForm, SteadyConcentration};
-use crate::error::RunError;
-use crate::fv::Model;
-use crate::initial::{InitialKind, InitialProfile};
-use crate::scene::Scene;
-use crate::solve::{Outcome, Problem, Snapshot};
+use crate::physics::{steady_velocity, FrictionForm, SteadyConcentration};
+use crate::integration::error::RunError;
+use crate::physics::Model;
+use crate::physics::{InitialKind, InitialProfile};
+use crate::integration::scene::Scene;
+use crate::integration::solve::{Outcome, Problem, Snapshot};
 
 /// The exact steady state on the case's grid (cell centres).
 pub struct Steady {
@@ -72,9 +72,9 @@ pub fn rhomboid(scene: &Scene, z: &[f64]) -> (Vec<f64>, Vec<f64>) {
 
 /// Max-norm errors `(phi, u_hat)` of the final state of a run against the
 /// exact steady state of docs/model.md §4 at the cell centres.
-pub fn steady_errors(scene: &Scene, watch: std::sync::Arc<dyn crate::solve::Watch>) -> Result<(f64, f64, Outcome, Problem), RunError> {
+pub fn steady_errors(scene: &Scene, watch: std::sync::Arc<dyn crate::integration::solve::Watch>) -> Result<(f64, f64, Outcome, Problem), RunError> {
     let problem = Problem::new(scene);
-    let outcome = crate::solve::simulate_watched(&problem, watch)?;
+    let outcome = crate::integration::solve::simulate_watched(&problem, watch)?;
     if let Some(e) = &outcome.error {
         return Err(RunError::Solver { t_hat: outcome.t_hat_reached, source: e.clone() });
     }

@@ -24,7 +24,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::lanes::Real;
+use crate::physics::lanes::Real;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -509,7 +509,7 @@ impl Rheology {
                 return f64::INFINITY;
             }
         }
-        let x = crate::roots::newton_bracketed(
+        let x = crate::physics::roots::newton_bracketed(
             |x| {
                 let i = x.exp();
                 (self.mu(i) - mu, self.dmu(i) * i)

@@ -7,10 +7,10 @@
 
 use sundials_wrap::{MethodChoice, SolverOptions};
 
-use crate::error::{InputError, SOLVER_FIELDS};
-use crate::fv::Model;
-use crate::initial::InitialProfile;
-use crate::params::Params;
+use crate::integration::error::{InputError, SOLVER_FIELDS};
+use crate::physics::Model;
+use crate::physics::InitialProfile;
+use crate::physics::Params;
 
 /// What makes a system differential-algebraic, in a case's words (the
 /// quasi-static model is the one that is).

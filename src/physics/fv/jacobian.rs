@@ -9,7 +9,7 @@
 //! [`JacobianSink`]: the discretisation knows no solver's storage (the
 //! integration layer adapts SUNDIALS' matrices, `solve::fill_jacobian`).
 
-use crate::lanes::Real;
+use crate::physics::lanes::Real;
 
 use super::{Discretisation, Face, FaceInputs, FACE_CHUNK};
 

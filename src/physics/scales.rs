@@ -10,7 +10,7 @@
 
 use serde::Serialize;
 
-use crate::params::Params;
+use crate::physics::params::Params;
 
 /// The time scales and numbers. In JSON a quantity that is not finite is
 /// absent (`t_f` where nothing segregates, `size_ratio = 1`).

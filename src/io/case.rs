@@ -11,12 +11,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sundials_wrap::SolverOptions;
 
-use crate::error::{InputError, SOLVER_FIELDS};
-use crate::fv::Model;
-use crate::initial::{InitialKind, InitialProfile};
-use crate::params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
-use crate::rheology::{Law, RheologyConstants};
-use crate::scene::Scene;
+use crate::integration::{InputError, SOLVER_FIELDS};
+use crate::physics::Model;
+use crate::physics::{InitialKind, InitialProfile};
+use crate::physics::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
+use crate::physics::{Law, RheologyConstants};
+use crate::integration::Scene;
 
 /// The `model` key: one of the models of docs/model.md §3, or `auto`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -702,7 +702,7 @@ impl Case {
         }
         self.solver
             .options
-            .validate_in(&SOLVER_FIELDS, (self.resolved_model() == Model::QuasiStatic).then_some(crate::scene::QUASI_STATIC))
+            .validate_in(&SOLVER_FIELDS, (self.resolved_model() == Model::QuasiStatic).then_some(crate::integration::QUASI_STATIC))
             .map_err(InputError::from_solver_option)?;
         let t = &self.output.times;
         if t.is_empty() {

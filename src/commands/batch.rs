@@ -13,9 +13,10 @@ use rayon::prelude::*;
 
 use serde::{Deserialize, Serialize};
 
-use crate::case::Case;
-use crate::error::{InputError, RunError};
-use crate::output::{read_existing_rows, write_json, OutputDir, RowStream};
+use crate::io::Case;
+use crate::integration::{InputError, RunError};
+use crate::integration::{cores, effective_jobs};
+use crate::io::{read_existing_rows, write_json, OutputDir, RowStream};
 
 /// One axis of a parameter grid: a dotted case key and its values.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -60,7 +61,7 @@ impl GridAxis {
         if log && (from <= 0.0 || to <= 0.0) {
             return Err(bad("a log axis needs positive ends".into()));
         }
-        let integer = crate::case::is_integer_key(&key);
+        let integer = crate::io::is_integer_key(&key);
         if let Some(v) = case.value(&key) {
             if !matches!(v, toml::Value::Integer(_) | toml::Value::Float(_)) {
                 return Err(bad(format!("`{key}` is not a numeric key")));
@@ -150,7 +151,7 @@ impl Shard {
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
     pub fn parse(spec: &str) -> Result<Shard, InputError> {
-        let bad = |why: &str| InputError::new("--shard", format!("`{}`: {why}", crate::case::clip(spec, 40)));
+        let bad = |why: &str| InputError::new("--shard", format!("`{}`: {why}", crate::io::clip(spec, 40)));
         let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected i/n with 1 <= i <= n"))?;
         let whole = |s: &str| s.trim().parse::<u128>().map_err(|_| bad("expected i/n with whole numbers 1 <= i <= n"));
         let (index, count) = (whole(i)?, whole(n)?);
@@ -186,21 +187,10 @@ impl Shard {
     }
 }
 
-/// The threads a many-run command uses: `asked` (all cores when `None`),
-/// never more than the points or the cores.
-pub fn effective_jobs(asked: Option<usize>, points: usize) -> usize {
-    asked.unwrap_or(cores()).min(cores()).min(points.max(1)).max(1)
-}
-
-/// The machine's cores.
-pub fn cores() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 /// Runs `f` on every item, on `jobs` threads,
 /// keeping the order, with a progress bar labelled `what` on a terminal.
 pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: usize, what: &str, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
-    let bar = if crate::progress::visible() { ProgressBar::new(items.len() as u64) } else { ProgressBar::hidden() };
+    let bar = if crate::commands::progress::visible() { ProgressBar::new(items.len() as u64) } else { ProgressBar::hidden() };
     bar.set_style(
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
             .expect("valid template")
@@ -320,7 +310,7 @@ impl MapRecord {
 }
 
 fn clip(s: &str) -> String {
-    crate::case::clip(s, 60)
+    crate::io::clip(s, 60)
 }
 
 /// A JSON value as `dotted.path = value` pairs (an array of objects by
@@ -416,7 +406,7 @@ impl RowsOut<'_> {
 /// comes, in order; `point_key` and `row_key` name a point and the row it
 /// gives alike. The directory was claimed with [`RowsOut::claim`]. A row
 /// of the file that is no point of the map is refused. A signal
-/// (`crate::interrupt`) stops it: the points not started are skipped, rows
+/// (`commands::interrupt`) stops it: the points not started are skipped, rows
 /// whose `flag` says `INTERRUPTED` are not written (a resume runs them
 /// again), and the error says which signal. Returns the file's rows, old
 /// and new.
@@ -452,7 +442,7 @@ pub fn run_points<P: Sync, R: Send + Serialize + Default + for<'de> Deserialize<
         &todo,
         jobs,
         out.what,
-        |p| if crate::interrupt::received().is_some() { None } else { Some(run(p)) },
+        |p| if crate::commands::interrupt::received().is_some() { None } else { Some(run(p)) },
         |r| {
             if let Some(r) = r.filter(|r| r.flag() != "INTERRUPTED") {
                 stream.write(&r)?;
@@ -461,7 +451,7 @@ pub fn run_points<P: Sync, R: Send + Serialize + Default + for<'de> Deserialize<
             Ok(())
         },
     )?;
-    if let Some(signal) = crate::interrupt::received() {
+    if let Some(signal) = crate::commands::interrupt::received() {
         return Err(RunError::Interrupted { signal });
     }
     Ok(rows)

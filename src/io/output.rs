@@ -10,9 +10,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::RunError;
-use crate::fv::Discretisation;
-use crate::solve::Snapshot;
+use crate::integration::RunError;
+use crate::physics::Discretisation;
+use crate::integration::Snapshot;
 
 /// Writes `profiles.csv`: one row per output time and cell, each output
 /// time's rows as one whole (a [`RowStream`]).
@@ -55,7 +55,7 @@ pub struct Summary {
     /// where the model solves no momentum (`segregation`).
     pub wall_friction: Option<f64>,
     /// The fraction of the layer creeping, with `I < 10 I_min`
-    /// ([`crate::diagnosis::creeping_fraction`]).
+    /// ([`crate::integration::creeping_fraction`]).
     pub creeping_fraction: f64,
 }
 
@@ -75,7 +75,7 @@ impl Summary {
             phi_max: phis.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
             steps: s.steps,
             wall_friction: Some(disc.wall_friction(&s.y)).filter(|v| !v.is_nan()),
-            creeping_fraction: crate::diagnosis::creeping_fraction(disc, &s.y),
+            creeping_fraction: crate::integration::creeping_fraction(disc, &s.y),
         }
     }
 }
@@ -169,7 +169,7 @@ impl OutputDir {
         match lock.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(crate::error::InputError::new(
+                return Err(crate::integration::InputError::new(
                     "--out",
                     format!("{} is in use by another granstokes command (wait for it, or choose another --out)", dir.display()),
                 )
@@ -200,8 +200,8 @@ impl OutputDir {
 
 /// `dir` is a directory, or nothing yet (it is created): anything else
 /// that a path can name is bad input for `--out`.
-pub fn check_out_dir(dir: &Path) -> Result<(), crate::error::InputError> {
-    let bad = |why: &str| crate::error::InputError::new("--out", format!("{}: {why}", dir.display()));
+pub fn check_out_dir(dir: &Path) -> Result<(), crate::integration::InputError> {
+    let bad = |why: &str| crate::integration::InputError::new("--out", format!("{}: {why}", dir.display()));
     match (std::fs::symlink_metadata(dir), std::fs::metadata(dir)) {
         (Err(_), _) => {
             // Nothing there: its nearest existing ancestor must be a directory.
@@ -333,7 +333,7 @@ pub fn read_existing_rows<T: Default + Serialize + for<'de> Deserialize<'de>>(pa
         bytes.truncate(whole);
     }
     let refuse = |why: String| -> RunError {
-        crate::error::InputError::new("--resume", format!("{}: {why}; it is not a table this command wrote: run without --resume", path.display())).into()
+        crate::integration::InputError::new("--resume", format!("{}: {why}; it is not a table this command wrote: run without --resume", path.display())).into()
     };
     if header && !bytes.is_empty() {
         let want = header_line(&T::default())?;
@@ -345,7 +345,7 @@ pub fn read_existing_rows<T: Default + Serialize + for<'de> Deserialize<'de>>(pa
     let mut r = csv::ReaderBuilder::new().has_headers(header).from_reader(bytes.as_slice());
     let mut rows = Vec::new();
     for (k, row) in r.deserialize().enumerate() {
-        rows.push(row.map_err(|e: csv::Error| refuse(format!("row {}: {}", k + 1 + header as usize, crate::case::clip(&e.to_string(), 120))))?);
+        rows.push(row.map_err(|e: csv::Error| refuse(format!("row {}: {}", k + 1 + header as usize, crate::io::case::clip(&e.to_string(), 120))))?);
     }
     Ok(rows)
 }
@@ -363,7 +363,7 @@ pub fn read_columns(path: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, RunErr
     let idx: Vec<usize> = names
         .iter()
         .map(|n| {
-            header.iter().position(|h| h == *n).ok_or_else(|| crate::error::InputError::new(path.display().to_string(), format!("no column `{n}`")))
+            header.iter().position(|h| h == *n).ok_or_else(|| crate::integration::InputError::new(path.display().to_string(), format!("no column `{n}`")))
         })
         .collect::<Result<_, _>>()?;
     let mut cols = vec![Vec::new(); names.len()];

@@ -10,10 +10,10 @@ use std::time::Instant;
 use sundials_wrap::par;
 use sundials_wrap::{BandAdder, CallbackError, CallbackResult, JacMatrix, Start, Stats, System, TimeStepper, Tolerance};
 
-use crate::diagnosis::Locus;
-use crate::error::RunError;
-use crate::fv::{Discretisation, JacobianSink, Model};
-use crate::scene::Scene;
+use crate::integration::diagnosis::Locus;
+use crate::integration::error::RunError;
+use crate::physics::{Discretisation, JacobianSink, Model};
+use crate::integration::scene::Scene;
 
 /// A scene made ready to integrate.
 #[derive(Clone, Debug)]
@@ -46,7 +46,7 @@ fn quasi_static_guess(disc: &Discretisation, phi0: &[f64], y0: &mut [f64]) {
     let phi = |z: f64| phi0[((z / h * n as f64) as usize).min(n - 1)];
     let faces: Vec<f64> = (1..n).map(|f| f as f64 * disc.dz).collect();
     let z: Vec<f64> = (0..n).map(|i| disc.z(i)).collect();
-    let v = crate::analytic::steady_velocity(&disc.p, &phi, crate::analytic::FrictionForm::Exact, &z, &faces);
+    let v = crate::physics::steady_velocity(&disc.p, &phi, crate::physics::FrictionForm::Exact, &z, &faces);
     for i in 0..n {
         y0[2 * i] = v.u[i] / disc.p.u_w;
     }
@@ -61,7 +61,7 @@ pub struct Snapshot {
     pub steps: i64,
 }
 
-pub use crate::error::Failure;
+pub use crate::integration::error::Failure;
 
 /// What a run produced, complete or not.
 #[derive(Debug)]
@@ -274,6 +274,18 @@ pub fn fill_jacobian(disc: &Discretisation, y: &[f64], jac: &mut JacMatrix) {
     }
 }
 
+/// The threads a batch of independent runs uses (a many-run command's
+/// `--jobs`, Python's `run_many`): `asked` (all cores when `None`), never
+/// more than the runs or the cores.
+pub fn effective_jobs(asked: Option<usize>, runs: usize) -> usize {
+    asked.unwrap_or(cores()).min(cores()).min(runs.max(1)).max(1)
+}
+
+/// The machine's cores.
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// The threads the kernels get (`solver.threads`; 0: two where the
 /// machine has two cores, unless the run is one of a batch's, which runs
 /// on a thread pool of its own; never more than the machine's cores): 1
@@ -432,8 +444,8 @@ pub fn run(problem: &Problem, observer: &mut dyn Observer) -> Result<Report, Run
     let watch = observer.watch();
     let outcome = simulate(problem, watch, &mut |s| observer.output(&problem.disc, s))?;
     let disc = &problem.disc;
-    let creep = outcome.snapshots.iter().map(|s| (s.t_hat, crate::diagnosis::creeping_fraction(disc, &s.y)));
-    let warnings = crate::diagnosis::creep_warning(disc.p.rheology.i_min, creep).into_iter().collect();
+    let creep = outcome.snapshots.iter().map(|s| (s.t_hat, crate::integration::diagnosis::creeping_fraction(disc, &s.y)));
+    let warnings = crate::integration::diagnosis::creep_warning(disc.p.rheology.i_min, creep).into_iter().collect();
     Ok(Report { ran, outcome, warnings })
 }
 
@@ -516,7 +528,7 @@ pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn Fn
                         error = Some(Failure::Interrupted { t_hat: cv.t(), signal });
                         break 'times;
                     }
-                    let at = cv.weighted_local_errors().ok().and_then(|w| crate::diagnosis::locus(&problem.disc, cv.y(), &w));
+                    let at = cv.weighted_local_errors().ok().and_then(|w| crate::integration::diagnosis::locus(&problem.disc, cv.y(), &w));
                     if recoverable(&e) && (recoveries.len() as i64) < scene.solver.recoveries {
                         // Counted and recorded only once the restart has happened.
                         let (segment, t_failed) = (cv.stats(), cv.t());

@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use crate::fv::{CellState, Discretisation};
+use crate::physics::{CellState, Discretisation};
 
 /// A cell creeps when its inertial number is below this multiple of `I_min`.
 pub const CREEP_FACTOR: f64 = 10.0;

@@ -8,8 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::lanes::Real;
-use crate::rheology::{Rheology, RheologyConstants};
+use crate::physics::lanes::Real;
+use crate::physics::rheology::{Rheology, RheologyConstants};
 
 /// The plate's condition (docs/model.md §3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -73,7 +73,7 @@ pub enum Failure {
     /// The integrator returned a state that is not finite everywhere.
     #[error("the state at t_hat = {t_hat:e} is not finite ({what})")]
     NonFinite { t_hat: f64, what: String },
-    /// SIGINT or SIGTERM (`crate::interrupt`).
+    /// SIGINT or SIGTERM (`commands::interrupt`).
     #[error("interrupted by signal {signal} at t_hat = {t_hat:e}")]
     Interrupted { t_hat: f64, signal: i32 },
 }

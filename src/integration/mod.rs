@@ -1,0 +1,22 @@
+//! Layer 2, the integration: a typed [`Scene`] becomes a [`Problem`], which
+//! [`run`] integrates with the integrator its options name (through
+//! sundials-wrap's one interface), with the recovery ladder; the exact
+//! states on a scene's grid (`oracle`), where a step failed and how much
+//! of the layer creeps (`diagnosis`), and the errors of a run (`error`).
+//! It reads no process state: whoever runs it gives it a [`Watch`]. What
+//! the other layers use is re-exported here, and the modules are private.
+
+mod diagnosis;
+mod error;
+mod oracle;
+mod scene;
+mod solve;
+
+pub use diagnosis::{creeping_fraction, Locus};
+pub use error::{Failure, FailureRecord, InputError, RunError, SOLVER_FIELDS};
+pub use oracle::{errors_against, rhomboid, state_difference, steady_distance, steady_errors, steady_state, Steady};
+pub use scene::{Scene, QUASI_STATIC};
+pub use solve::{
+    cores, effective_atol, effective_jobs, fill_jacobian, integrator, kernel_threads, run, simulate_quiet, simulate_watched, start_of, velocity_atol_cap, ModelSystem,
+    Observer, Outcome, Problem, Ran, Recovery, Report, Snapshot, Unwatched, Watch, Watching,
+};

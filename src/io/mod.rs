@@ -1,0 +1,16 @@
+//! Layer 3, input and output: the case file (its schema, the `--set`
+//! overrides, the checks, the input files, the resolution into a
+//! `Scene`), the CSV and JSON files every command writes (whole or not at
+//! all) and the charts. What the commands use is re-exported here, and
+//! the modules are private.
+
+mod case;
+mod chart;
+mod output;
+
+pub use case::{builtin_cases, clip, is_integer_key, parse_set, Case, ModelKind, MAX_CELLS};
+pub use chart::{axis_for, save, uniq, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
+pub use output::{
+    check_out_dir, read_columns, read_existing_rows, read_rows, write_columns, write_json, write_rows, write_whole, AtPath, HistoryWriter, OutputDir,
+    ProfileWriter, RowStream, Summary,
+};
