@@ -62,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     eprintln!("peers: reference for {name}, N = {cells} (BDF + band at rtol 1e-12, checked with IDA) ...");
     let scene = case.scene()?;
-    let (problem, refo, rec) = reference(&scene, 1e-12, ATOL_FACTOR)?;
+    let (problem, refo, rec) = reference(&case, &scene, 1e-12, ATOL_FACTOR)?;
     eprintln!("peers: reference {} steps, {:.2} s; IDA check differs by {:.1e} (u_hat), {:.1e} (phi)", rec.steps, rec.wall_seconds, rec.difference_u_hat, rec.difference_phi);
     let d = &problem.disc;
     // A check state: the reference at the second output time, and a smooth v.

@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let name = &args[0];
     let cells: i64 = args[1].parse()?;
     let base = Case::load(name, &[("grid.cells".into(), toml::Value::Integer(cells))])?;
-    let (problem, refo, _) = reference(&base.scene()?, 1e-12, 1e-2)?;
+    let (problem, refo, _) = reference(&base, &base.scene()?, 1e-12, 1e-2)?;
     let (all, detail) = (std::env::var("TUNE_ALL").is_ok(), std::env::var("TUNE_DETAIL").is_ok());
     for v in &args[2..] {
         let mut parts = v.split(';');

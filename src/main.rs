@@ -46,8 +46,9 @@ enum Command {
     /// The error against the exact steady state (docs/model.md §4) as the grid
     /// doubles, with the observed orders; writes convergence.csv.
     Convergence(convergence::Args),
-    /// List the built-in cases (compiled in from data/cases/).
-    Cases,
+    /// List the built-in cases (compiled in from data/cases/); with --keys,
+    /// every case key with its default and admissible values.
+    Cases(cases::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,7 +62,7 @@ fn main() -> ExitCode {
         Command::Stability(a) => stability::execute(a),
         Command::Plot(a) => plot::execute(a),
         Command::Convergence(a) => convergence::execute(a),
-        Command::Cases => cases::execute(),
+        Command::Cases(a) => cases::execute(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

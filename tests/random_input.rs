@@ -9,18 +9,10 @@ use std::process::Command;
 
 use proptest::prelude::*;
 
-/// Every key of docs/cases.md.
-const KEYS: &[&str] = &[
-    "model", "material.grain_density", "material.solid_fraction", "material.gravity", "rheology.law", "rheology.mu1",
-    "rheology.mu2", "rheology.i0", "rheology.mu_inf", "rheology.alpha", "rheology.i1", "rheology.a_reg", "rheology.i_min", "rheology.blend", "solver.recoveries",
-    "rheology.joint", "mixture.d_large", "mixture.size_ratio", "mixture.chi_mu", "segregation.diffusion", "segregation.b",
-    "segregation.e", "wall.condition", "wall.pressure", "wall.velocity", "wall.friction", "pressure.profile", "domain.depth",
-    "initial.kind", "initial.phi", "initial.file", "grid.cells", "solver.integrator", "solver.linear_solver", "solver.jacobian",
-    "solver.nonlinear", "solver.preconditioner", "solver.rtol", "solver.atol", "solver.atol_u", "solver.atol_phi",
-    "solver.max_steps", "solver.max_order", "solver.init_step", "solver.lsetup_frequency", "solver.jac_eval_frequency",
-    "solver.delta_gamma_max", "solver.nonlin_conv_coef", "solver.eps_lin", "solver.kernels", "output.times", "output.per_decade",
-    "name", "description", "bogus.key", "wall.bogus",
-];
+/// Every key of the table of keys (docs/cases.md), and two that are none.
+fn keys() -> Vec<&'static str> {
+    granstokes::io::KEYS.iter().map(|k| k.name).chain(["bogus.key", "wall.bogus"]).collect()
+}
 
 /// Keys whose valid values can make a run long: only invalid values are drawn for them.
 const COSTLY: &[&str] = &["grid.cells", "output.times", "solver.max_steps", "output.per_decade", "solver.rtol", "solver.atol", "solver.atol_u", "solver.atol_phi", "solver.init_step", "domain.depth", "solver.max_order", "solver.recoveries"];
@@ -61,7 +53,7 @@ fn is_invalid_number(v: &str) -> bool {
 }
 
 fn assignment() -> impl Strategy<Value = (String, String)> {
-    (prop::sample::select(KEYS.to_vec()), value()).prop_filter("costly keys get invalid values only", |(k, v)| !COSTLY.contains(k) || is_invalid_number(v)).prop_map(|(k, v)| (k.to_string(), v))
+    (prop::sample::select(keys()), value()).prop_filter("costly keys get invalid values only", |(k, v)| !COSTLY.contains(k) || is_invalid_number(v)).prop_map(|(k, v)| (k.to_string(), v))
 }
 
 fn dir(tag: &str, k: u64) -> PathBuf {

@@ -61,12 +61,12 @@ impl GridAxis {
         if log && (from <= 0.0 || to <= 0.0) {
             return Err(bad("a log axis needs positive ends".into()));
         }
-        let integer = crate::io::is_integer_key(&key);
-        if let Some(v) = case.value(&key) {
-            if !matches!(v, toml::Value::Integer(_) | toml::Value::Float(_)) {
-                return Err(bad(format!("`{key}` is not a numeric key")));
-            }
-        }
+        let _ = case;
+        let integer = match crate::io::key(&key) {
+            Some(k) if k.numeric.is_some() => k.integer(),
+            Some(_) => return Err(bad(format!("`{key}` is not a numeric key"))),
+            None => return Err(bad(format!("`{key}` is not a case key (docs/cases.md lists them)"))),
+        };
         let mut values: Vec<f64> = spaced(from, to, count, log);
         if integer {
             if values.iter().any(|v| v.abs() > 1e15) {
@@ -82,10 +82,9 @@ impl GridAxis {
         Ok(GridAxis { key, values, integer, log })
     }
 
-    /// The `--set` pair for value `v`.
-    pub fn set(&self, v: f64) -> (String, toml::Value) {
-        let value = if self.integer { toml::Value::Integer(v.round() as i64) } else { toml::Value::Float(v) };
-        (self.key.clone(), value)
+    /// The key and value `v` for [`Case::with_numbers`].
+    pub fn at(&self, v: f64) -> (&str, f64) {
+        (self.key.as_str(), if self.integer { v.round() } else { v })
     }
 }
 
@@ -127,8 +126,9 @@ pub fn parse_tolerances(spec: &str) -> Result<Vec<f64>, InputError> {
     };
     let num = |s: &str| s.trim().parse::<f64>().map_err(|_| bad("expected FROM..TO, e.g. 1e-3..1e-10"));
     let (a, b) = (num(a)?, num(b)?);
-    if !(a > 0.0 && b > 0.0 && a < 1.0 && b < 1.0) {
-        return Err(bad("tolerances must lie in (0, 1)"));
+    // Each tolerance is then checked as a case's `solver.rtol` is.
+    if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) {
+        return Err(bad("tolerances are positive numbers"));
     }
     let count = count.unwrap_or_else(|| ((a.log10() - b.log10()).abs().round() as usize) + 1);
     if !(1..=1000).contains(&count) {
@@ -517,8 +517,9 @@ mod tests {
         let a = GridAxis::parse("grid.cells=4..8:10:log", &c, "--grid").unwrap();
         assert_eq!(a.values, vec![4.0, 5.0, 6.0, 7.0, 8.0]);
         let m = GridAxis::parse("solver.max_order=1..5:5", &c, "--grid").unwrap();
-        assert!(m.integer && m.set(2.0).1 == toml::Value::Integer(2));
-        assert!(c.with_sets(&[m.set(3.0)]).is_ok());
+        assert!(m.integer && m.at(2.4) == ("solver.max_order", 2.0));
+        assert_eq!(c.with_numbers(&[m.at(3.0)]).unwrap().solver.options.max_order, Some(3));
+        assert!(GridAxis::parse("mixture.bogus=0..1:2", &c, "--grid").unwrap_err().reason.contains("not a case key"));
     }
 
     #[test]
@@ -533,7 +534,7 @@ mod tests {
         let c = Case::default();
         let a = MapRecord::new("stability", &c, serde_json::json!({"--methods": ["bdf-band"]}), Shard::WHOLE).unwrap();
         assert_eq!(a.differences(&a), None);
-        let c2 = c.with_sets(&[("mixture.size_ratio".into(), toml::Value::Float(3.0))]).unwrap();
+        let c2 = c.with_numbers(&[("mixture.size_ratio", 3.0)]).unwrap();
         let b = MapRecord::new("stability", &c2, serde_json::json!({"--methods": ["bdf-band"]}), Shard::WHOLE).unwrap();
         assert_ne!(a.digest, b.digest);
         let why = b.differences(&a).unwrap();
@@ -551,7 +552,7 @@ mod tests {
         assert_eq!(t.len(), 8);
         assert!((t[7] / 1e-10 - 1.0).abs() < 1e-9);
         assert_eq!(parse_tolerances("1e-4..1e-6:5").unwrap().len(), 5);
-        assert!(parse_tolerances("2..1e-3").is_err());
+        assert!(parse_tolerances("-2..1e-3").is_err() && parse_tolerances("inf").is_err());
     }
 
     #[test]

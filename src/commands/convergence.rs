@@ -60,7 +60,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
         let scenes = values
             .iter()
             .map(|v| {
-                case.with_sets(&[("rheology.i_min".to_string(), toml::Value::Float(*v))])
+                case.with_numbers(&[("rheology.i_min", *v)])
                     .and_then(|c| c.scene())
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -74,11 +74,9 @@ impl BatchArgs {
         self.shard.as_deref().map(Shard::parse).transpose().map(|s| s.unwrap_or(Shard::WHOLE))
     }
 
-    /// The checks of `--max-steps` and `--jobs`.
-    pub fn check(&self) -> Result<(), InputError> {
-        if self.max_steps < 1 {
-            return Err(InputError::new("--max-steps", "must be at least 1"));
-        }
+    /// The checks of `--max-steps` (as the case's `solver.max_steps`) and `--jobs`.
+    pub fn check(&self, case: &Case) -> Result<(), InputError> {
+        case.with_numbers(&[("solver.max_steps", self.max_steps as f64)]).map_err(|e| InputError::new("--max-steps", e.reason))?;
         if self.jobs == Some(0) {
             return Err(InputError::new("--jobs", "must be at least 1"));
         }

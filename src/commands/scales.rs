@@ -69,11 +69,11 @@ pub fn scales_map(case: &Case, axes: &[GridAxis], out_dir: &Path) -> Result<usiz
     let mut table = Vec::new();
     for &y in &ys {
         for &x in &axes[0].values {
-            let mut sets = vec![axes[0].set(x)];
+            let mut values = vec![axes[0].at(x)];
             if let Some(a) = axes.get(1) {
-                sets.push(a.set(y));
+                values.push(a.at(y));
             }
-            let c = case.with_sets(&sets)?.scene()?;
+            let c = case.with_numbers(&values)?.scene()?;
             let scales = Scales::new(&c.params, c.phibar());
             if let Some((name, v)) = scales.non_finite() {
                 return Err(RunError::NonFinite(format!("{name} = {v} at {} = {x}{}; nothing was written", axes[0].key, if key_y.is_empty() { String::new() } else { format!(", {key_y} = {y}") })));
@@ -155,7 +155,7 @@ mod tests {
         columns.sort();
         assert_eq!(keys, columns);
         // Where nothing segregates, t_f is infinite: absent, not null.
-        let mono = Case::default().with_sets(&[("mixture.size_ratio".into(), toml::Value::Float(1.0))]).unwrap().scene().unwrap();
+        let mono = Case::default().with_numbers(&[("mixture.size_ratio", 1.0)]).unwrap().scene().unwrap();
         let v = serde_json::to_value(Scales::new(&mono.params, mono.phibar())).unwrap();
         assert!(v.get("t_f").is_none() && !v.to_string().contains("null"), "{v}");
     }

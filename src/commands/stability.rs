@@ -46,7 +46,7 @@ pub struct Args {
 /// Runs the command: the count of each outcome goes to stderr.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     let case = args.case.load()?;
-    args.batch.check()?;
+    args.batch.check(&case)?;
     let axes = args.grids.iter().map(|g| GridAxis::parse(g, &case, "--grid")).collect::<Result<Vec<_>, _>>()?;
     let opts = StabilityOptions {
         axes,
@@ -186,15 +186,13 @@ fn point(base: &Case, method: &MethodChoice, axes: &[GridAxis], at: (f64, f64), 
         where_inertial_number: f64::NAN,
         where_class: String::new(),
     };
-    let mut sets = vec![axes[0].set(at.0)];
+    // The point's keys and the map's step limit, checked as a case is.
+    let mut values = vec![axes[0].at(at.0), ("solver.max_steps", max_steps as f64)];
     if let Some(a) = axes.get(1) {
-        sets.push(a.set(at.1));
+        values.push(a.at(at.1));
     }
-    let scene = match base.with_sets(&sets).and_then(|c| c.scene()).and_then(|s| s.with_method(method)) {
-        Ok(mut s) => {
-            s.solver.max_steps = max_steps;
-            s
-        }
+    let scene = match base.with_numbers(&values).and_then(|c| c.scene()).and_then(|s| s.with_method(method)) {
+        Ok(s) => s,
         Err(e) => {
             row.flag = e.to_string();
             return row;
@@ -283,13 +281,6 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
     }
     if opts.axes.len() == 2 && opts.axes[0].key == opts.axes[1].key {
         return Err(InputError::new("--grid", "the two axes name the same key").into());
-    }
-    // A key the case does not have fails here, before any run.
-    let probe: Vec<_> = opts.axes.iter().map(|a| a.set(a.values[0])).collect();
-    if let Err(e) = case.with_sets(&probe) {
-        if e.reason.contains("unknown field") {
-            return Err(InputError::new("--grid", e.to_string()).into());
-        }
     }
     let all = points(opts);
     let mine = &all[opts.shard.range(all.len())];

@@ -60,10 +60,9 @@ pub struct Args {
 /// Runs the command: the reference and a table of the rows go to stderr.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     let case = args.case.load()?;
-    args.batch.check()?;
-    if !(args.reference_rtol > 0.0 && args.reference_rtol < 1.0) {
-        return Err(InputError::new("--reference-rtol", "must lie in (0, 1)").into());
-    }
+    args.batch.check(&case)?;
+    // --reference-rtol, as every tolerance of the sweep, is checked as a
+    // case's solver.rtol is (with the points, before anything is written).
     let opts = SweepOptions {
         methods: parse_methods(&args.methods)?,
         rtols: parse_tolerances(&args.rtol)?,
@@ -78,16 +77,6 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     opts.check()?;
     let dir = args.out.clone().unwrap_or_else(|| default_batch_dir(&case, "sweep", opts.shard));
     crate::io::check_out_dir(&dir)?;
-    crate::say!(
-        "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
-        case.name,
-        case.grid.cells,
-        opts.methods.len(),
-        opts.rtols.len(),
-        opts.shard.index,
-        opts.shard.count,
-        opts.reference_rtol
-    );
     let (rows, rec) = sweep(&case, &opts, &dir)?;
     crate::say!(
         "reference {} ({} steps, {:.3} s) vs {}: max difference u_hat {:.2e}, phi {:.2e}",
@@ -216,12 +205,23 @@ struct SweepRecord<'a> {
     jobs: usize,
 }
 
-fn with_tolerance(scene: &Scene, rtol: f64, atol: f64, max_steps: i64) -> Scene {
-    let mut c = scene.clone();
-    c.solver.rtol = rtol;
-    c.solver.atol = atol;
-    c.solver.max_steps = max_steps;
-    c
+/// `scene` with the solver tolerances `rtol`, `atol` and step limit
+/// `max_steps`, checked as a case's `solver.*` keys are (an error names
+/// the sweep's flag that gave the value).
+fn with_tolerance(case: &Case, scene: &Scene, rtol: f64, atol: f64, max_steps: i64, flag: &str) -> Result<Scene, InputError> {
+    let checked = case
+        .with_numbers(&[("solver.rtol", rtol), ("solver.atol", atol), ("solver.max_steps", max_steps as f64)])
+        .map_err(|e| {
+            let flag = match e.key.as_str() {
+                "solver.atol" => "--atol-factor",
+                "solver.max_steps" => "--max-steps",
+                _ => flag,
+            };
+            InputError::new(flag, format!("{}: {}", e.key, e.reason))
+        })?;
+    let mut s = scene.clone();
+    s.solver = checked.solver.options.clone().with_method(&scene.solver.method());
+    Ok(s)
 }
 
 fn complete(scene: &Scene, what: &str) -> Result<(Problem, Outcome), RunError> {
@@ -238,16 +238,16 @@ fn complete(scene: &Scene, what: &str) -> Result<(Problem, Outcome), RunError> {
     }
 }
 
-/// Computes the reference (and its check) for `scene`.
-pub fn reference(scene: &Scene, rtol: f64, atol_factor: f64) -> Result<(Problem, Outcome, ReferenceRecord), RunError> {
+/// Computes the reference (and its check) for `case`'s `scene`.
+pub fn reference(case: &Case, scene: &Scene, rtol: f64, atol_factor: f64) -> Result<(Problem, Outcome, ReferenceRecord), RunError> {
     let atol = atol_factor * rtol;
     // The quasi-static model is a DAE: IDA only (band, checked with KLU).
     let quasi = scene.is_dae();
     let refm = MethodChoice::parse(if quasi { "ida-band" } else { "bdf-band" }).expect("a valid name");
     let chkm = MethodChoice::parse(if quasi { "ida-klu" } else { "ida-band" }).expect("a valid name");
     let steps = scene.solver.max_steps.max(2_000_000);
-    let rc = with_tolerance(&scene.with_method(&refm)?, rtol, atol, steps);
-    let cc = with_tolerance(&scene.with_method(&chkm)?, rtol, atol, steps);
+    let rc = with_tolerance(case, &scene.with_method(&refm)?, rtol, atol, steps, "--reference-rtol")?;
+    let cc = with_tolerance(case, &scene.with_method(&chkm)?, rtol, atol, steps, "--reference-rtol")?;
     let (p, o) = complete(&rc, "reference (bdf-band)")?;
     let (_, oc) = complete(&cc, "reference check (ida-band)")?;
     let (du, dp, _, _) = errors_against(&p, &oc.snapshots, &o.snapshots);
@@ -345,9 +345,21 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     for m in &opts.methods {
         let mc = scene.with_method(m)?;
         for &r in &opts.rtols {
-            points.push(with_tolerance(&mc, r, opts.atol_factor * r, opts.max_steps));
+            points.push(with_tolerance(case, &mc, r, opts.atol_factor * r, opts.max_steps, "--rtol")?);
         }
     }
+    // The reference's tolerance too, before anything is written.
+    with_tolerance(case, &scene, opts.reference_rtol, opts.atol_factor * opts.reference_rtol, opts.max_steps, "--reference-rtol")?;
+    crate::say!(
+        "granstokes sweep {}: {} cells, {} methods × {} tolerances (shard {}/{}), reference at rtol {:e}",
+        case.name,
+        case.grid.cells,
+        opts.methods.len(),
+        opts.rtols.len(),
+        opts.shard.index,
+        opts.shard.count,
+        opts.reference_rtol
+    );
     let range = opts.shard.range(points.len());
     let options = serde_json::json!({
         "--methods": opts.methods.iter().map(MethodChoice::name).collect::<Vec<_>>(),
@@ -372,7 +384,7 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
     };
     let _claimed = out.claim()?;
     crate::commands::interrupt::install()?;
-    let (_, refo, rec) = reference(&scene, opts.reference_rtol, opts.atol_factor)?;
+    let (_, refo, rec) = reference(case, &scene, opts.reference_rtol, opts.atol_factor)?;
     let key = |m: &str, rtol: f64| format!("{m}|{rtol:e}");
     let range_len = range.len();
     let rows = run_points(

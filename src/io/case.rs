@@ -1,172 +1,19 @@
-//! The case file, the program's one entry point for input: its schema (the
-//! sections of docs/model.md §1 with the paper's defaults, the model, the
-//! initial state, the grid, the solver and the output times), the `--set`
-//! overrides (applied to the same TOML tree before it is read, so a key
-//! means the same in a file and on the command line), the checks that types
-//! cannot express (each names its key), and the resolution of a validated
-//! case into a typed [`Scene`]. Nothing below this module reads a case.
+//! Reading a case, the program's one entry point for input: a file or a
+//! built-in name, the `--set` overrides (applied to the same TOML tree
+//! before it is read, so a key means the same in a file and on the command
+//! line), the input files it names (regular, bounded), the typed schema
+//! (`schema`) filled from the tree with every unknown key named at once,
+//! the checks (`keys`, once, on the typed values), and the resolution of a
+//! checked case into a typed [`Scene`]. Nothing below this layer reads a
+//! case.
 
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
-use sundials_wrap::SolverOptions;
+use serde::Deserialize;
 
-use crate::integration::{InputError, SOLVER_FIELDS};
-use crate::physics::Model;
+use super::schema::{clip, show, Case, Solver};
+use crate::integration::{InputError, Scene};
 use crate::physics::{InitialKind, InitialProfile};
-use crate::physics::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
-use crate::physics::{Law, RheologyConstants};
-use crate::integration::Scene;
-
-/// The `model` key: one of the models of docs/model.md §3, or `auto`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ModelKind {
-    /// `coupled` unless the concentration provably never changes (uniform
-    /// `phi` of 0 or 1, or `size_ratio = 1` with uniform `phi`): `momentum`.
-    Auto,
-    Coupled,
-    Momentum,
-    Segregation,
-    QuasiStatic,
-}
-
-impl From<Model> for ModelKind {
-    fn from(m: Model) -> Self {
-        match m {
-            Model::Coupled => ModelKind::Coupled,
-            Model::Momentum => ModelKind::Momentum,
-            Model::Segregation => ModelKind::Segregation,
-            Model::QuasiStatic => ModelKind::QuasiStatic,
-        }
-    }
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Initial {
-    #[serde(default = "d_kind")]
-    pub kind: InitialKind,
-    /// `phibar` for graded/inverse, `phi0` for mixed.
-    #[serde(default = "d_phi0")]
-    pub phi: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub file: Option<PathBuf>,
-}
-fn d_kind() -> InitialKind {
-    InitialKind::Graded
-}
-fn d_phi0() -> f64 {
-    0.5
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Grid {
-    #[serde(default = "d_cells")]
-    pub cells: i64,
-}
-fn d_cells() -> i64 {
-    200
-}
-
-/// The `[solver]` section: sundials-wrap's [`SolverOptions`] and the two
-/// absolute tolerances per field, which only this program knows.
-/// (De)serialised by [`Case::from_table`] and `Serialize`, so that every
-/// error still names its full key.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct Solver {
-    #[serde(flatten)]
-    pub options: SolverOptions,
-    /// Absolute tolerance of `u_hat` (default: `atol`, capped by the creep
-    /// scale of `rheology.i_min`, see `solve::effective_atol`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub atol_u: Option<f64>,
-    /// Absolute tolerance of `phi` (default: `atol`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub atol_phi: Option<f64>,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Output {
-    /// Output times in `t_hat = u_w t / H`.
-    #[serde(default = "d_times")]
-    pub times: Vec<f64>,
-    /// Adds this many log-spaced times per decade between the first and the
-    /// last of `times` (for smooth space–time charts); 0 adds none.
-    #[serde(default)]
-    pub per_decade: u32,
-}
-
-impl Output {
-    /// `times` with `per_decade` log-spaced times per decade added between
-    /// the first and the last (idempotent: applying it twice changes nothing).
-    fn expanded(&self) -> Vec<f64> {
-        let (Some(&first), Some(&last)) = (self.times.first(), self.times.last()) else { return self.times.clone() };
-        if self.per_decade == 0 || first <= 0.0 || last <= first {
-            return self.times.clone();
-        }
-        let mut all = self.times.clone();
-        let (a, b) = (first.log10(), last.log10());
-        let steps = ((b - a) * self.per_decade as f64).ceil() as usize;
-        for k in 1..steps {
-            let t = 10f64.powf(a + (b - a) * k as f64 / steps as f64);
-            all.push(t);
-        }
-        all.sort_by(f64::total_cmp);
-        all.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
-        all
-    }
-}
-fn d_times() -> Vec<f64> {
-    vec![1.0, 10.0, 100.0, 1e3, 1e4, 1e5]
-}
-
-/// A whole case, as read (before the checks of [`Case::validate`]).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Case {
-    #[serde(default = "d_name")]
-    pub name: String,
-    #[serde(default, skip_serializing_if = "String::is_empty")]
-    pub description: String,
-    #[serde(default = "d_model")]
-    pub model: ModelKind,
-    #[serde(default = "empty")]
-    pub material: Material,
-    #[serde(default = "empty")]
-    pub rheology: RheologyConstants,
-    #[serde(default = "empty")]
-    pub mixture: Mixture,
-    #[serde(default = "empty")]
-    pub segregation: Segregation,
-    #[serde(default = "empty")]
-    pub wall: Wall,
-    #[serde(default = "empty")]
-    pub pressure: Pressure,
-    #[serde(default)]
-    pub domain: Domain,
-    #[serde(default = "empty")]
-    pub initial: Initial,
-    #[serde(default = "empty")]
-    pub grid: Grid,
-    /// Read by [`Case::from_table`] (see [`Solver`]).
-    #[serde(skip_deserializing)]
-    pub solver: Solver,
-    #[serde(default = "empty")]
-    pub output: Output,
-}
-fn d_name() -> String {
-    "case".into()
-}
-fn d_model() -> ModelKind {
-    ModelKind::Auto
-}
-/// The defaults of a section are those of an empty table.
-fn empty<T: for<'de> Deserialize<'de>>() -> T {
-    T::deserialize(toml::Value::Table(Default::default())).expect("every field has a default")
-}
 
 impl Default for Case {
     fn default() -> Self {
@@ -212,141 +59,6 @@ fn read_solver(table: &mut toml::Table) -> Result<Solver, InputError> {
     Ok(Solver { options, atol_u, atol_phi })
 }
 
-/// The admissible range of a numeric key: the model's and double
-/// precision's (docs/cases.md says why each bound is where it is).
-#[derive(Clone, Copy, Debug)]
-pub enum Range {
-    /// `lo < v <= hi`.
-    Above(f64, f64),
-    /// `lo <= v <= hi`.
-    Within(f64, f64),
-    /// `-1 < v < 1`.
-    UnitOpen,
-    /// An integer `lo <= v <= hi`.
-    Integer(i64, i64),
-}
-
-/// A number as an error message shows it: whole numbers in full, others
-/// in their shortest form, with an exponent when very large or small.
-pub fn show(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
-    }
-}
-
-/// A key's number as read: a whole number stays whole in messages.
-#[derive(Clone, Copy, Debug)]
-pub enum Number {
-    Int(i64),
-    Float(f64),
-}
-
-impl Number {
-    fn value(self) -> f64 {
-        match self {
-            Number::Int(i) => i as f64,
-            Number::Float(v) => v,
-        }
-    }
-    fn shown(self) -> String {
-        match self {
-            Number::Int(i) => i.to_string(),
-            Number::Float(v) => show(v),
-        }
-    }
-}
-
-impl Range {
-    fn check(self, key: &str, n: Number) -> Result<(), InputError> {
-        let v = n.value();
-        let (ok, what) = match self {
-            Range::Above(lo, hi) => (v > lo && v <= hi, format!("must satisfy {} < {key} <= {}", show(lo), show(hi))),
-            Range::Within(lo, hi) => (v >= lo && v <= hi, format!("must lie in [{}, {}]", show(lo), show(hi))),
-            Range::UnitOpen => (v > -1.0 && v < 1.0, "must lie in (-1, 1)".to_string()),
-            Range::Integer(lo, hi) => {
-                let ok = match n {
-                    Number::Int(i) => i >= lo && i <= hi,
-                    Number::Float(_) => v >= lo as f64 && v <= hi as f64,
-                };
-                let what = if v < lo as f64 { format!("must be at least {lo}") } else { format!("must be at most {hi}") };
-                (ok, what)
-            }
-        };
-        if ok {
-            Ok(())
-        } else {
-            Err(InputError::new(key, format!("{what}, got {}", n.shown())))
-        }
-    }
-}
-
-/// Every numeric key of a case outside `[solver]` with its range (the
-/// solver's are checked by `SolverOptions::validate`, `solver.atol_u` and
-/// `solver.atol_phi` here). Beyond these bounds the model leaves the range
-/// of granular flows, or double precision cannot carry its scales (a run
-/// would fail at t = 0 with a flag that says nothing of the cause).
-/// docs/cases.md lists the same table.
-pub const NUMERIC_RANGES: &[(&str, Range)] = &[
-    ("material.grain_density", Range::Within(1.0, 1e5)),
-    ("material.solid_fraction", Range::Above(0.0, 1.0)),
-    ("material.gravity", Range::Within(1e-3, 1e3)),
-    ("rheology.mu1", Range::Above(0.0, 10.0)),
-    ("rheology.mu2", Range::Above(0.0, 10.0)),
-    ("rheology.i0", Range::Within(1e-6, 1e3)),
-    ("rheology.mu_inf", Range::Within(0.0, 10.0)),
-    ("rheology.alpha", Range::Within(1e-3, 10.0)),
-    ("rheology.i1", Range::Within(1e-12, 10.0)),
-    ("rheology.a_reg", Range::Within(1e-12, 1e12)),
-    ("rheology.i_min", Range::Within(1e-20, 1.0)),
-    ("rheology.blend", Range::Within(0.0, 10.0)),
-    ("mixture.d_large", Range::Within(1e-7, 1.0)),
-    ("mixture.size_ratio", Range::Within(1.0, 100.0)),
-    ("mixture.chi_mu", Range::UnitOpen),
-    ("segregation.diffusion", Range::Within(1e-12, 1e3)),
-    ("segregation.b", Range::Within(0.0, 100.0)),
-    ("segregation.e", Range::Within(0.0, 100.0)),
-    ("wall.pressure", Range::Within(1e-3, 1e9)),
-    ("wall.velocity", Range::Within(1e-6, 1e3)),
-    ("wall.friction", Range::Above(0.0, 10.0)),
-    ("domain.depth", Range::Within(1e-6, 1e3)),
-    ("initial.phi", Range::Within(0.0, 1.0)),
-    ("grid.cells", Range::Integer(4, MAX_CELLS)),
-    ("solver.atol_u", Range::Within(1e-300, 1e300)),
-    ("solver.atol_phi", Range::Within(1e-300, 1e300)),
-    ("output.per_decade", Range::Integer(0, 1000)),
-];
-
-/// The keys whose values are whole numbers (a map's axis over one rounds
-/// its values).
-pub const INTEGER_KEYS: &[&str] = &[
-    "grid.cells",
-    "output.per_decade",
-    "solver.max_steps",
-    "solver.max_order",
-    "solver.recoveries",
-    "solver.lsetup_frequency",
-    "solver.jac_eval_frequency",
-    "solver.threads",
-];
-
-/// Whether `key` takes a whole number.
-pub fn is_integer_key(key: &str) -> bool {
-    INTEGER_KEYS.contains(&key)
-}
-
-/// The first line of `s`, at most `max` characters (then `…`): what an
-/// error message quotes of an input.
-pub fn clip(s: &str, max: usize) -> String {
-    let line = s.lines().next().unwrap_or_default();
-    if line.chars().count() <= max && !s.trim_end().contains('\n') {
-        line.to_string()
-    } else {
-        format!("{}…", line.chars().take(max).collect::<String>())
-    }
-}
-
 /// FNV-1a, 64 bits (a map's fingerprint, an initial profile's file).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3))
@@ -378,8 +90,6 @@ pub fn read_input_file(path: &Path, key: &str) -> Result<Vec<u8>, InputError> {
     Ok(bytes)
 }
 
-/// The largest grid (`grid.cells`).
-pub const MAX_CELLS: i64 = 1_000_000;
 
 /// The most `profiles.csv` a run may write, in bytes.
 pub const MAX_PROFILE_BYTES: u64 = 1_000_000_000;
@@ -388,11 +98,6 @@ pub const MAX_PROFILE_BYTES: u64 = 1_000_000_000;
 /// characters each) per cell, at the initial state and each output time.
 fn estimated_profile_bytes(cells: u64, times: u64) -> u64 {
     cells.saturating_mul(times + 1).saturating_mul(170)
-}
-
-/// The value of a dotted key in a case's TOML tree (`None` when unset or unknown).
-pub fn value_at<'a>(tree: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
-    key.split('.').try_fold(tree, |v, part| v.as_table()?.get(part))
 }
 
 /// A case's name is a directory name under `out/`: a plain file name.
@@ -646,77 +351,6 @@ impl Case {
         Ok(case)
     }
 
-    /// The checks that types cannot express; each names the key. The
-    /// numeric keys' ranges are the table [`NUMERIC_RANGES`]; the rules
-    /// between keys follow it.
-    pub fn validate(&self) -> Result<(), InputError> {
-        let tree = toml::Value::try_from(self).map_err(|e| InputError::new("CASE", format!("cannot re-read the case: {e}")))?;
-        for (key, range) in NUMERIC_RANGES {
-            let number = match value_at(&tree, key) {
-                Some(toml::Value::Float(v)) => Number::Float(*v),
-                Some(toml::Value::Integer(v)) => Number::Int(*v),
-                _ => continue,
-            };
-            range.check(key, number)?;
-        }
-        let r = &self.rheology;
-        if r.mu2 <= r.mu1 {
-            return Err(InputError::new("rheology.mu2", format!("must exceed rheology.mu1 = {}, got {}", show(r.mu1), show(r.mu2))));
-        }
-        if r.law == Law::Regularised && r.i_min >= r.i1 {
-            return Err(InputError::new("rheology.i_min", format!("must be below rheology.i1 = {}, got {}", show(r.i1), show(r.i_min))));
-        }
-        if let Some(a) = r.a_reg {
-            if !(a > r.i1) {
-                return Err(InputError::new("rheology.a_reg", format!("must exceed rheology.i1 = {}, got {}", show(r.i1), show(a))));
-            }
-        }
-        if self.wall.friction <= r.mu1 {
-            return Err(InputError::new(
-                "wall.friction",
-                format!("must exceed rheology.mu1 = {} (otherwise no layer is sheared), got {}", show(r.mu1), show(self.wall.friction)),
-            ));
-        }
-        // Without mu_inf the law saturates at mu2 as I grows: a plate that
-        // applies a friction of mu2 or more accelerates without bound.
-        let saturates = r.law == Law::Jop || r.mu_inf == 0.0;
-        if saturates && self.wall.condition == WallCondition::Stress && self.wall.friction >= r.mu2 {
-            return Err(InputError::new(
-                "wall.friction",
-                format!(
-                    "with wall.condition = \"stress\", must be below rheology.mu2 = {} (the most that {} can carry; the layer would accelerate without bound), got {}",
-                    show(r.mu2),
-                    if r.law == Law::Jop { "Jop's law" } else { "the law with mu_inf = 0" },
-                    show(self.wall.friction)
-                ),
-            ));
-        }
-        if self.initial.kind == InitialKind::File {
-            match &self.initial.file {
-                None => return Err(InputError::new("initial.file", "initial.kind = \"file\" needs initial.file")),
-                Some(f) if !f.exists() => {
-                    return Err(InputError::new("initial.file", format!("{} does not exist", f.display())))
-                }
-                _ => {}
-            }
-        }
-        self.solver
-            .options
-            .validate_in(&SOLVER_FIELDS, (self.resolved_model() == Model::QuasiStatic).then_some(crate::integration::QUASI_STATIC))
-            .map_err(InputError::from_solver_option)?;
-        let t = &self.output.times;
-        if t.is_empty() {
-            return Err(InputError::new("output.times", "needs at least one time"));
-        }
-        if let Some(v) = t.iter().find(|v| !(**v > 0.0 && v.is_finite())) {
-            return Err(InputError::new("output.times", format!("must be positive and finite, got {}", show(*v))));
-        }
-        if let Some(w) = t.windows(2).find(|w| w[1] <= w[0]) {
-            return Err(InputError::new("output.times", format!("must increase strictly, but {} is followed by {}", show(w[0]), show(w[1]))));
-        }
-        Ok(())
-    }
-
     /// The check of a command that keeps every output time's profiles
     /// (`run` writes them to `profiles.csv`, Python's `run` returns them):
     /// at most about [`MAX_PROFILE_BYTES`].
@@ -744,43 +378,6 @@ impl Case {
             (InitialKind::File, Some(f)) => Ok(Some(format!("{:016x}", fnv1a(&read_input_file(f, "initial.file")?)))),
             _ => Ok(None),
         }
-    }
-
-    /// The value of a dotted key (`None` when unset or unknown).
-    pub fn value(&self, key: &str) -> Option<toml::Value> {
-        value_at(&toml::Value::try_from(self).ok()?, key).cloned()
-    }
-
-    /// The model this case solves, with `auto` resolved.
-    pub fn resolved_model(&self) -> Model {
-        match self.model {
-            ModelKind::Auto => {
-                let uniform = self.initial.kind == InitialKind::Mixed;
-                let phi = self.initial.phi;
-                if uniform && (phi == 0.0 || phi == 1.0 || self.mixture.size_ratio == 1.0) {
-                    Model::Momentum
-                } else {
-                    Model::Coupled
-                }
-            }
-            ModelKind::Coupled => Model::Coupled,
-            ModelKind::Momentum => Model::Momentum,
-            ModelKind::Segregation => Model::Segregation,
-            ModelKind::QuasiStatic => Model::QuasiStatic,
-        }
-    }
-
-    /// The resolved physical parameters.
-    pub fn params(&self) -> Params {
-        Params::new(&Physical {
-            material: &self.material,
-            rheology: &self.rheology,
-            mixture: &self.mixture,
-            segregation: &self.segregation,
-            wall: &self.wall,
-            pressure: &self.pressure,
-            domain: &self.domain,
-        })
     }
 
     /// The initial concentration (a file's profile is read here).
@@ -814,6 +411,7 @@ impl Case {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::{is_integer_key, KEYS};
 
     fn set(s: &str) -> (String, toml::Value) {
         parse_set(s).unwrap()
@@ -861,7 +459,7 @@ mod tests {
 
     #[test]
     fn every_integer_key_takes_whole_numbers_only() {
-        for k in INTEGER_KEYS {
+        for k in KEYS.iter().filter(|k| k.integer()).map(|k| k.name) {
             let whole = Case::default().with_sets(&[(k.to_string(), toml::Value::Integer(2))]);
             assert!(whole.is_ok() || !whole.as_ref().unwrap_err().reason.contains("invalid type"), "{k}: {whole:?}");
             let e = Case::default().with_sets(&[(k.to_string(), toml::Value::Float(2.5))]).unwrap_err();

@@ -6,9 +6,13 @@
 
 mod case;
 mod chart;
+mod keys;
 mod output;
+mod schema;
 
-pub use case::{builtin_cases, clip, is_integer_key, parse_set, Case, ModelKind, MAX_CELLS};
+pub use case::{builtin_cases, parse_set};
+pub use keys::{is_integer_key, key, markdown_table, Key, KEYS, MAX_CELLS};
+pub use schema::{clip, Case, ModelKind, Number, Range};
 pub use chart::{axis_for, save, uniq, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
 pub use output::{
     check_out_dir, read_columns, read_existing_rows, read_rows, write_columns, write_json, write_rows, write_whole, AtPath, HistoryWriter, OutputDir,

@@ -345,7 +345,7 @@ pub fn read_existing_rows<T: Default + Serialize + for<'de> Deserialize<'de>>(pa
     let mut r = csv::ReaderBuilder::new().has_headers(header).from_reader(bytes.as_slice());
     let mut rows = Vec::new();
     for (k, row) in r.deserialize().enumerate() {
-        rows.push(row.map_err(|e: csv::Error| refuse(format!("row {}: {}", k + 1 + header as usize, crate::io::case::clip(&e.to_string(), 120))))?);
+        rows.push(row.map_err(|e: csv::Error| refuse(format!("row {}: {}", k + 1 + header as usize, crate::io::clip(&e.to_string(), 120))))?);
     }
     Ok(rows)
 }
