@@ -1,87 +1,248 @@
-//! `granstokes._native`: the Python package's native half. Cases go in as
-//! a built-in name or a path (`spec`) or as the JSON of a case table, with
-//! `--set`-style overrides as the JSON of `{dotted key: value}`; results come
-//! back as dicts of plain values, the arrays as little-endian `f64` bytes
-//! (`numpy.frombuffer`), and errors as an `"error"` entry that the Python
-//! half (`granstokes/__init__.py`) raises as `InputError`, `SolverError` or
-//! `KeyboardInterrupt`. Every solve runs with the GIL released.
+//! `granstokes._native`: the Python face of granstokes' layers. A case is a
+//! built-in name, a path or a dict of sections, with overrides as a dict
+//! of dotted keys (Python values, converted here, no JSON); it is resolved
+//! by `io` as the command line resolves it, run by `integration::run` (the
+//! one run entry, with a watch that Ctrl-C stops; the GIL released), and
+//! the result is a [`Run`] (a `#[pyclass]`) whose profiles are numpy arrays
+//! made from the run's own vectors, without a copy. Errors are exceptions
+//! of this module: [`InputError`] (a `ValueError`, with `key` and `reason`)
+//! and [`SolverError`] (a `RuntimeError`, with `flag`, `t_hat`, `partial`
+//! and, from `run_many`, `results`), both picklable.
 
 use std::path::Path;
 
+use granstokes::integration::{effective_jobs, steady_state, Failure, InputError as CoreInputError, Problem, Report, RunError, Scene, Watching};
 use granstokes::io::Case;
-use granstokes::integration::{Failure, InputError, RunError};
-use granstokes::integration::Scene;
-use granstokes::integration::{Problem, Report, Watching};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyRuntimeWarning, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use rayon::prelude::*;
 
 mod sigint;
 
-/// A case to resolve: a name or path, or a case table (JSON), with overrides (JSON object).
+pyo3::create_exception!(granstokes._native, InputError, PyValueError, "Bad input: `key` is the case key (or argument) and `reason` why.");
+pyo3::create_exception!(
+    granstokes._native,
+    SolverError,
+    PyRuntimeError,
+    "The integrator stopped: `flag` (SUNDIALS' flag name), `t_hat` (the time reached), `partial` (the Run up to the failure) and, from run_many, `results` (every item's outcome)."
+);
+
+/// The Python exception of bad input, with its key and reason.
+fn input_error(py: Python<'_>, e: &CoreInputError) -> PyErr {
+    let err = InputError::new_err(e.to_string());
+    let v = err.value(py);
+    let _ = v.setattr("key", &e.key);
+    let _ = v.setattr("reason", &e.reason);
+    err
+}
+
+/// The Python exception of a failed run.
+fn solver_error(py: Python<'_>, message: &str, flag: Option<&str>, t_hat: f64, partial: Option<Py<Run>>) -> PyErr {
+    let err = SolverError::new_err(message.to_string());
+    let v = err.value(py);
+    let _ = v.setattr("flag", flag);
+    let _ = v.setattr("t_hat", t_hat);
+    let _ = v.setattr("partial", partial);
+    let _ = v.setattr("results", py.None());
+    err
+}
+
+fn run_error(py: Python<'_>, e: &RunError) -> PyErr {
+    match e {
+        RunError::Input(i) => input_error(py, i),
+        RunError::Solver { t_hat, source: Failure::Interrupted { .. } } => PyKeyboardInterrupt::new_err(format!("granstokes: the solve stopped at t_hat = {t_hat:e}")),
+        RunError::Solver { t_hat, source } => solver_error(py, &e.to_string(), source.flag_name(), *t_hat, None),
+        other => solver_error(py, &other.to_string(), None, 0.0, None),
+    }
+}
+
+/// A Python value as a TOML value (`key` names it in errors): booleans,
+/// whole numbers, floats, strings, lists and tuples, dicts; numpy's
+/// scalars and arrays through their `tolist()`.
+fn toml_of(v: &Bound<'_, PyAny>, key: &str) -> Result<toml::Value, CoreInputError> {
+    if v.is_none() {
+        return Err(CoreInputError::new(key, "None is not a value; leave the key out for its default"));
+    }
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract().expect("a bool")));
+    }
+    if v.is_instance_of::<PyInt>() {
+        return v.extract::<i64>().map(toml::Value::Integer).map_err(|_| CoreInputError::new(key, format!("{v} is too large for a whole number (at most {})", i64::MAX)));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract().expect("a float")));
+    }
+    if let Ok(s) = v.downcast::<PyString>() {
+        return Ok(toml::Value::String(s.to_string()));
+    }
+    if let Ok(d) = v.downcast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, x) in d.iter() {
+            let k: String = k.extract().map_err(|_| CoreInputError::new(key, "a section's keys are strings"))?;
+            let inner = if key.is_empty() { k.clone() } else { format!("{key}.{k}") };
+            t.insert(k, toml_of(&x, &inner)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.try_iter().and_then(|i| i.collect()).map_err(|e| CoreInputError::new(key, e.to_string()))?;
+        return items.iter().map(|x| toml_of(x, key)).collect::<Result<_, _>>().map(toml::Value::Array);
+    }
+    if let Ok(plain) = v.call_method0("tolist") {
+        return toml_of(&plain, key);
+    }
+    let kind = v.get_type().name().map(|n| n.to_string()).unwrap_or_default();
+    Err(CoreInputError::new(key, format!("a {kind} is no case value (numbers, strings, booleans, lists and dicts of them)")))
+}
+
+/// A JSON value (a serialised record of the core) as a Python object.
+fn py_of(py: Python<'_>, v: &serde_json::Value) -> PyResult<PyObject> {
+    Ok(match v {
+        serde_json::Value::Null => py.None(),
+        serde_json::Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any().unbind(),
+        serde_json::Value::Number(n) => match n.as_i64() {
+            Some(i) => i.into_pyobject(py)?.into_any().unbind(),
+            None => n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any().unbind(),
+        },
+        serde_json::Value::String(s) => s.into_pyobject(py)?.into_any().unbind(),
+        serde_json::Value::Array(a) => PyList::new(py, a.iter().map(|x| py_of(py, x)).collect::<PyResult<Vec<_>>>()?)?.into_any().unbind(),
+        serde_json::Value::Object(m) => {
+            let d = PyDict::new(py);
+            for (k, x) in m {
+                d.set_item(k, py_of(py, x)?)?;
+            }
+            d.into_any().unbind()
+        }
+    })
+}
+
+fn py_record(py: Python<'_>, v: &impl serde::Serialize) -> PyResult<PyObject> {
+    py_of(py, &serde_json::to_value(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?)
+}
+
+/// A case to resolve: a built-in name or a path, or a case table, with overrides.
 #[derive(Clone, Debug)]
-struct Spec {
-    spec: Option<String>,
-    table: Option<String>,
-    sets: String,
+enum Spec {
+    Named(String),
+    Table(toml::Table),
 }
 
-fn json_to_toml(v: serde_json::Value, key: &str) -> Result<toml::Value, InputError> {
-    serde_json::from_value::<toml::Value>(v).map_err(|e| InputError::new(key, format!("cannot be a TOML value: {e}")))
+fn spec_of(case: &Bound<'_, PyAny>) -> Result<Spec, CoreInputError> {
+    if let Ok(d) = case.downcast::<PyDict>() {
+        return match toml_of(d.as_any(), "")? {
+            toml::Value::Table(t) => Ok(Spec::Table(t)),
+            _ => Err(CoreInputError::new("case", "a case is a dict of sections")),
+        };
+    }
+    let path = case.py().import("os").and_then(|os| os.call_method1("fspath", (case,))).ok();
+    match path.and_then(|p| p.extract::<String>().ok()) {
+        Some(s) => Ok(Spec::Named(s)),
+        None => Err(CoreInputError::new("case", format!("expected a built-in name, a path or a dict, got {}", case.get_type().name().map(|n| n.to_string()).unwrap_or_default()))),
+    }
 }
 
-impl Spec {
-    fn case(&self) -> Result<Case, InputError> {
-        let sets: serde_json::Map<String, serde_json::Value> =
-            serde_json::from_str(&self.sets).map_err(|e| InputError::new("set", format!("expected {{dotted key: value}}: {e}")))?;
-        let mut pairs = Vec::new();
-        for (k, v) in sets {
-            if v.is_null() {
-                return Err(InputError::new(k, "None is not a value; leave the key out for its default"));
-            }
-            let t = json_to_toml(v, &k)?;
-            pairs.push((k, t));
-        }
-        match (&self.spec, &self.table) {
-            (Some(spec), _) => Case::load(spec, &pairs),
-            (None, Some(table)) => {
-                let v: serde_json::Value = serde_json::from_str(table).map_err(|e| InputError::new("case", format!("not a case table: {e}")))?;
-                let mut t = match json_to_toml(v, "case")? {
-                    toml::Value::Table(t) => t,
-                    _ => return Err(InputError::new("case", "a case is a dict of sections")),
-                };
-                t.entry("name").or_insert_with(|| toml::Value::String("python".into()));
-                Case::from_table(t, &pairs, Path::new("."))
-            }
-            (None, None) => Err(InputError::new("case", "give a built-in name, a path or a dict")),
+fn overrides_of(overrides: Option<&Bound<'_, PyDict>>, times: Option<Vec<f64>>) -> Result<Vec<(String, toml::Value)>, CoreInputError> {
+    let mut pairs = Vec::new();
+    if let Some(d) = overrides {
+        for (k, v) in d.iter() {
+            let k: String = k.extract().map_err(|_| CoreInputError::new("overrides", "keys are dotted strings, like \"wall.pressure\""))?;
+            let value = toml_of(&v, &k)?;
+            pairs.push((k, value));
         }
     }
+    if let Some(t) = times {
+        pairs.push(("output.times".into(), toml::Value::Array(t.into_iter().map(toml::Value::Float).collect())));
+    }
+    Ok(pairs)
+}
 
-    fn scene(&self) -> Result<(Case, Scene), InputError> {
-        let c = self.case()?;
-        let s = c.scene()?;
-        Ok((c, s))
+/// The case the command line would resolve from the same name or file and
+/// `--set`s (a dict is a case file's tree, named `python` unless it says).
+fn resolve(spec: &Spec, sets: &[(String, toml::Value)]) -> Result<Case, CoreInputError> {
+    match spec {
+        Spec::Named(name) => Case::load(name, sets),
+        Spec::Table(t) => {
+            let mut t = t.clone();
+            t.entry("name").or_insert_with(|| toml::Value::String("python".into()));
+            Case::from_table(t, sets, Path::new("."))
+        }
     }
 }
 
-/// The result dict of bad input: `{"error": {kind, key, reason, message}}`.
-fn input_error(py: Python<'_>, e: &InputError) -> PyResult<PyObject> {
-    let err = PyDict::new(py);
-    err.set_item("kind", "input")?;
-    err.set_item("key", &e.key)?;
-    err.set_item("reason", &e.reason)?;
-    err.set_item("message", e.to_string())?;
-    let d = PyDict::new(py);
-    d.set_item("error", err)?;
-    Ok(d.into_any().unbind())
+fn resolved(case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, times: Option<Vec<f64>>) -> Result<(Case, Scene), CoreInputError> {
+    let c = resolve(&spec_of(case)?, &overrides_of(overrides, times)?)?;
+    let s = c.scene()?;
+    Ok((c, s))
 }
 
-fn bytes(py: Python<'_>, v: &[f64]) -> PyObject {
-    let mut b = Vec::with_capacity(v.len() * 8);
-    for x in v {
-        b.extend_from_slice(&x.to_le_bytes());
+/// A time integration: the profiles at the initial state and at each
+/// output time reached. `u_hat` and `phi` have the shape
+/// `(len(t_hat), cells)`; `t` (s) and `z` (m) are `t_hat` and `z_hat` in SI
+/// units; `stats` the solver's counters, what ran, the restarts, the wall
+/// times and the warnings; `case` the resolved case; `error` the failure
+/// (flag, t_hat, message, where), or None.
+#[pyclass(module = "granstokes._native", get_all, frozen)]
+struct Run {
+    t_hat: PyObject,
+    z_hat: PyObject,
+    u_hat: PyObject,
+    phi: PyObject,
+    t: PyObject,
+    z: PyObject,
+    status: String,
+    stats: PyObject,
+    case: PyObject,
+    error: PyObject,
+}
+
+#[pymethods]
+impl Run {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    fn new(t_hat: PyObject, z_hat: PyObject, u_hat: PyObject, phi: PyObject, t: PyObject, z: PyObject, status: String, stats: PyObject, case: PyObject, error: PyObject) -> Self {
+        Run { t_hat, z_hat, u_hat, phi, t, z, status, stats, case, error }
     }
-    PyBytes::new(py, &b).into_any().unbind()
+
+    /// Picklable: the class and its fields.
+    fn __reduce__(slf: &Bound<'_, Self>) -> PyResult<(PyObject, PyObject)> {
+        let py = slf.py();
+        let r = slf.get();
+        let args = PyTuple::new(
+            py,
+            [&r.t_hat, &r.z_hat, &r.u_hat, &r.phi, &r.t, &r.z, &r.status.clone().into_pyobject(py)?.into_any().unbind(), &r.stats, &r.case, &r.error],
+        )?;
+        Ok((slf.get_type().into_any().unbind(), args.into_any().unbind()))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let shape = self.phi.bind(py).getattr("shape").map(|s| s.to_string()).unwrap_or_default();
+        format!("Run(status={:?}, phi.shape={shape})", self.status)
+    }
+}
+
+/// The exact steady state (docs/model.md §4) at the case's cell centres:
+/// `u_hat` with the exact friction factor, `u_hat_paper34` with the
+/// paper's empirical (3.4), and `wall_friction` (mubar p / p_w at the plate).
+#[pyclass(module = "granstokes._native", get_all, frozen)]
+struct Steady {
+    z_hat: PyObject,
+    z: PyObject,
+    phi: PyObject,
+    u_hat: PyObject,
+    u_hat_paper34: PyObject,
+    wall_friction: f64,
+    case: PyObject,
+}
+
+fn array(py: Python<'_>, v: Vec<f64>) -> PyObject {
+    PyArray1::from_vec(py, v).into_any().unbind()
+}
+
+fn array2(py: Python<'_>, v: Vec<f64>, rows: usize, cols: usize) -> PyResult<PyObject> {
+    // The vector becomes the array's memory; the reshape is a view.
+    Ok(PyArray1::from_vec(py, v).reshape([rows, cols])?.into_any().unbind())
 }
 
 /// What one solve produced (built without the GIL).
@@ -91,38 +252,18 @@ struct Solved {
     report: Report,
 }
 
-fn solve(spec: &Spec) -> Result<Solved, RunError> {
-    let (case, scene) = spec.scene()?;
+fn solve(case: Case, scene: &Scene) -> Result<Solved, RunError> {
     case.check_profile_size()?;
-    solve_scene(case, &scene)
-}
-
-fn solve_scene(case: Case, scene: &Scene) -> Result<Solved, RunError> {
     let problem = Problem::new(scene);
     let report = granstokes::integration::run(&problem, &mut Watching(sigint::watch()))?;
     Ok(Solved { case, problem, report })
 }
 
-/// A result dict: the arrays (rows are output times, columns cells), the
-/// status, the statistics, the resolved case, and an `"error"` entry when
-/// the run failed (with what was computed up to the failure).
-fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
-    let d = PyDict::new(py);
-    let s = match r {
-        Ok(s) => s,
-        Err(RunError::Input(e)) => return input_error(py, &e),
-        Err(e) => {
-            let err = PyDict::new(py);
-            err.set_item("kind", "solver")?;
-            err.set_item("flag", py.None())?;
-            err.set_item("t_hat", 0.0)?;
-            err.set_item("message", e.to_string())?;
-            d.set_item("error", err)?;
-            return Ok(d.into_any().unbind());
-        }
-    };
+/// The [`Run`] of a solve, and its failure as an exception (with the run
+/// up to it as `partial`). Warnings go to Python's `warnings`.
+fn run_of(py: Python<'_>, s: Solved) -> PyResult<(Py<Run>, Option<PyErr>)> {
     let disc = &s.problem.disc;
-    let n = disc.n;
+    let (n, p) = (disc.n, &disc.p);
     let outcome = &s.report.outcome;
     let snaps = &outcome.snapshots;
     let t_hat: Vec<f64> = snaps.iter().map(|x| x.t_hat).collect();
@@ -132,15 +273,7 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
         u.extend((0..n).map(|i| disc.u(&x.y, i)));
         phi.extend((0..n).map(|i| disc.phi(&x.y, i)));
     }
-    let z_hat: Vec<f64> = (0..n).map(|i| disc.z(i) / disc.p.depth).collect();
-    d.set_item("t_hat", bytes(py, &t_hat))?;
-    d.set_item("z_hat", bytes(py, &z_hat))?;
-    d.set_item("u_hat", bytes(py, &u))?;
-    d.set_item("phi", bytes(py, &phi))?;
-    d.set_item("cells", n)?;
-    d.set_item("depth", disc.p.depth)?;
-    d.set_item("u_w", disc.p.u_w)?;
-    d.set_item("status", if outcome.ok() { "ok" } else { "failed" })?;
+    let z: Vec<f64> = (0..n).map(|i| disc.z(i)).collect();
     let stats = serde_json::json!({
         "solver": outcome.stats,
         "ran": s.report.ran,
@@ -150,127 +283,161 @@ fn run_dict(py: Python<'_>, r: Result<Solved, RunError>) -> PyResult<PyObject> {
         "t_hat_reached": outcome.t_hat_reached,
         "warnings": s.report.warnings,
     });
-    d.set_item("stats", stats.to_string())?;
     let mut resolved = s.case.clone();
     resolved.model = s.problem.scene.model.into();
-    d.set_item("case", serde_json::to_string(&resolved).map_err(to_py)?)?;
-    if let Some(f) = &outcome.error {
-        let err = PyDict::new(py);
-        err.set_item("kind", if matches!(f, Failure::Interrupted { .. }) { "interrupted" } else { "solver" })?;
-        err.set_item("flag", f.flag_name())?;
-        err.set_item("t_hat", outcome.t_hat_reached)?;
-        err.set_item("message", f.to_string())?;
-        err.set_item("failed_at", outcome.failed_at.as_ref().map(|a| serde_json::to_string(a).unwrap_or_default()))?;
-        d.set_item("error", err)?;
+    let error = outcome.error.as_ref().map(|f| {
+        let mut e = serde_json::to_value(f.record()).unwrap_or_default();
+        e["t_hat"] = outcome.t_hat_reached.into();
+        e["failed_at"] = serde_json::to_value(&outcome.failed_at).unwrap_or_default();
+        e
+    });
+    let run = Run {
+        t: array(py, t_hat.iter().map(|&t| p.seconds(t)).collect()),
+        t_hat: array(py, t_hat),
+        z_hat: array(py, z.iter().map(|z| z / p.depth).collect()),
+        z: array(py, z),
+        u_hat: array2(py, u, snaps.len(), n)?,
+        phi: array2(py, phi, snaps.len(), n)?,
+        status: if outcome.ok() { "ok" } else { "failed" }.into(),
+        stats: py_of(py, &stats)?,
+        case: py_record(py, &resolved)?,
+        error: error.as_ref().map_or_else(|| Ok(py.None()), |e| py_of(py, e))?,
+    };
+    for w in &s.report.warnings {
+        PyErr::warn(py, &py.get_type::<PyRuntimeWarning>(), &std::ffi::CString::new(w.as_str()).unwrap_or_default(), 2)?;
     }
-    Ok(d.into_any().unbind())
+    let run = Py::new(py, run)?;
+    let failure = match &outcome.error {
+        None => None,
+        Some(Failure::Interrupted { t_hat, .. }) => Some(PyKeyboardInterrupt::new_err(format!("granstokes: the solve stopped at t_hat = {t_hat:e}"))),
+        Some(f) => Some(solver_error(py, &f.to_string(), f.flag_name(), outcome.t_hat_reached, Some(run.clone_ref(py)))),
+    };
+    Ok((run, failure))
 }
 
-fn to_py(e: impl std::fmt::Display) -> PyErr {
-    pyo3::exceptions::PyRuntimeError::new_err(e.to_string())
-}
-
-/// The names of the built-in cases.
+/// The names of the built-in cases (the paper's figures).
 #[pyfunction]
 fn cases() -> Vec<String> {
     granstokes::io::builtin_cases()
 }
 
-/// The resolved case (JSON), or an error dict.
+/// The resolved case (a built-in name, a path or a dict, with `overrides`)
+/// as nested dicts, the TOML file's sections and keys.
 #[pyfunction]
-#[pyo3(signature = (spec, table, sets))]
-fn case(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
-    match (Spec { spec, table, sets }).case() {
-        Ok(c) => Ok(serde_json::to_string(&c).map_err(to_py)?.into_pyobject(py)?.into_any().unbind()),
-        Err(e) => input_error(py, &e),
-    }
+#[pyo3(signature = (case, overrides=None))]
+fn case(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyObject> {
+    let c = resolve(&spec_of(case).map_err(|e| input_error(py, &e))?, &overrides_of(overrides, None).map_err(|e| input_error(py, &e))?).map_err(|e| input_error(py, &e))?;
+    py_record(py, &c)
 }
 
-/// Integrates one case in time (the GIL released).
+/// Integrates `case` in time from rest (the GIL released): `overrides`
+/// are dotted keys as the command line's `--set`, `times` replaces
+/// `output.times`. A failure raises `SolverError` (with the run up to it
+/// in `.partial`); Ctrl-C stops the solve and raises `KeyboardInterrupt`.
 #[pyfunction]
-#[pyo3(signature = (spec, table, sets))]
-fn run(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
-    let s = Spec { spec, table, sets };
+#[pyo3(signature = (case, overrides=None, *, times=None))]
+fn run(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, times: Option<Vec<f64>>) -> PyResult<Py<Run>> {
+    let (c, scene) = resolved(case, overrides, times).map_err(|e| input_error(py, &e))?;
     let guard = sigint::Guard::new();
-    let r = py.allow_threads(|| solve(&s));
+    let solved = py.allow_threads(|| solve(c, &scene));
     drop(guard);
-    run_dict(py, r)
+    let (run, failure) = run_of(py, solved.map_err(|e| run_error(py, &e))?)?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(run),
+    }
 }
 
-/// Integrates many cases in parallel on `jobs` threads (default: all
-/// cores), in the order given (the GIL released). Every case is resolved
-/// first: a bad one returns its input error before any solve starts.
-/// Otherwise every item's result dict comes back, a failed run's with its
-/// error entry, so that one failure loses no other item's run.
+/// Runs each item — a case, or a `(case, overrides)` pair — in parallel on
+/// `jobs` threads (default: all cores; never more than the items or the
+/// cores), and returns the runs in the order given. Every case is checked
+/// before any solve starts: a bad one raises `InputError` (its `reason`
+/// names the item). A failed run loses no other: with `errors="raise"`
+/// (the default) the first failure raises its `SolverError`, whose
+/// `results` holds every item's outcome in order; with `errors="return"`
+/// the list holds the `SolverError` in the failed item's place.
 #[pyfunction]
-#[pyo3(signature = (items, jobs=None))]
-fn run_many(py: Python<'_>, items: Vec<(Option<String>, Option<String>, String)>, jobs: Option<usize>) -> PyResult<Vec<PyObject>> {
-    let specs: Vec<Spec> = items.into_iter().map(|(spec, table, sets)| Spec { spec, table, sets }).collect();
-    if jobs == Some(0) {
-        return Err(pyo3::exceptions::PyValueError::new_err("jobs must be at least 1"));
+#[pyo3(signature = (items, jobs=None, *, errors="raise"))]
+fn run_many(py: Python<'_>, items: &Bound<'_, PyAny>, jobs: Option<usize>, errors: &str) -> PyResult<PyObject> {
+    if errors != "raise" && errors != "return" {
+        return Err(input_error(py, &CoreInputError::new("errors", format!("must be \"raise\" or \"return\", got {errors:?}"))));
     }
-    let mut resolved = Vec::with_capacity(specs.len());
-    for (k, spec) in specs.iter().enumerate() {
-        match spec.scene().and_then(|(c, s)| c.check_profile_size().map(|()| (c, s))) {
-            Ok(x) => resolved.push(x),
-            Err(e) => {
-                let e = InputError::new(e.key.clone(), format!("{} (item {k})", e.reason));
-                return Ok(vec![input_error(py, &e)?]);
+    granstokes::integration::check_jobs(jobs, "jobs").map_err(|e| input_error(py, &e))?;
+    let mut work = Vec::new();
+    for (k, item) in items.try_iter()?.enumerate() {
+        let item = item?;
+        let (case, overrides) = match item.downcast::<PyTuple>() {
+            Ok(t) if t.len() == 2 => (t.get_item(0)?, t.get_item(1)?),
+            _ => (item.clone(), py.None().into_bound(py)),
+        };
+        let overrides = if overrides.is_none() { None } else { Some(overrides.downcast::<PyDict>()?.clone()) };
+        let r = resolved(&case, overrides.as_ref(), None).and_then(|(c, s)| c.check_profile_size().map(|()| (c, s)));
+        work.push(r.map_err(|e| input_error(py, &CoreInputError::new(e.key.clone(), format!("{} (item {k})", e.reason))))?);
+    }
+    let jobs = effective_jobs(jobs, work.len());
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let guard = sigint::Guard::new();
+    let solved: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| work.into_par_iter().map(|(c, s)| solve(c, &s)).collect()));
+    drop(guard);
+    let mut results: Vec<PyObject> = Vec::new();
+    let mut first: Option<PyErr> = None;
+    for s in solved {
+        let (value, failure) = match s {
+            Ok(s) => {
+                let (run, failure) = run_of(py, s)?;
+                (run.into_any(), failure)
             }
+            Err(e) => {
+                let e = run_error(py, &e);
+                (e.value(py).clone().into_any().unbind(), Some(e))
+            }
+        };
+        match failure {
+            Some(e) if e.is_instance_of::<PyKeyboardInterrupt>(py) => return Err(e),
+            Some(e) => {
+                results.push(e.value(py).clone().into_any().unbind());
+                first.get_or_insert(e);
+            }
+            None => results.push(value),
         }
     }
-    let jobs = granstokes::integration::effective_jobs(jobs, resolved.len());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(to_py)?;
-    let guard = sigint::Guard::new();
-    let results: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| resolved.into_par_iter().map(|(c, s)| solve_scene(c, &s)).collect()));
-    drop(guard);
-    results.into_iter().map(|r| run_dict(py, r)).collect()
+    let list = PyList::new(py, &results)?;
+    match first {
+        Some(e) if errors == "raise" => {
+            e.value(py).setattr("results", &list)?;
+            Err(e)
+        }
+        _ => Ok(list.into_any().unbind()),
+    }
 }
 
-/// The exact steady state of docs/model.md §4 on the case's grid.
+/// The exact steady state of docs/model.md §4 on the case's grid (no time
+/// stepping); a state that is not finite raises `SolverError`, as the
+/// command line refuses it.
 #[pyfunction]
-#[pyo3(signature = (spec, table, sets))]
-fn steady(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
-    let (case, scene) = match (Spec { spec, table, sets }).scene() {
-        Ok(x) => x,
-        Err(e) => return input_error(py, &e),
-    };
-    let d = PyDict::new(py);
-    let s = match py.allow_threads(|| granstokes::integration::steady_state(&scene).finite()) {
-        Ok(s) => s,
-        Err(e) => {
-            let err = PyDict::new(py);
-            err.set_item("kind", "solver")?;
-            err.set_item("flag", "NON_FINITE")?;
-            err.set_item("t_hat", f64::INFINITY)?;
-            err.set_item("message", e.to_string())?;
-            d.set_item("error", err)?;
-            return Ok(d.into_any().unbind());
-        }
-    };
+#[pyo3(signature = (case, overrides=None))]
+fn steady(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Steady> {
+    let (c, scene) = resolved(case, overrides, None).map_err(|e| input_error(py, &e))?;
+    let s = py.allow_threads(|| steady_state(&scene).finite()).map_err(|e| solver_error(py, &e.to_string(), Some("NON_FINITE"), f64::INFINITY, None))?;
     let p = &scene.params;
-    let hat = |v: &[f64], k: f64| v.iter().map(|x| x / k).collect::<Vec<f64>>();
-    d.set_item("z_hat", bytes(py, &hat(&s.z, p.depth)))?;
-    d.set_item("z", bytes(py, &s.z))?;
-    d.set_item("phi", bytes(py, &s.phi))?;
-    d.set_item("u_hat", bytes(py, &hat(&s.u, p.u_w)))?;
-    d.set_item("u_hat_paper34", bytes(py, &hat(&s.u_paper34, p.u_w)))?;
-    d.set_item("wall_friction", s.mu_c)?;
-    d.set_item("case", serde_json::to_string(&case).map_err(to_py)?)?;
-    Ok(d.into_any().unbind())
+    Ok(Steady {
+        z_hat: array(py, s.z.iter().map(|z| z / p.depth).collect()),
+        phi: array(py, s.phi.clone()),
+        u_hat: array(py, s.u.iter().map(|u| u / p.u_w).collect()),
+        u_hat_paper34: array(py, s.u_paper34.iter().map(|u| u / p.u_w).collect()),
+        wall_friction: s.mu_c,
+        z: array(py, s.z),
+        case: py_record(py, &c)?,
+    })
 }
 
-/// The time scales and numbers of docs/model.md §5 (JSON).
+/// The time scales and numbers of docs/model.md §5 (h, A_reg, t_gamma,
+/// t_nu, t_f, t_D, Sc, Pe_sr).
 #[pyfunction]
-#[pyo3(signature = (spec, table, sets))]
-fn scales(py: Python<'_>, spec: Option<String>, table: Option<String>, sets: String) -> PyResult<PyObject> {
-    match (Spec { spec, table, sets }).scene() {
-        Ok((_, scene)) => {
-            let sc = granstokes::physics::Scales::new(&scene.params, scene.phibar());
-            Ok(serde_json::to_string(&sc).map_err(to_py)?.into_pyobject(py)?.into_any().unbind())
-        }
-        Err(e) => input_error(py, &e),
-    }
+#[pyo3(signature = (case, overrides=None))]
+fn scales(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyObject> {
+    let (_, scene) = resolved(case, overrides, None).map_err(|e| input_error(py, &e))?;
+    py_record(py, &granstokes::physics::Scales::new(&scene.params, scene.phibar()))
 }
 
 #[pymodule]
@@ -281,6 +448,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_many, m)?)?;
     m.add_function(wrap_pyfunction!(steady, m)?)?;
     m.add_function(wrap_pyfunction!(scales, m)?)?;
+    m.add_class::<Run>()?;
+    m.add_class::<Steady>()?;
+    m.add("InputError", m.py().get_type::<InputError>())?;
+    m.add("SolverError", m.py().get_type::<SolverError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -160,9 +160,11 @@ def test_a_section_set_merges_as_on_the_command_line():
 def test_errors_survive_a_process_pool():
     import pickle
 
-    e = g.InputError("mixture.chi_mu", "must lie in (-1, 1), got 2")
+    with pytest.raises(g.InputError) as i:
+        g.run("fig3-rd2", {"mixture.chi_mu": 2})
+    e = i.value
     back = pickle.loads(pickle.dumps(e))
-    assert (back.key, back.reason, str(back)) == (e.key, e.reason, str(e))
+    assert type(back) is g.InputError and (back.key, back.reason, str(back)) == (e.key, e.reason, str(e))
     with pytest.raises(g.SolverError) as s:
         g.run(*FAILS)
     back = pickle.loads(pickle.dumps(s.value))
@@ -174,3 +176,22 @@ def test_errors_survive_a_process_pool():
         with pytest.raises(g.InputError) as e:
             pool.submit(g.run, "fig3-rd2", {"grid.bogus": 1}).result()
     assert e.value.key == "grid.bogus"
+
+
+def test_python_values_go_in_typed_and_arrays_come_out_of_rusts_vectors():
+    # numpy scalars and arrays as override values, the keyword `overrides`
+    # (no builtin shadowed), and a Run of the native module whose profiles
+    # are views of the vectors the solve filled (no copy of their bytes).
+    r = g.run("fig3-rd2", overrides={"grid.cells": np.int64(20), "output.times": np.array([1e-3, 1e-2])})
+    assert type(r) is g.Run and type(r).__module__ == "granstokes._native"
+    assert r.phi.shape == (3, 20) and r.phi.dtype == np.float64 and r.phi.flags.c_contiguous
+    assert r.phi.base is not None and not r.phi.flags.owndata, "a view of the run's own memory"
+    assert list(r.t_hat) == [0.0, 1e-3, 1e-2]
+    with pytest.raises(TypeError):
+        g.run("fig3-rd2", set={"grid.cells": 20})
+    with pytest.raises(g.InputError) as e:
+        g.run("fig3-rd2", {"grid.cells": object()})
+    assert e.value.key == "grid.cells" and "no case value" in e.value.reason
+    with pytest.raises(g.InputError) as e:
+        g.run("fig3-rd2", {"grid.cells": 2**70})
+    assert "too large" in e.value.reason

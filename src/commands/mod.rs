@@ -77,10 +77,7 @@ impl BatchArgs {
     /// The checks of `--max-steps` (as the case's `solver.max_steps`) and `--jobs`.
     pub fn check(&self, case: &Case) -> Result<(), InputError> {
         case.with_numbers(&[("solver.max_steps", self.max_steps as f64)]).map_err(|e| InputError::new("--max-steps", e.reason))?;
-        if self.jobs == Some(0) {
-            return Err(InputError::new("--jobs", "must be at least 1"));
-        }
-        Ok(())
+        crate::integration::check_jobs(self.jobs, "--jobs")
     }
 }
 

@@ -281,6 +281,14 @@ pub fn effective_jobs(asked: Option<usize>, runs: usize) -> usize {
     asked.unwrap_or(cores()).min(cores()).min(runs.max(1)).max(1)
 }
 
+/// `asked` threads are at least one (`key` names the flag or argument).
+pub fn check_jobs(asked: Option<usize>, key: &str) -> Result<(), crate::integration::error::InputError> {
+    match asked {
+        Some(0) => Err(crate::integration::error::InputError::new(key, "must be at least 1")),
+        _ => Ok(()),
+    }
+}
+
 /// The machine's cores.
 pub fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())

@@ -29,7 +29,7 @@ impl ProfileWriter {
 
     pub fn write(&mut self, disc: &Discretisation, s: &Snapshot) -> Result<(), RunError> {
         let p = &disc.p;
-        let t = s.t_hat * p.depth / p.u_w;
+        let t = p.seconds(s.t_hat);
         self.rows.write_all(disc.cells(&s.y).into_iter().map(|c| {
             [s.t_hat, t, c.z / p.depth, c.z, c.u_hat, c.u_hat * p.u_w, c.phi, c.inertial_number, c.mu_bar, c.gamma_dot].map(|v| format!("{v:.10e}"))
         }))
@@ -67,7 +67,7 @@ impl Summary {
         let com = (total > 0.0).then(|| phis.iter().enumerate().map(|(i, p)| p * (i as f64 + 0.5) / n as f64).sum::<f64>() / total);
         Summary {
             t_hat: s.t_hat,
-            t: s.t_hat * disc.p.depth / disc.p.u_w,
+            t: disc.p.seconds(s.t_hat),
             u_hat_wall_cell: disc.u(&s.y, 0),
             phi_mean: total / n as f64,
             phi_com_z_hat: com,

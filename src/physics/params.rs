@@ -153,6 +153,11 @@ pub struct Params {
 }
 
 impl Params {
+    /// The time in seconds of `t_hat = u_w t / H` (docs/model.md §1).
+    pub fn seconds(&self, t_hat: f64) -> f64 {
+        t_hat * self.depth / self.u_w
+    }
+
     pub fn new(c: &Physical) -> Self {
         let rho = c.material.grain_density;
         let phi_solid = c.material.solid_fraction;
