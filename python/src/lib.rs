@@ -11,13 +11,12 @@
 
 use std::path::Path;
 
-use granstokes::integration::{effective_jobs, steady_state, Failure, InputError as CoreInputError, Problem, Report, RunError, Scene, Watching};
+use granstokes::integration::{effective_jobs, in_parallel, steady_state, Failure, InputError as CoreInputError, Problem, Report, RunError, Scene, Watching};
 use granstokes::io::Case;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyRuntimeWarning, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use rayon::prelude::*;
 
 mod sigint;
 
@@ -375,9 +374,8 @@ fn run_many(py: Python<'_>, items: &Bound<'_, PyAny>, jobs: Option<usize>, error
         work.push(r.map_err(|e| input_error(py, &CoreInputError::new(e.key.clone(), format!("{} (item {k})", e.reason))))?);
     }
     let jobs = effective_jobs(jobs, work.len());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let guard = sigint::Guard::new();
-    let solved: Vec<Result<Solved, RunError>> = py.allow_threads(|| pool.install(|| work.into_par_iter().map(|(c, s)| solve(c, &s)).collect()));
+    let solved: Vec<Result<Solved, RunError>> = py.allow_threads(|| in_parallel(&work, jobs, |(c, s)| solve(c.clone(), s)));
     drop(guard);
     let mut results: Vec<PyObject> = Vec::new();
     let mut first: Option<PyErr> = None;

@@ -9,7 +9,6 @@
 use std::ops::Range;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 
 use serde::{Deserialize, Serialize};
 
@@ -197,16 +196,10 @@ pub fn run_all<T: Sync, R: Send>(items: &[T], jobs: usize, what: &str, f: impl F
             .progress_chars("=> "),
     );
     bar.set_prefix(what.to_string());
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build().expect("a thread pool");
-    let out = pool.install(|| {
-        items
-            .par_iter()
-            .map(|it| {
-                let r = f(it);
-                bar.inc(1);
-                r
-            })
-            .collect()
+    let out = crate::integration::in_parallel(items, jobs, |it| {
+        let r = f(it);
+        bar.inc(1);
+        r
     });
     bar.finish_and_clear();
     out

@@ -281,6 +281,19 @@ pub fn effective_jobs(asked: Option<usize>, runs: usize) -> usize {
     asked.unwrap_or(cores()).min(cores()).min(runs.max(1)).max(1)
 }
 
+/// Runs `f` on every item on `jobs` threads (a pool of their own, so that
+/// each run's kernels take one thread: `kernel_threads`), keeping the
+/// items' order: the runner of a many-run command and of Python's
+/// `run_many`.
+pub fn in_parallel<T: Sync, R: Send>(items: &[T], jobs: usize, f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    use rayon::prelude::*;
+    match rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build() {
+        Ok(pool) => pool.install(|| items.par_iter().map(&f).collect()),
+        // No thread could be made: one after the other, on this thread.
+        Err(_) => items.iter().map(f).collect(),
+    }
+}
+
 /// `asked` threads are at least one (`key` names the flag or argument).
 pub fn check_jobs(asked: Option<usize>, key: &str) -> Result<(), crate::integration::error::InputError> {
     match asked {

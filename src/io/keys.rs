@@ -38,63 +38,37 @@ impl Key {
     }
 }
 
-macro_rules! float {
-    ($name:literal, $($f:ident).+, $default:literal, $range:expr, $adm:literal, $meaning:literal) => {
+/// A numeric key: its range, whether whole, and the typed field's reader
+/// and writer.
+macro_rules! numeric {
+    ($name:literal, $default:literal, $range:expr, $integer:expr, $get:expr, $set:expr, $adm:literal, $meaning:literal) => {
         Key {
             name: $name,
             default: $default,
             admissible: $adm,
             meaning: $meaning,
-            numeric: Some(Numeric {
-                range: $range,
-                integer: false,
-                get: |c| Some(Number::Float(c.$($f).+)),
-                set: |c, v| c.$($f).+ = v.value(),
-            }),
+            numeric: Some(Numeric { range: $range, integer: $integer, get: $get, set: $set }),
         }
+    };
+}
+macro_rules! float {
+    ($name:literal, $($f:ident).+, $default:literal, $range:expr, $adm:literal, $meaning:literal) => {
+        numeric!($name, $default, $range, false, |c| Some(Number::Float(c.$($f).+)), |c, v| c.$($f).+ = v.value(), $adm, $meaning)
     };
 }
 macro_rules! float_opt {
     ($name:literal, $($f:ident).+, $default:literal, $range:expr, $adm:literal, $meaning:literal) => {
-        Key {
-            name: $name,
-            default: $default,
-            admissible: $adm,
-            meaning: $meaning,
-            numeric: Some(Numeric {
-                range: $range,
-                integer: false,
-                get: |c| c.$($f).+.map(Number::Float),
-                set: |c, v| c.$($f).+ = Some(v.value()),
-            }),
-        }
+        numeric!($name, $default, $range, false, |c| c.$($f).+.map(Number::Float), |c, v| c.$($f).+ = Some(v.value()), $adm, $meaning)
     };
 }
 macro_rules! int {
     ($name:literal, $($f:ident).+, $t:ty, $default:literal, $range:expr, $adm:literal, $meaning:literal) => {
-        Key {
-            name: $name,
-            default: $default,
-            admissible: $adm,
-            meaning: $meaning,
-            numeric: Some(Numeric {
-                range: $range,
-                integer: true,
-                get: |c| Some(Number::Int(c.$($f).+ as i64)),
-                set: |c, v| c.$($f).+ = v.whole() as $t,
-            }),
-        }
+        numeric!($name, $default, $range, true, |c| Some(Number::Int(c.$($f).+ as i64)), |c, v| c.$($f).+ = v.whole() as $t, $adm, $meaning)
     };
 }
 macro_rules! int_opt {
     ($name:literal, $($f:ident).+, $default:literal, $range:expr, $adm:literal, $meaning:literal) => {
-        Key {
-            name: $name,
-            default: $default,
-            admissible: $adm,
-            meaning: $meaning,
-            numeric: Some(Numeric { range: $range, integer: true, get: |c| c.$($f).+.map(Number::Int), set: |c, v| c.$($f).+ = Some(v.whole()) }),
-        }
+        numeric!($name, $default, $range, true, |c| c.$($f).+.map(Number::Int), |c, v| c.$($f).+ = Some(v.whole()), $adm, $meaning)
     };
 }
 macro_rules! other {

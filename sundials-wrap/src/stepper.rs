@@ -286,76 +286,57 @@ impl BandJacobian {
     }
 }
 
-impl TimeStepper for Cvode {
-    fn advance(&mut self, tout: f64) -> Result<f64> {
-        self.solve(tout)
-    }
-    fn t(&self) -> f64 {
-        Cvode::t(self)
-    }
-    fn y(&self) -> &[f64] {
-        Cvode::y(self)
-    }
-    fn stats(&self) -> Stats {
-        Cvode::stats(self)
-    }
-    fn weighted_local_errors(&self) -> Result<Vec<f64>> {
-        Cvode::weighted_local_errors(self)
-    }
-    fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
-        Cvode::set_tolerances(self, rtol, atol)
-    }
-    fn set_max_order(&mut self, q: i32) -> Result<()> {
-        Cvode::set_max_order(self, q)
-    }
-    fn restart_here(&mut self) -> Result<()> {
-        let (t, y) = (Cvode::t(self), Cvode::y(self).to_vec());
-        self.reinit(t, &y)
-    }
-    fn capabilities(&self) -> Capabilities {
-        Capabilities { max_order: if self.method() == Integrator::Adams { 12 } else { 5 }, algebraic: false, sensitivities: true }
-    }
-    fn threads(&self) -> usize {
-        Cvode::threads(self)
-    }
-    fn kernels(&self) -> crate::Kernels {
-        Cvode::kernels(self)
-    }
+/// [`TimeStepper`] for an integrator whose inherent methods have its names;
+/// `restart` restarts `$s` at the state reached, `caps` are its capabilities.
+macro_rules! stepper {
+    ($t:ident, |$s:ident| restart: $restart:expr, caps: $caps:expr) => {
+        impl TimeStepper for $t {
+            fn advance(&mut self, tout: f64) -> Result<f64> {
+                self.solve(tout)
+            }
+            fn t(&self) -> f64 {
+                $t::t(self)
+            }
+            fn y(&self) -> &[f64] {
+                $t::y(self)
+            }
+            fn stats(&self) -> Stats {
+                $t::stats(self)
+            }
+            fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+                $t::weighted_local_errors(self)
+            }
+            fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+                $t::set_tolerances(self, rtol, atol)
+            }
+            fn set_max_order(&mut self, q: i32) -> Result<()> {
+                $t::set_max_order(self, q)
+            }
+            fn restart_here(&mut self) -> Result<()> {
+                let $s = self;
+                $restart
+            }
+            #[allow(unused_variables)]
+            fn capabilities(&self) -> Capabilities {
+                let $s = self;
+                $caps
+            }
+            fn threads(&self) -> usize {
+                $t::threads(self)
+            }
+            fn kernels(&self) -> crate::Kernels {
+                $t::kernels(self)
+            }
+        }
+    };
 }
 
-impl TimeStepper for Ida {
-    fn advance(&mut self, tout: f64) -> Result<f64> {
-        self.solve(tout)
-    }
-    fn t(&self) -> f64 {
-        Ida::t(self)
-    }
-    fn y(&self) -> &[f64] {
-        Ida::y(self)
-    }
-    fn stats(&self) -> Stats {
-        Ida::stats(self)
-    }
-    fn weighted_local_errors(&self) -> Result<Vec<f64>> {
-        Ida::weighted_local_errors(self)
-    }
-    fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
-        Ida::set_tolerances(self, rtol, atol)
-    }
-    fn set_max_order(&mut self, q: i32) -> Result<()> {
-        Ida::set_max_order(self, q)
-    }
-    fn restart_here(&mut self) -> Result<()> {
-        let (t, y, yp) = (Ida::t(self), Ida::y(self).to_vec(), self.yp().to_vec());
-        self.reinit(t, &y, &yp)
-    }
-    fn capabilities(&self) -> Capabilities {
-        Capabilities { max_order: 5, algebraic: true, sensitivities: true }
-    }
-    fn threads(&self) -> usize {
-        Ida::threads(self)
-    }
-    fn kernels(&self) -> crate::Kernels {
-        Ida::kernels(self)
-    }
-}
+stepper!(Cvode, |s| restart: {
+    let (t, y) = (Cvode::t(s), Cvode::y(s).to_vec());
+    s.reinit(t, &y)
+}, caps: Capabilities { max_order: if s.method() == Integrator::Adams { 12 } else { 5 }, algebraic: false, sensitivities: true });
+
+stepper!(Ida, |s| restart: {
+    let (t, y, yp) = (Ida::t(s), Ida::y(s).to_vec(), s.yp().to_vec());
+    s.reinit(t, &y, &yp)
+}, caps: Capabilities { max_order: 5, algebraic: true, sensitivities: true });
