@@ -30,6 +30,7 @@ pub fn probe_sundials() -> SundialsInstall {
         include.join("cvodes/cvodes.h"),
         include.join("cvodes/cvodes_bandpre.h"),
         include.join("idas/idas.h"),
+        include.join("arkode/arkode_arkstep.h"),
         include.join("sunlinsol/sunlinsol_klu.h"),
         klu_include.join("klu.h"),
     ];
@@ -50,6 +51,7 @@ pub fn probe_sundials() -> SundialsInstall {
     let libs = [
         "libsundials_cvodes.so",
         "libsundials_idas.so",
+        "libsundials_arkode.so",
         "libsundials_nvecserial.so",
         "libsundials_sunlinsolklu.so",
         "libklu.so",

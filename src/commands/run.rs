@@ -42,7 +42,7 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     let scene = case.scene()?;
     let _claimed = OutputDir::claim(&dir, &[RUN_FILES, steady::STEADY_FILES].concat())?;
     crate::say!(
-        "granstokes run {}: {} cells, {} wall, model {:?}, {:?} + {:?} ({:?} Jacobian), rtol {:e}, atol {:e}",
+        "granstokes run {}: {} cells, {} wall, model {:?}, method {}{}, rtol {:e}, atol {:e}",
         case.name,
         case.grid.cells,
         match scene.params.wall {
@@ -50,9 +50,8 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
             crate::physics::WallCondition::Stress => "stress",
         },
         case.resolved_model(),
-        case.solver.options.integrator,
-        case.solver.options.linear_solver,
-        case.solver.options.jacobian,
+        case.solver.options.method().name(),
+        case.solver.options.table_name().map(|t| format!(" (table {t})")).unwrap_or_default(),
         case.solver.options.rtol,
         case.solver.options.atol
     );

@@ -526,7 +526,7 @@ pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn Fn
         s.accumulate(&cv.stats());
         s
     };
-    let top = cv.capabilities().max_order;
+    let (top, variable_order) = (cv.capabilities().max_order, cv.capabilities().variable_order);
     let (mut order, mut rtol) = (scene.solver.max_order.map_or(top, |q| q as i32), scene.solver.rtol);
     let t0 = Instant::now();
     'times: for &t in &scene.times {
@@ -553,7 +553,8 @@ pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn Fn
                     if recoverable(&e) && (recoveries.len() as i64) < scene.solver.recoveries {
                         // Counted and recorded only once the restart has happened.
                         let (segment, t_failed) = (cv.stats(), cv.t());
-                        let (o, r) = next_rung(order, rtol);
+                        // A Runge–Kutta table's order is fixed: only a tighter rtol.
+                        let (o, r) = if variable_order { next_rung(order, rtol) } else { (order, (rtol * 0.1).max(1e-12)) };
                         let restarted = cv.restart_here().and_then(|()| cv.set_max_order(o)).and_then(|()| cv.set_tolerances(r, &atol_vector(&problem.disc, scene)));
                         if restarted.is_ok() {
                             (order, rtol) = (o, r);

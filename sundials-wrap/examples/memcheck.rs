@@ -129,7 +129,10 @@ fn main() {
     // J v, IDA's iteration matrix and residual from the system), with a
     // restart at the state reached.
     let heat: Rc<dyn System> = Rc::new(Heat { n: 20 });
-    for name in ["bdf-band", "bdf-dense", "bdf-klu", "bdf-gmres-analytic", "bdf-gmres", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-gmres-analytic"] {
+    for name in [
+        "bdf-band", "bdf-dense", "bdf-klu", "bdf-gmres-analytic", "bdf-gmres", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-gmres-analytic",
+        "erk", "dirk-band", "dirk-dense", "dirk-klu", "dirk-gmres", "dirk-gmres-analytic", "dirk-band:ARKODE_TRBDF2_3_3_2",
+    ] {
         let options = SolverOptions::default().with_method(&MethodChoice::parse(name).unwrap());
         let y0 = Heat { n: 20 }.initial();
         let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-10), threads: 1, first_output: 0.01 };

@@ -19,7 +19,7 @@ pub type RhsFn = dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult;
 /// Jacobian `J = df/dy` at `(t, y)`, with `fy = f(t, y)` given.
 pub type JacFn = dyn FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
 
-type CvData = CallbackData<RhsFn, JacFn>;
+pub(crate) type CvData = CallbackData<RhsFn, JacFn>;
 
 struct CvMem(*mut c_void);
 impl Drop for CvMem {
@@ -57,7 +57,7 @@ pub struct Cvode {
     ctx: Context,
 }
 
-unsafe extern "C" fn cv_rhs(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *mut c_void) -> c_int {
+pub(crate) unsafe extern "C" fn cv_rhs(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *mut c_void) -> c_int {
     // SAFETY: ud is the CvData box set by Cvode::new; y and ydot are serial
     // vectors of length n owned by CVODE for the duration of the call.
     let d = &mut *(ud as *mut CvData);
@@ -66,7 +66,7 @@ unsafe extern "C" fn cv_rhs(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *
     guarded(&mut d.panic, t, || rhs(t, slice(y, n), slice_mut(ydot, n)))
 }
 
-unsafe extern "C" fn cv_jac(
+pub(crate) unsafe extern "C" fn cv_jac(
     t: f64,
     y: ffi::N_Vector,
     fy: ffi::N_Vector,
@@ -80,7 +80,7 @@ unsafe extern "C" fn cv_jac(
     call_jacobian(&mut *(ud as *mut CvData), t, y, fy, jm)
 }
 
-unsafe extern "C" fn cv_jt_setup(t: f64, y: ffi::N_Vector, fy: ffi::N_Vector, ud: *mut c_void) -> c_int {
+pub(crate) unsafe extern "C" fn cv_jt_setup(t: f64, y: ffi::N_Vector, fy: ffi::N_Vector, ud: *mut c_void) -> c_int {
     // SAFETY: as cv_rhs.
     let d = &mut *(ud as *mut CvData);
     let n = d.n;
@@ -88,7 +88,7 @@ unsafe extern "C" fn cv_jt_setup(t: f64, y: ffi::N_Vector, fy: ffi::N_Vector, ud
     guarded(&mut d.panic, t, || setup(t, slice(y, n), slice(fy, n)))
 }
 
-unsafe extern "C" fn cv_jt_times(
+pub(crate) unsafe extern "C" fn cv_jt_times(
     v: ffi::N_Vector,
     jv: ffi::N_Vector,
     t: f64,

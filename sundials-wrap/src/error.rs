@@ -74,6 +74,10 @@ pub type Result<T> = std::result::Result<T, Error>;
 pub(crate) enum Package {
     Cvode,
     CvodeLs,
+    /// ARKODE's ARKStep (and its linear-solver interface), ERKStep.
+    Ark,
+    ArkLs,
+    Erk,
     Ida,
     IdaLs,
     /// SUNLinearSolver/SUNMatrix/SUNNonlinSol generic codes.
@@ -100,6 +104,9 @@ pub(crate) fn flag_name(pkg: Package, flag: i32) -> String {
         match pkg {
             Package::Cvode => owned_name(ffi::CVodeGetReturnFlagName(flag as _)),
             Package::CvodeLs => owned_name(ffi::CVodeGetLinReturnFlagName(flag as _)),
+            Package::Ark => owned_name(ffi::ARKStepGetReturnFlagName(flag as _)),
+            Package::ArkLs => owned_name(ffi::ARKStepGetLinReturnFlagName(flag as _)),
+            Package::Erk => owned_name(ffi::ERKStepGetReturnFlagName(flag as _)),
             Package::Ida => owned_name(ffi::IDAGetReturnFlagName(flag as _)),
             Package::IdaLs => owned_name(ffi::IDAGetLinReturnFlagName(flag as _)),
             Package::Generic => format!("SUN_FLAG_{flag}"),

@@ -27,6 +27,7 @@
 //! into [`Error::CallbackPanic`] once the SUNDIALS call has returned. No panic
 //! crosses `extern "C"`.
 
+pub mod ark;
 mod callback;
 mod context;
 pub mod fast;
@@ -47,13 +48,14 @@ pub mod stepper;
 pub mod testproblems;
 
 pub use callback::{CallbackError, CallbackResult};
+pub use ark::{Dirk, Erk};
 pub use cvode::Cvode;
 pub use error::Error;
 pub use ida::Ida;
 pub use matrix::{BandAdder, JacMatrix, SparsePattern};
 pub use options::{Shape, Tolerance};
 pub use solver_options::{
-    parse_method_list, Fields, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
+    parse_method_list, table_of, Fields, DIRK_TABLES, ERK_TABLES, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
     SolverOptions,
 };
 pub use stats::Stats;

@@ -16,8 +16,109 @@ pub enum Integrator {
     Bdf,
     /// CVODE, Adams-Moulton (orders 1-12).
     Adams,
-    /// IDA on the residual `M y' - f(y) = 0`.
+    /// IDA on the residual `M y' - f(y)`.
     Ida,
+    /// ARKODE's ERKStep: an explicit Runge–Kutta table.
+    Erk,
+    /// ARKODE's ARKStep, implicit only: a diagonally implicit Runge–Kutta table.
+    Dirk,
+}
+
+impl Integrator {
+    /// Its word in a method's name and in `solver.integrator`.
+    pub fn word(self) -> &'static str {
+        match self {
+            Integrator::Bdf => "bdf",
+            Integrator::Adams => "adams",
+            Integrator::Ida => "ida",
+            Integrator::Erk => "erk",
+            Integrator::Dirk => "dirk",
+        }
+    }
+
+    /// A one-step method of ARKODE, which takes a Butcher table.
+    pub fn takes_table(self) -> bool {
+        matches!(self, Integrator::Erk | Integrator::Dirk)
+    }
+
+    /// The tables it accepts (SUNDIALS' names) and its default.
+    pub fn tables(self) -> (&'static [&'static str], Option<&'static str>) {
+        match self {
+            Integrator::Erk => (ERK_TABLES, Some(DEFAULT_ERK_TABLE)),
+            Integrator::Dirk => (DIRK_TABLES, Some(DEFAULT_DIRK_TABLE)),
+            _ => (&[], None),
+        }
+    }
+
+    /// It solves a nonlinear system at each step (needs a linear solver).
+    pub fn implicit(self) -> bool {
+        !matches!(self, Integrator::Erk)
+    }
+}
+
+/// ARKODE 5.4's explicit tables (`ARKODE_ERKTableID` of arkode_butcher_erk.h).
+pub const ERK_TABLES: &[&str] = &[
+    "ARKODE_HEUN_EULER_2_1_2",
+    "ARKODE_BOGACKI_SHAMPINE_4_2_3",
+    "ARKODE_ARK324L2SA_ERK_4_2_3",
+    "ARKODE_ZONNEVELD_5_3_4",
+    "ARKODE_ARK436L2SA_ERK_6_3_4",
+    "ARKODE_SAYFY_ABURUB_6_3_4",
+    "ARKODE_CASH_KARP_6_4_5",
+    "ARKODE_FEHLBERG_6_4_5",
+    "ARKODE_DORMAND_PRINCE_7_4_5",
+    "ARKODE_ARK548L2SA_ERK_8_4_5",
+    "ARKODE_VERNER_8_5_6",
+    "ARKODE_FEHLBERG_13_7_8",
+    "ARKODE_KNOTH_WOLKE_3_3",
+    "ARKODE_ARK437L2SA_ERK_7_3_4",
+    "ARKODE_ARK548L2SAb_ERK_8_4_5",
+];
+
+/// ARKODE 5.4's diagonally implicit tables (`ARKODE_DIRKTableID` of arkode_butcher_dirk.h).
+pub const DIRK_TABLES: &[&str] = &[
+    "ARKODE_SDIRK_2_1_2",
+    "ARKODE_BILLINGTON_3_3_2",
+    "ARKODE_TRBDF2_3_3_2",
+    "ARKODE_KVAERNO_4_2_3",
+    "ARKODE_ARK324L2SA_DIRK_4_2_3",
+    "ARKODE_CASH_5_2_4",
+    "ARKODE_CASH_5_3_4",
+    "ARKODE_SDIRK_5_3_4",
+    "ARKODE_KVAERNO_5_3_4",
+    "ARKODE_ARK436L2SA_DIRK_6_3_4",
+    "ARKODE_KVAERNO_7_4_5",
+    "ARKODE_ARK548L2SA_DIRK_8_4_5",
+    "ARKODE_ARK437L2SA_DIRK_7_3_4",
+    "ARKODE_ARK548L2SAb_DIRK_8_4_5",
+    "ARKODE_ESDIRK324L2SA_4_2_3",
+    "ARKODE_ESDIRK325L2SA_5_2_3",
+    "ARKODE_ESDIRK32I5L2SA_5_2_3",
+    "ARKODE_ESDIRK436L2SA_6_3_4",
+    "ARKODE_ESDIRK43I6L2SA_6_3_4",
+    "ARKODE_QESDIRK436L2SA_6_3_4",
+    "ARKODE_ESDIRK437L2SA_7_3_4",
+    "ARKODE_ESDIRK547L2SA_7_4_5",
+    "ARKODE_ESDIRK547L2SA2_7_4_5",
+];
+
+/// `erk`'s table: Dormand–Prince 5(4), the method of SciPy's RK45.
+pub const DEFAULT_ERK_TABLE: &str = "ARKODE_DORMAND_PRINCE_7_4_5";
+/// `dirk`'s table: an L-stable, stiffly accurate ESDIRK of order 4
+/// (Kennedy & Carpenter's 6-stage ESDIRK4(3)6L[2]SA).
+pub const DEFAULT_DIRK_TABLE: &str = "ARKODE_ESDIRK436L2SA_6_3_4";
+
+/// `name` as one of `integrator`'s tables, or why not (listing them).
+pub fn table_of(integrator: Integrator, name: &str) -> Result<&'static str, String> {
+    let (tables, _) = integrator.tables();
+    if tables.is_empty() {
+        return Err(format!("{} takes no table (erk and dirk do)", integrator.word()));
+    }
+    tables.iter().copied().find(|t| *t == name).ok_or_else(|| {
+        let other = if integrator == Integrator::Erk { DIRK_TABLES } else { ERK_TABLES };
+        let kind = if other.contains(&name) { format!("`{name}` is not an {} table", if integrator == Integrator::Erk { "explicit" } else { "implicit" }) } else { format!("`{name}` is no table ARKODE 5.4 knows") };
+        format!("{kind}; {} takes {}", integrator.word(), tables.join(", "))
+    })
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -98,7 +199,8 @@ pub struct OptionError {
     pub reason: String,
 }
 
-/// The five choices a method name spells: `bdf-band`, `ida-klu-dq`, …
+/// The choices a method name spells: `bdf-band`, `ida-klu-dq`,
+/// `dirk-band:ARKODE_TRBDF2_3_3_2`, …
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MethodChoice {
     pub integrator: Integrator,
@@ -106,6 +208,8 @@ pub struct MethodChoice {
     pub linear_solver: LinearSolverKind,
     pub jacobian: JacobianKind,
     pub preconditioner: PreconditionerKind,
+    /// A one-step method's table (one of its [`Integrator::tables`]); its default when `None`.
+    pub table: Option<&'static str>,
 }
 
 /// The methods of `--methods default`.
@@ -122,10 +226,14 @@ impl MethodChoice {
     pub fn parse(name: &str) -> Result<MethodChoice, String> {
         let mut m = SolverOptions::default().method();
         let mut seen_integrator = false;
+        let (name, table) = match name.trim().split_once(':') {
+            Some((n, t)) => (n, Some(t.trim())),
+            None => (name.trim(), None),
+        };
         let analytic_named = name.split('-').any(|w| w == "analytic");
-        for w in name.trim().split('-') {
+        for w in name.split('-') {
             match w {
-                "bdf" | "adams" | "ida" => {
+                "bdf" | "adams" | "ida" | "erk" | "dirk" => {
                     if seen_integrator {
                         return Err("names two integrators".into());
                     }
@@ -133,6 +241,8 @@ impl MethodChoice {
                     m.integrator = match w {
                         "bdf" => Integrator::Bdf,
                         "adams" => Integrator::Adams,
+                        "erk" => Integrator::Erk,
+                        "dirk" => Integrator::Dirk,
                         _ => Integrator::Ida,
                     };
                 }
@@ -146,13 +256,16 @@ impl MethodChoice {
                 "noprec" => m.preconditioner = PreconditionerKind::None,
                 o => {
                     return Err(format!(
-                        "unknown word `{o}` (integrator bdf|adams|ida; band|dense|klu|gmres|fixedpoint; dq; noprec)"
+                        "unknown word `{o}` (integrator bdf|adams|ida|erk|dirk; band|dense|klu|gmres|fixedpoint; dq; noprec; `:TABLE` for erk and dirk)"
                     ))
                 }
             }
         }
         if !seen_integrator {
-            return Err("names no integrator (bdf, adams or ida)".into());
+            return Err("names no integrator (bdf, adams, ida, erk or dirk)".into());
+        }
+        if let Some(t) = table {
+            m.table = Some(table_of(m.integrator, t)?);
         }
         // GMRES takes difference-quotient products unless `analytic` says
         // otherwise; IDA has no band preconditioner.
@@ -167,11 +280,17 @@ impl MethodChoice {
 
     /// The canonical name (what `parse` reads back).
     pub fn name(&self) -> String {
-        let i = match self.integrator {
-            Integrator::Bdf => "bdf",
-            Integrator::Adams => "adams",
-            Integrator::Ida => "ida",
-        };
+        let i = self.integrator.word();
+        let table = self.table.map(|t| format!(":{t}")).unwrap_or_default();
+        if self.integrator == Integrator::Erk {
+            return format!("erk{table}");
+        }
+        if self.integrator == Integrator::Dirk {
+            let mut m = *self;
+            m.integrator = Integrator::Bdf;
+            m.table = None;
+            return format!("dirk{}{table}", m.name().trim_start_matches("bdf"));
+        }
         if self.nonlinear == NonlinearKind::FixedPoint {
             return format!("{i}-fixedpoint");
         }
@@ -290,6 +409,10 @@ pub struct SolverOptions {
     /// lower maximum order, then a tighter rtol. 0 turns them off.
     #[serde(default = "d_recoveries")]
     pub recoveries: i64,
+    /// The Butcher table of a one-step method (`erk`, `dirk`), by SUNDIALS'
+    /// name; the method's default when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub table: Option<String>,
     /// Threads for the kernels of large systems (loops over
     /// `par::PAR_MIN` unknowns or more split in two halves): 1, 2, or 0
     /// (the default) for two where the machine has two cores or more and
@@ -319,6 +442,7 @@ impl Default for SolverOptions {
             eps_lin: None,
             kernels: Kernels::Optimised,
             recoveries: d_recoveries(),
+            table: None,
             threads: 0,
         }
     }
@@ -333,6 +457,7 @@ impl SolverOptions {
             linear_solver: self.linear_solver,
             jacobian: self.jacobian,
             preconditioner: self.preconditioner,
+            table: self.table.as_deref().and_then(|t| table_of(self.integrator, t).ok()),
         }
     }
 
@@ -344,8 +469,14 @@ impl SolverOptions {
             linear_solver: m.linear_solver,
             jacobian: m.jacobian,
             preconditioner: m.preconditioner,
+            table: m.table.map(String::from),
             ..self.clone()
         }
+    }
+
+    /// The table a one-step method runs: the one named, or its default.
+    pub fn table_name(&self) -> Option<&'static str> {
+        self.method().table.or(self.integrator.tables().1)
     }
 
     /// Whether the options use a matrix that a user Jacobian can fill.
@@ -410,6 +541,12 @@ impl SolverOptions {
                 return Err(at.error(k, format!("must be >= 1 (steps), got {v}")));
             }
         }
+        if let Some(t) = &self.table {
+            table_of(self.integrator, t).map_err(|why| at.error("table", why))?;
+        }
+        if let (Some(_), true) = (self.max_order, self.integrator.takes_table()) {
+            return Err(at.error("max_order", format!("a Runge–Kutta method's order is its table's ({} = \"{}\" takes none)", at.name("integrator"), self.integrator.word())));
+        }
         if let Some(q) = self.max_order {
             let top = if self.integrator == Integrator::Adams { 12 } else { 5 };
             if !(1..=top).contains(&q) {
@@ -432,6 +569,9 @@ impl MethodChoice {
         let f = |name: &str| at.name(name);
         if let (Some(why), false) = (dae, self.integrator == Integrator::Ida) {
             return Err(at.error("integrator", format!("{why} is differential-algebraic: it needs {} = \"ida\"", f("integrator"))));
+        }
+        if self.integrator == Integrator::Dirk && self.nonlinear == NonlinearKind::FixedPoint {
+            return Err(at.error("nonlinear", format!("{} = \"fixed-point\" is a CVODE option; {} = \"dirk\" uses Newton", f("nonlinear"), f("integrator"))));
         }
         if self.integrator == Integrator::Ida && self.nonlinear == NonlinearKind::FixedPoint {
             return Err(at.error(

@@ -22,6 +22,7 @@ use crate::matrix::{JacMatrix, SparsePattern};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, JacobianKind, LinearSolverKind, NonlinearKind, SolverOptions};
 use crate::stats::Stats;
+use crate::ark::{Dirk, Erk};
 use crate::{Cvode, Ida};
 
 /// A problem `M y' = f(t, y)`, `M = diag(mass)`, as every integrator sees it.
@@ -63,8 +64,11 @@ pub trait System {
 /// What an integrator can do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Capabilities {
-    /// The highest order of its method.
+    /// The highest order of its method (a one-step method's: its table's).
     pub max_order: i32,
+    /// It changes its order as it goes (the multistep methods), so that a
+    /// lower maximum order is a remedy; a Runge–Kutta table's order is fixed.
+    pub variable_order: bool,
     /// It integrates algebraic components (a DAE).
     pub algebraic: bool,
     /// Its library integrates forward sensitivities (CVODES, IDAS).
@@ -114,7 +118,63 @@ pub fn build(system: Rc<dyn System>, start: &Start, options: &SolverOptions) -> 
     match options.integrator {
         Integrator::Bdf | Integrator::Adams => Ok(Box::new(build_cvode(system, start, options)?)),
         Integrator::Ida => Ok(Box::new(build_ida(system, start, options)?)),
+        Integrator::Erk => Ok(Box::new(build_erk(system, start, options)?)),
+        Integrator::Dirk => Ok(Box::new(build_dirk(system, start, options)?)),
     }
+}
+
+/// ERKStep with the options' explicit table (`build` of `erk`).
+pub fn build_erk(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Erk> {
+    let table = s.table_name().expect("erk has a default table");
+    let sys = system.clone();
+    let mut erk = Erk::with_kernels(s.kernels, table, start.t0, start.y0, move |t, y, ydot| sys.rhs(t, y, ydot))?;
+    erk.set_tolerances(s.rtol, &start.atol)?;
+    erk.set_max_steps(s.max_steps)?;
+    erk.set_threads(start.threads)?;
+    if let Some(h) = s.init_step {
+        erk.set_init_step(h)?;
+    }
+    Ok(erk)
+}
+
+/// ARKStep with the options' DIRK table, Newton with the options' linear
+/// solver and Jacobian as CVODE's (`build` of `dirk`).
+pub fn build_dirk(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Dirk> {
+    let table = s.table_name().expect("dirk has a default table");
+    let sys = system.clone();
+    let mut ark = Dirk::with_kernels(s.kernels, table, start.t0, start.y0, move |t, y, ydot| sys.rhs(t, y, ydot))?;
+    ark.set_tolerances(s.rtol, &start.atol)?;
+    ark.set_max_steps(s.max_steps)?;
+    ark.set_threads(start.threads)?;
+    if let Some(h) = s.init_step {
+        ark.set_init_step(h)?;
+    }
+    ark.set_linear_solver(s.linear_solver, s.preconditioner, &shape(&*system, s.linear_solver)?)?;
+    ark.set_lsetup_frequency(s.lsetup_frequency.min(i32::MAX as i64) as i32)?;
+    ark.set_jac_eval_frequency(s.jac_eval_frequency)?;
+    ark.set_delta_gamma_max(s.delta_gamma_max)?;
+    if let Some(c) = s.nonlin_conv_coef {
+        ark.set_nonlin_conv_coef(c)?;
+    }
+    if let Some(e) = s.eps_lin {
+        ark.set_eps_lin(e)?;
+    }
+    match (s.jacobian, s.linear_solver) {
+        (JacobianKind::Dq, _) => {}
+        (JacobianKind::Analytic, LinearSolverKind::Gmres) => {
+            let band = Rc::new(RefCell::new(BandJacobian::new(&*system)));
+            let b = band.clone();
+            ark.set_jac_times(
+                move |t, y, _fy| b.borrow_mut().fill(&*system, t, y),
+                move |_t, _y, _fy, v, jv| {
+                    band.borrow().times(v, jv);
+                    Ok(())
+                },
+            )?;
+        }
+        (JacobianKind::Analytic, _) => ark.set_jacobian(move |t, y, _fy, jac| system.jacobian(t, y, jac))?,
+    }
+    Ok(ark)
 }
 
 /// The shape of `system`'s Jacobian that a `kind` linear solver needs.
@@ -334,9 +394,19 @@ macro_rules! stepper {
 stepper!(Cvode, |s| restart: {
     let (t, y) = (Cvode::t(s), Cvode::y(s).to_vec());
     s.reinit(t, &y)
-}, caps: Capabilities { max_order: if s.method() == Integrator::Adams { 12 } else { 5 }, algebraic: false, sensitivities: true });
+}, caps: Capabilities { max_order: if s.method() == Integrator::Adams { 12 } else { 5 }, variable_order: true, algebraic: false, sensitivities: true });
 
 stepper!(Ida, |s| restart: {
     let (t, y, yp) = (Ida::t(s), Ida::y(s).to_vec(), s.yp().to_vec());
     s.reinit(t, &y, &yp)
-}, caps: Capabilities { max_order: 5, algebraic: true, sensitivities: true });
+}, caps: Capabilities { max_order: 5, variable_order: true, algebraic: true, sensitivities: true });
+
+stepper!(Dirk, |s| restart: {
+    let (t, y) = (Dirk::t(s), Dirk::y(s).to_vec());
+    s.reinit(t, &y)
+}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });
+
+stepper!(Erk, |s| restart: {
+    let (t, y) = (Erk::t(s), Erk::y(s).to_vec());
+    s.reinit(t, &y)
+}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });

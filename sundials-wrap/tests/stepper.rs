@@ -28,7 +28,11 @@ fn every_method_reaches_the_exact_solution_through_build() {
     let p = Heat { n: N };
     let y0 = p.initial();
     let system: Rc<dyn System> = Rc::new(p);
-    for name in ["bdf-band", "bdf-dense", "bdf-klu", "bdf-band-dq", "bdf-gmres", "bdf-gmres-analytic", "bdf-gmres-noprec", "adams-band", "ida-band", "ida-dense", "ida-klu", "ida-band-dq", "ida-gmres", "ida-gmres-analytic"] {
+    for name in [
+        "bdf-band", "bdf-dense", "bdf-klu", "bdf-band-dq", "bdf-gmres", "bdf-gmres-analytic", "bdf-gmres-noprec", "adams-band", "ida-band", "ida-dense", "ida-klu",
+        "ida-band-dq", "ida-gmres", "ida-gmres-analytic", "dirk-band", "dirk-dense", "dirk-klu", "dirk-band-dq", "dirk-gmres", "dirk-gmres-analytic",
+        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3",
+    ] {
         let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.01 };
         let mut s = build(system.clone(), &start, &options(name)).unwrap();
         let mut err: f64 = 0.0;
@@ -37,15 +41,27 @@ fn every_method_reaches_the_exact_solution_through_build() {
             let exact = p.exact(t);
             err = err.max(max_diff(s.y(), &exact) / exact.iter().cloned().fold(0.0, f64::max));
         }
-        assert!(err < BOUND, "{name}: relative error {err:e}");
+        // A one-step method of order 2 or 3 controls the local error of far
+        // more steps: its global error is larger (TRBDF2 measured 37 rtol).
+        let low_order = name.contains("TRBDF2") || name.contains("BOGACKI");
+        let bound = if low_order { 5.0 * BOUND } else { BOUND };
+        assert!(err < bound, "{name}: relative error {err:e}");
         let st = s.stats();
         assert!(st.steps > 0 && st.rhs_evals >= st.steps, "{name}: {st:?}");
         if name.ends_with("analytic") || !(name.contains("dq") || name.contains("gmres")) {
             assert_eq!(st.rhs_evals_jac, 0, "{name}: an analytic Jacobian costs no right-hand sides: {st:?}");
         }
         let c = s.capabilities();
-        assert_eq!((c.max_order, c.algebraic), if name.starts_with("adams") { (12, false) } else if name.starts_with("ida") { (5, true) } else { (5, false) }, "{name}");
-        assert!(c.sensitivities, "{name}: CVODES and IDAS integrate sensitivities");
+        // A table's order is the last number of its name (ARKODE_NAME_stages_embedding_order).
+        let table = name.split_once(':').map(|(_, t)| t).or(if name.starts_with("dirk") { Some("_4") } else if name.starts_with("erk") { Some("_5") } else { None });
+        let order = match table {
+            Some(t) => t.rsplit('_').next().unwrap().parse().unwrap(),
+            None if name.starts_with("adams") => 12,
+            None => 5,
+        };
+        assert_eq!((c.max_order, c.algebraic), (order, name.starts_with("ida")), "{name}");
+        let multistep = !(name.starts_with("dirk") || name.starts_with("erk"));
+        assert_eq!((c.variable_order, c.sensitivities), (multistep, multistep), "{name}: CVODES and IDAS vary their order and integrate sensitivities; ARKODE's tables do neither");
     }
 }
 
@@ -103,5 +119,36 @@ fn the_band_arrays_product_is_the_jacobians() {
     for i in 0..9 {
         let want: f64 = (0..9).map(|j| dense[j * 9 + i] * v[j]).sum();
         assert!((jv[i] - want).abs() <= 1e-12 * want.abs().max(1.0), "row {i}: {} against {want}", jv[i]);
+    }
+}
+
+#[test]
+fn a_table_of_the_wrong_kind_or_unknown_is_refused_listing_the_right_ones() {
+    let e = MethodChoice::parse("erk:ARKODE_TRBDF2_3_3_2").unwrap_err();
+    assert!(e.contains("not an explicit table") && e.contains("ARKODE_DORMAND_PRINCE_7_4_5"), "{e}");
+    let e = MethodChoice::parse("dirk-band:ARKODE_DORMAND_PRINCE_7_4_5").unwrap_err();
+    assert!(e.contains("not an implicit table") && e.contains("ARKODE_TRBDF2_3_3_2"), "{e}");
+    let e = MethodChoice::parse("dirk-band:ARKODE_NOTHING").unwrap_err();
+    assert!(e.contains("no table ARKODE 5.4 knows"), "{e}");
+    assert!(MethodChoice::parse("bdf-band:ARKODE_TRBDF2_3_3_2").unwrap_err().contains("takes no table"));
+    let mut o = options("dirk-band");
+    o.table = Some("ARKODE_VERNER_8_5_6".into());
+    assert_eq!(o.validate(false).unwrap_err().key, "table");
+    let mut o = options("erk");
+    o.max_order = Some(3);
+    assert_eq!(o.validate(false).unwrap_err().key, "max_order");
+    for n in ["erk", "erk:ARKODE_VERNER_8_5_6", "dirk-band", "dirk-klu", "dirk-gmres-noprec", "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-dense-dq"] {
+        assert_eq!(MethodChoice::parse(n).unwrap().name(), n);
+    }
+    // Every name of the lists loads (ARKODE's loaders print their own
+    // errors for names they do not know: these are checked first).
+    let p = Heat { n: 5 };
+    let y0 = p.initial();
+    for (kind, tables) in [("erk", sundials_wrap::ERK_TABLES), ("dirk-dense", sundials_wrap::DIRK_TABLES)] {
+        for t in tables {
+            let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-10), threads: 1, first_output: 0.01 };
+            let s = build(Rc::new(p), &start, &options(&format!("{kind}:{t}"))).unwrap_or_else(|e| panic!("{t}: {e}"));
+            assert!(s.capabilities().max_order >= 1, "{t}");
+        }
     }
 }

@@ -1,0 +1,562 @@
+//! ARKODE's one-step methods: ARKStep with a diagonally implicit
+//! Runge–Kutta table (`y' = f_I(t, y)`, Newton with a dense, band, KLU or
+//! SPGMR linear solver, as CVODE's) and ERKStep with an explicit one
+//! (`y' = f_E(t, y)`). Tables are chosen by SUNDIALS' own names
+//! (`ARKStepSetTableName`, `ERKStepSetTableName`), checked by the caller
+//! against [`crate::solver_options::ERK_TABLES`] and `DIRK_TABLES`. The
+//! ownership is CVODE's: each owns its context and every object made in
+//! it, frees them in the order of SUNDIALS' examples, and runs its
+//! closures through the trampolines of `cvode.rs` (the same signatures),
+//! behind `catch_unwind`.
+
+use std::ffi::CString;
+use std::os::raw::{c_int, c_long, c_void};
+
+use crate::callback::{error_handler, CallbackResult};
+use crate::context::Context;
+use crate::cvode::{cv_jac, cv_jt_setup, cv_jt_times, cv_rhs, CvData};
+use crate::error::{check, flag_name, non_null, setters, Error, Package, Result};
+use crate::ffi;
+use crate::linsol::{self, LinSol};
+use crate::matrix::{JacMatrix, Matrix};
+use crate::nvector::NVector;
+use crate::options::{Shape, Tolerance};
+use crate::solver_options::{Kernels, LinearSolverKind, PreconditionerKind};
+use crate::stats::{read_counters, Stats};
+
+struct ArkMem(*mut c_void);
+impl Drop for ArkMem {
+    fn drop(&mut self) {
+        // SAFETY: made by ARKStepCreate; ARKStepFree nulls the pointer.
+        unsafe { ffi::ARKStepFree(&mut self.0) }
+    }
+}
+
+struct ErkMem(*mut c_void);
+impl Drop for ErkMem {
+    fn drop(&mut self) {
+        // SAFETY: made by ERKStepCreate; ERKStepFree nulls the pointer.
+        unsafe { ffi::ERKStepFree(&mut self.0) }
+    }
+}
+
+/// A C string of a table's name (names are ASCII identifiers).
+fn c_name(name: &str) -> Result<CString> {
+    CString::new(name).map_err(|_| Error::Invalid(format!("a table's name has no NUL: {name:?}")))
+}
+
+/// The weighted local errors from an estimate and the weights getters.
+fn weighted(ctx: &Context, n: usize, get: impl FnOnce(ffi::N_Vector, ffi::N_Vector) -> Result<()>) -> Result<Vec<f64>> {
+    let mut e = NVector::from_slice(ctx, &vec![0.0; n])?;
+    let mut w = NVector::from_slice(ctx, &vec![0.0; n])?;
+    get(e.raw, w.raw)?;
+    let w = w.as_mut_slice().to_vec();
+    Ok(e.as_mut_slice().iter().zip(w).map(|(a, b)| a * b).collect())
+}
+
+/// ARKStep with a DIRK table on `y' = f(t, y)` (all of it implicit): fields
+/// drop in declaration order (the memory, solvers, matrix, vectors, data,
+/// the context last).
+pub struct Dirk {
+    mem: ArkMem,
+    ls: Option<LinSol>,
+    mat: Option<Matrix>,
+    y: NVector,
+    data: Box<CvData>,
+    n: usize,
+    t: f64,
+    linear: Option<LinearSolverKind>,
+    /// The table's order.
+    order: i32,
+    /// Steps per call of `solve` ([`land`] counts them: one-step mode).
+    max_steps: i64,
+    ctx: Context,
+}
+
+impl Dirk {
+    /// ARKStep for `y' = rhs(t, y)` from `(t0, y0)` with the DIRK table
+    /// `table` (a name of `DIRK_TABLES`), tolerances rtol 1e-6, atol 1e-10
+    /// until changed.
+    pub fn with_kernels(
+        kernels: Kernels,
+        table: &str,
+        t0: f64,
+        y0: &[f64],
+        rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<Self> {
+        let ctx = Context::new(kernels.effective())?;
+        let y = NVector::from_slice(&ctx, y0)?;
+        // SAFETY: y and ctx are live; the implicit function is cv_rhs.
+        let mem = ArkMem(non_null(unsafe { ffi::ARKStepCreate(None, Some(cv_rhs), t0, y.raw, ctx.raw) }, "ARKStepCreate")?);
+        let mut data = CvData::new(y0.len(), Box::new(rhs));
+        let dp = &mut *data as *mut CvData as *mut c_void;
+        let mp = &mut data.message as *mut Option<String> as *mut c_void;
+        let (itable, etable) = (c_name(table)?, c_name("ARKODE_ERK_NONE")?);
+        let mut order = 0;
+        // SAFETY: mem is live; the box outlives it (dropped after it).
+        unsafe {
+            check(Package::Ark, ffi::ARKStepSetUserData(mem.0, dp), "ARKStepSetUserData")?;
+            check(Package::Ark, ffi::ARKStepSetErrHandlerFn(mem.0, Some(error_handler), mp), "ARKStepSetErrHandlerFn")?;
+            check(Package::Ark, ffi::ARKStepSStolerances(mem.0, 1e-6, 1e-10), "ARKStepSStolerances")?;
+            check(Package::Ark, ffi::ARKStepSetTableName(mem.0, itable.as_ptr(), etable.as_ptr()), "ARKStepSetTableName")?;
+            let (mut bi, mut be): (ffi::ARKodeButcherTable, ffi::ARKodeButcherTable) = (std::ptr::null_mut(), std::ptr::null_mut());
+            if ffi::ARKStepGetCurrentButcherTables(mem.0, &mut bi, &mut be) >= 0 && !bi.is_null() {
+                order = (*bi).q;
+            }
+        }
+        Ok(Dirk { mem, ls: None, mat: None, y, data, n: y0.len(), t: t0, linear: None, order, max_steps: DEFAULT_MAX_STEPS, ctx })
+    }
+
+    /// As [`crate::Cvode::set_threads`].
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.ctx.set_threads(threads)
+    }
+    pub fn threads(&self) -> usize {
+        self.ctx.threads()
+    }
+    /// The kernels its objects run (read from its state vector's ops table).
+    pub fn kernels(&self) -> Kernels {
+        self.y.kernels()
+    }
+    /// The table's order.
+    pub fn order(&self) -> i32 {
+        self.order
+    }
+    /// A Runge–Kutta table's order is fixed: nothing to set.
+    pub fn set_max_order(&mut self, _q: i32) -> Result<()> {
+        Ok(())
+    }
+
+    pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+        if !(rtol > 0.0) {
+            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
+        }
+        match atol {
+            // SAFETY: mem is live.
+            Tolerance::Scalar(a) => check(Package::Ark, unsafe { ffi::ARKStepSStolerances(self.mem.0, rtol, *a) }, "ARKStepSStolerances")?,
+            Tolerance::Vector(v) => {
+                if v.len() != self.n {
+                    return Err(Error::Invalid(format!("atol has {} components, the system {}", v.len(), self.n)));
+                }
+                let nv = NVector::from_slice(&self.ctx, v)?;
+                // SAFETY: ARKODE copies the vector.
+                check(Package::Ark, unsafe { ffi::ARKStepSVtolerances(self.mem.0, rtol, nv.raw) }, "ARKStepSVtolerances")?
+            }
+        };
+        Ok(())
+    }
+
+    /// Attaches the Newton iteration's linear solver (once), for a system
+    /// of `shape` (GMRES with ARKODE's band preconditioner or none).
+    pub fn set_linear_solver(&mut self, kind: LinearSolverKind, prec: PreconditionerKind, shape: &Shape) -> Result<()> {
+        if self.ls.is_some() {
+            return Err(Error::Invalid("the linear solver can be attached once".into()));
+        }
+        if shape.n != self.n {
+            return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {}", shape.n, self.n)));
+        }
+        if kind == LinearSolverKind::Klu {
+            self.data.pattern = Some(shape.pattern()?.clone());
+        }
+        let (mat, lsol) = linsol::make(&self.ctx, &self.y, kind, prec, shape)?;
+        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
+        // SAFETY: mem, lsol and the matrix are live and kept in self.
+        check(Package::ArkLs, unsafe { ffi::ARKStepSetLinearSolver(self.mem.0, lsol.0, mraw) }, "ARKStepSetLinearSolver")?;
+        if (kind, prec) == (LinearSolverKind::Gmres, PreconditionerKind::Band) {
+            // SAFETY: mem is live with an iterative solver attached.
+            check(Package::ArkLs, unsafe { ffi::ARKBandPrecInit(self.mem.0, self.n as _, shape.upper as _, shape.lower as _) }, "ARKBandPrecInit")?;
+        }
+        self.ls = Some(lsol);
+        self.mat = mat;
+        self.linear = Some(kind);
+        Ok(())
+    }
+
+    /// The Jacobian `df/dy` for the linear solver's matrix.
+    pub fn set_jacobian(&mut self, jac: impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static) -> Result<()> {
+        match self.linear {
+            Some(LinearSolverKind::Gmres) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
+            Some(_) => {}
+            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
+        }
+        self.data.jac = Some(Box::new(jac));
+        // SAFETY: mem is live with a matrix-based linear solver.
+        check(Package::ArkLs, unsafe { ffi::ARKStepSetJacFn(self.mem.0, Some(cv_jac)) }, "ARKStepSetJacFn").map(drop)
+    }
+
+    /// GMRES's product `jv = J v` (and its setup at each linear-solver setup).
+    pub fn set_jac_times(
+        &mut self,
+        setup: impl FnMut(f64, &[f64], &[f64]) -> CallbackResult + 'static,
+        times: impl FnMut(f64, &[f64], &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        if self.linear != Some(LinearSolverKind::Gmres) {
+            return Err(Error::Invalid("a Jacobian-times-vector function is for GMRES".into()));
+        }
+        self.data.jt_setup = Some(Box::new(setup));
+        self.data.jt_times = Some(Box::new(times));
+        // SAFETY: mem is live with an iterative linear solver; the closures
+        // live in the callback box, which outlives mem's use of them.
+        check(Package::ArkLs, unsafe { ffi::ARKStepSetJacTimes(self.mem.0, Some(cv_jt_setup), Some(cv_jt_times)) }, "ARKStepSetJacTimes").map(drop)
+    }
+
+    /// Maximum steps per call of `solve` (counted by [`land`]).
+    pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
+        self.max_steps = positive_steps(n)?;
+        Ok(())
+    }
+
+    setters! { Package::Ark;
+        set_init_step(h: f64) => ARKStepSetInitStep;
+        /// Safety factor of the nonlinear convergence test (ARKODE's default 0.1).
+        set_nonlin_conv_coef(c: f64) => ARKStepSetNonlinConvCoef;
+        /// Steps between linear-solver setups (ARKODE's default 20).
+        set_lsetup_frequency(n: i32) => ARKStepSetLSetupFrequency as c_int;
+        /// Relative change of gamma that forces a setup (ARKODE's default 0.2).
+        set_delta_gamma_max(d: f64) => ARKStepSetDeltaGammaMax;
+    }
+    setters! { Package::ArkLs;
+        /// Steps between Jacobian evaluations (ARKODE's default 51).
+        set_jac_eval_frequency(n: i64) => ARKStepSetJacEvalFrequency as c_long;
+        /// Krylov solvers: the linear tolerance as a fraction of the nonlinear one.
+        set_eps_lin(e: f64) => ARKStepSetEpsLin;
+    }
+
+    /// Restarts from `(t0, y0)` with the same options; resets the counters.
+    pub fn reinit(&mut self, t0: f64, y0: &[f64]) -> Result<()> {
+        if y0.len() != self.n {
+            return Err(Error::Invalid(format!("y0 has {} components, the system {}", y0.len(), self.n)));
+        }
+        self.y.as_mut_slice().copy_from_slice(y0);
+        // SAFETY: mem and y are live.
+        check(Package::Ark, unsafe { ffi::ARKStepReInit(self.mem.0, None, Some(cv_rhs), t0, self.y.raw) }, "ARKStepReInit")?;
+        self.t = t0;
+        Ok(())
+    }
+
+    /// Integrates to `tout`, landing on it ([`land`]); returns the time reached.
+    pub fn solve(&mut self, tout: f64) -> Result<f64> {
+        if self.ls.is_none() {
+            return Err(Error::Invalid("a DIRK method's Newton iteration needs a linear solver".into()));
+        }
+        if self.linear == Some(LinearSolverKind::Klu) && self.data.jac.is_none() {
+            return Err(Error::Invalid("KLU needs a user Jacobian (set_jacobian)".into()));
+        }
+        self.data.message = None;
+        let _scope = self.ctx.enter();
+        let (m, y) = (self.mem.0, self.y.raw);
+        // SAFETY (the four calls): mem and y are live; callbacks are guarded.
+        let t = land(
+            &mut self.t,
+            tout,
+            (self.max_steps, &mut self.data.message),
+            || unsafe {
+                let mut h = 0.0;
+                ffi::ARKStepGetCurrentStep(m, &mut h);
+                h
+            },
+            |t0, h| unsafe {
+                ffi::ARKStepReset(m, t0, y);
+                ffi::ARKStepSetInitStep(m, h);
+            },
+            |t| unsafe { ffi::ARKStepEvolve(m, tout, y, t, ffi::ARK_ONE_STEP as c_int) },
+        );
+        let (t, rc) = t;
+        finish(&mut self.data, Package::Ark, "ARKStepEvolve", rc, t)
+    }
+
+    pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+        weighted(&self.ctx, self.n, |e, w| {
+            // SAFETY: mem, e and w are live vectors of length n.
+            unsafe {
+                check(Package::Ark, ffi::ARKStepGetEstLocalErrors(self.mem.0, e), "ARKStepGetEstLocalErrors")?;
+                check(Package::Ark, ffi::ARKStepGetErrWeights(self.mem.0, w), "ARKStepGetErrWeights")?;
+            }
+            Ok(())
+        })
+    }
+
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// ARKStep's counters (`rhs_evals`: the implicit function's).
+    pub fn stats(&self) -> Stats {
+        let m = self.mem.0;
+        let mut s = Stats::default();
+        // SAFETY: mem is live; the getters only read.
+        unsafe {
+            read_counters!(m, s;
+                ARKStepGetNumSteps => steps,
+                ARKStepGetNumLinSolvSetups => lin_setups,
+                ARKStepGetNumErrTestFails => err_test_fails,
+                ARKStepGetNumNonlinSolvIters => nonlin_iters,
+                ARKStepGetNumNonlinSolvConvFails => nonlin_conv_fails);
+            if self.ls.is_some() {
+                read_counters!(m, s;
+                    ARKStepGetNumJacEvals => jac_evals,
+                    ARKStepGetNumLinRhsEvals => rhs_evals_jac,
+                    ARKStepGetNumLinIters => lin_iters,
+                    ARKStepGetNumLinConvFails => lin_conv_fails,
+                    ARKStepGetNumPrecEvals => prec_evals,
+                    ARKStepGetNumPrecSolves => prec_solves);
+            }
+            let (mut fe, mut fi): (c_long, c_long) = (0, 0);
+            if ffi::ARKStepGetNumRhsEvals(m, &mut fe, &mut fi) >= 0 {
+                s.rhs_evals = (fe + fi) as i64;
+            }
+            let mut h = 0.0;
+            if ffi::ARKStepGetLastStep(m, &mut h) >= 0 {
+                s.last_step = h;
+            }
+            if ffi::ARKStepGetCurrentTime(m, &mut h) >= 0 {
+                s.current_time = h;
+            }
+        }
+        s.last_order = self.order;
+        s
+    }
+}
+
+/// ERKStep with an explicit table on `y' = f(t, y)`: no linear algebra.
+pub struct Erk {
+    mem: ErkMem,
+    y: NVector,
+    data: Box<CvData>,
+    n: usize,
+    t: f64,
+    order: i32,
+    max_steps: i64,
+    ctx: Context,
+}
+
+impl Erk {
+    /// ERKStep for `y' = rhs(t, y)` from `(t0, y0)` with the explicit table
+    /// `table` (a name of `ERK_TABLES`).
+    pub fn with_kernels(
+        kernels: Kernels,
+        table: &str,
+        t0: f64,
+        y0: &[f64],
+        rhs: impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static,
+    ) -> Result<Self> {
+        let ctx = Context::new(kernels.effective())?;
+        let y = NVector::from_slice(&ctx, y0)?;
+        // SAFETY: y and ctx are live.
+        let mem = ErkMem(non_null(unsafe { ffi::ERKStepCreate(Some(cv_rhs), t0, y.raw, ctx.raw) }, "ERKStepCreate")?);
+        let mut data = CvData::new(y0.len(), Box::new(rhs));
+        let dp = &mut *data as *mut CvData as *mut c_void;
+        let mp = &mut data.message as *mut Option<String> as *mut c_void;
+        let name = c_name(table)?;
+        let mut order = 0;
+        // SAFETY: mem is live; the box outlives it.
+        unsafe {
+            check(Package::Erk, ffi::ERKStepSetUserData(mem.0, dp), "ERKStepSetUserData")?;
+            check(Package::Erk, ffi::ERKStepSetErrHandlerFn(mem.0, Some(error_handler), mp), "ERKStepSetErrHandlerFn")?;
+            check(Package::Erk, ffi::ERKStepSStolerances(mem.0, 1e-6, 1e-10), "ERKStepSStolerances")?;
+            check(Package::Erk, ffi::ERKStepSetTableName(mem.0, name.as_ptr()), "ERKStepSetTableName")?;
+            let mut b: ffi::ARKodeButcherTable = std::ptr::null_mut();
+            if ffi::ERKStepGetCurrentButcherTable(mem.0, &mut b) >= 0 && !b.is_null() {
+                order = (*b).q;
+            }
+        }
+        Ok(Erk { mem, y, data, n: y0.len(), t: t0, order, max_steps: DEFAULT_MAX_STEPS, ctx })
+    }
+
+    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+        self.ctx.set_threads(threads)
+    }
+    pub fn threads(&self) -> usize {
+        self.ctx.threads()
+    }
+    pub fn kernels(&self) -> Kernels {
+        self.y.kernels()
+    }
+    pub fn order(&self) -> i32 {
+        self.order
+    }
+    /// A Runge–Kutta table's order is fixed: nothing to set.
+    pub fn set_max_order(&mut self, _q: i32) -> Result<()> {
+        Ok(())
+    }
+
+    pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+        if !(rtol > 0.0) {
+            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
+        }
+        match atol {
+            // SAFETY: mem is live.
+            Tolerance::Scalar(a) => check(Package::Erk, unsafe { ffi::ERKStepSStolerances(self.mem.0, rtol, *a) }, "ERKStepSStolerances")?,
+            Tolerance::Vector(v) => {
+                if v.len() != self.n {
+                    return Err(Error::Invalid(format!("atol has {} components, the system {}", v.len(), self.n)));
+                }
+                let nv = NVector::from_slice(&self.ctx, v)?;
+                // SAFETY: ERKStep copies the vector.
+                check(Package::Erk, unsafe { ffi::ERKStepSVtolerances(self.mem.0, rtol, nv.raw) }, "ERKStepSVtolerances")?
+            }
+        };
+        Ok(())
+    }
+
+    /// Maximum steps per call of `solve` (counted by [`land`]).
+    pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
+        self.max_steps = positive_steps(n)?;
+        Ok(())
+    }
+
+    setters! { Package::Erk;
+        set_init_step(h: f64) => ERKStepSetInitStep;
+    }
+
+    /// Restarts from `(t0, y0)`; resets the counters.
+    pub fn reinit(&mut self, t0: f64, y0: &[f64]) -> Result<()> {
+        if y0.len() != self.n {
+            return Err(Error::Invalid(format!("y0 has {} components, the system {}", y0.len(), self.n)));
+        }
+        self.y.as_mut_slice().copy_from_slice(y0);
+        // SAFETY: mem and y are live.
+        check(Package::Erk, unsafe { ffi::ERKStepReInit(self.mem.0, Some(cv_rhs), t0, self.y.raw) }, "ERKStepReInit")?;
+        self.t = t0;
+        Ok(())
+    }
+
+    /// Integrates to `tout`, landing on it ([`land`]); returns the time reached.
+    pub fn solve(&mut self, tout: f64) -> Result<f64> {
+        self.data.message = None;
+        let _scope = self.ctx.enter();
+        let (m, y) = (self.mem.0, self.y.raw);
+        // SAFETY (the four calls): mem and y are live; callbacks are guarded.
+        let (t, rc) = land(
+            &mut self.t,
+            tout,
+            (self.max_steps, &mut self.data.message),
+            || unsafe {
+                let mut h = 0.0;
+                ffi::ERKStepGetCurrentStep(m, &mut h);
+                h
+            },
+            |t0, h| unsafe {
+                ffi::ERKStepReset(m, t0, y);
+                ffi::ERKStepSetInitStep(m, h);
+            },
+            |t| unsafe { ffi::ERKStepEvolve(m, tout, y, t, ffi::ARK_ONE_STEP as c_int) },
+        );
+        finish(&mut self.data, Package::Erk, "ERKStepEvolve", rc, t)
+    }
+
+    pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+        weighted(&self.ctx, self.n, |e, w| {
+            // SAFETY: mem, e and w are live vectors of length n.
+            unsafe {
+                check(Package::Erk, ffi::ERKStepGetEstLocalErrors(self.mem.0, e), "ERKStepGetEstLocalErrors")?;
+                check(Package::Erk, ffi::ERKStepGetErrWeights(self.mem.0, w), "ERKStepGetErrWeights")?;
+            }
+            Ok(())
+        })
+    }
+
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    pub fn stats(&self) -> Stats {
+        let m = self.mem.0;
+        let mut s = Stats::default();
+        // SAFETY: mem is live; the getters only read.
+        unsafe {
+            read_counters!(m, s;
+                ERKStepGetNumSteps => steps,
+                ERKStepGetNumRhsEvals => rhs_evals,
+                ERKStepGetNumErrTestFails => err_test_fails);
+            let mut h = 0.0;
+            if ffi::ERKStepGetLastStep(m, &mut h) >= 0 {
+                s.last_step = h;
+            }
+            if ffi::ERKStepGetCurrentTime(m, &mut h) >= 0 {
+                s.current_time = h;
+            }
+        }
+        s.last_order = self.order;
+        s
+    }
+}
+
+/// SUNDIALS' default of steps per output (500).
+const DEFAULT_MAX_STEPS: i64 = 500;
+
+fn positive_steps(n: i64) -> Result<i64> {
+    if n > 0 {
+        Ok(n)
+    } else {
+        Err(Error::Invalid(format!("the maximum number of steps must be > 0, got {n}")))
+    }
+}
+
+/// Steps one at a time to `tout` and lands on it: when the next step
+/// (`next_step()`) would reach or pass `tout`, the stepper is reset at the
+/// state reached with that remaining interval as its first step
+/// (`reset(t, h)`), so that the output is a step's own end (ARK_ONE_STEP
+/// copies it), never ARKODE 5.4's interpolation, which at a step's end
+/// evaluates the previous step's interpolant and writes it into the state
+/// (docs/numerics.md). `step(&mut t)` takes one step; `*t_now` is the time
+/// reached. More than `limit.0` steps in one call stop it with
+/// `ARK_TOO_MUCH_WORK` and a message in `limit.1` (ARKODE's own limit
+/// counts the steps of one evolve call, here always one). Returns the time
+/// and the last return code.
+fn land(
+    t_now: &mut f64,
+    tout: f64,
+    limit: (i64, &mut Option<String>),
+    next_step: impl Fn() -> f64,
+    reset: impl Fn(f64, f64),
+    mut step: impl FnMut(&mut f64) -> c_int,
+) -> (f64, c_int) {
+    let close = |t: f64| (tout - t).abs() <= 1e-14 * tout.abs().max(1e-300);
+    let mut rc = 0;
+    let mut fresh = false;
+    let mut taken = 0i64;
+    while !close(*t_now) && *t_now < tout {
+        if taken >= limit.0 {
+            *limit.1 = Some(format!("mxstep ({}) steps taken before reaching tout", limit.0));
+            return (*t_now, ffi::ARK_TOO_MUCH_WORK);
+        }
+        taken += 1;
+        let h = next_step();
+        if !fresh && h > 0.0 && *t_now + h >= tout {
+            reset(*t_now, tout - *t_now);
+            fresh = true;
+        }
+        let mut t = *t_now;
+        rc = step(&mut t);
+        if rc < 0 {
+            *t_now = t;
+            return (t, rc);
+        }
+        if t > *t_now {
+            fresh = false;
+        }
+        *t_now = t;
+    }
+    if close(*t_now) {
+        *t_now = tout;
+    }
+    (*t_now, rc)
+}
+
+/// The outcome of an evolve call: a caught panic first, then a failure flag.
+fn finish(data: &mut CvData, pkg: Package, func: &'static str, rc: c_int, t: f64) -> Result<f64> {
+    if let Some((tp, message)) = data.panic.take() {
+        return Err(Error::CallbackPanic { func, t: tp, message });
+    }
+    if rc < 0 {
+        return Err(Error::Sundials { func, flag: rc, name: flag_name(pkg, rc), t: Some(t), message: data.message.take() });
+    }
+    Ok(t)
+}

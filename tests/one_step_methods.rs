@@ -1,0 +1,93 @@
+//! ARKODE's one-step methods on the model (fig3-rd2, N = 50): each
+//! implicit method at rtol 1e-7 (atol 1e-9) agrees, at every output time,
+//! with CVODE BDF + band at rtol 1e-12 to within ten times its tolerance,
+//! reaches the exact steady state to the scheme's discretisation error, and
+//! conserves the mean of phi to 1e-12 (its stages are sums of the
+//! conservative right-hand side); the explicit method on this stiff
+//! problem stops with "too much work", in one line, within a minute; a
+//! table of the wrong kind is refused naming `solver.table`.
+
+mod common;
+use common::{case, granstokes};
+use granstokes::integration::{simulate_quiet, steady_distance, Outcome, Problem};
+
+fn run(sets: &[&str]) -> (Problem, Outcome) {
+    let mut all = vec!["grid.cells=50"];
+    all.extend_from_slice(sets);
+    let c = case("fig3-rd2", &all);
+    let p = Problem::new(&c.scene().unwrap());
+    let o = simulate_quiet(&p).unwrap();
+    (p, o)
+}
+
+#[test]
+fn implicit_runge_kutta_agrees_with_the_reference_and_conserves_phi() {
+    let (p, r) = run(&["solver.rtol=1e-12", "solver.atol=1e-14"]);
+    assert!(r.ok());
+    let d = &p.disc;
+    let mean = |y: &[f64]| (0..d.n).map(|i| d.phi(y, i)).sum::<f64>() / d.n as f64;
+    for method in ["dirk", "dirk:ARKODE_TRBDF2_3_3_2", "dirk:ARKODE_ESDIRK547L2SA_7_4_5", "dirk-klu", "dirk-gmres-analytic"] {
+        let (integrator, table) = method.split_once(':').map_or((method, None), |(a, b)| (a, Some(b)));
+        let mut sets = vec!["solver.rtol=1e-7".to_string(), "solver.atol=1e-9".to_string()];
+        let words: Vec<&str> = integrator.split('-').collect();
+        sets.push("solver.integrator=dirk".into());
+        if let Some(ls) = words.get(1) {
+            sets.push(format!("solver.linear_solver={ls}"));
+        }
+        if words.get(2) == Some(&"analytic") {
+            sets.push("solver.jacobian=analytic".into());
+        }
+        if let Some(t) = table {
+            sets.push(format!("solver.table=\"{t}\""));
+        }
+        let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+        let (_, o) = run(&refs);
+        assert!(o.ok(), "{method}: {:?}", o.error);
+        let mut worst = 0.0f64;
+        for (a, b) in o.snapshots.iter().zip(&r.snapshots).skip(1) {
+            for i in 0..d.n {
+                worst = worst.max((d.u(&a.y, i) - d.u(&b.y, i)).abs()).max((d.phi(&a.y, i) - d.phi(&b.y, i)).abs());
+            }
+        }
+        eprintln!("{method}: {} steps, max difference from the reference {worst:.2e}", o.stats.steps);
+        assert!(worst < 10.0 * 1e-7, "{method}: {worst:e} from the reference");
+        let (ep, eu) = steady_distance(&p, &o.last().y);
+        assert!(ep < 2e-3 && eu < 2e-3, "{method}: the steady state to {ep:e} (phi), {eu:e} (u_hat)");
+        for s in &o.snapshots {
+            assert!((mean(&s.y) - mean(&o.snapshots[0].y)).abs() < 1e-12, "{method}: mean phi moved at t_hat {}", s.t_hat);
+        }
+    }
+}
+
+#[test]
+fn explicit_runge_kutta_on_the_stiff_case_stops_with_too_much_work() {
+    let dir = common::tmpdir("erk");
+    let t0 = std::time::Instant::now();
+    let (code, err) = granstokes(&[
+        "run", "fig3-rd2", "--set", "solver.integrator=erk", "--set", "solver.max_steps=20000", "--set", "solver.recoveries=0", "--out", dir.to_str().unwrap(),
+    ]);
+    assert!(t0.elapsed().as_secs() < 60, "{:?}", t0.elapsed());
+    assert_eq!(code, Some(1), "{err}");
+    let line = err.lines().find(|l| l.starts_with("granstokes: error")).unwrap();
+    assert!(line.contains("TOO_MUCH_WORK"), "{err}");
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["failure"]["flag_name"], "ARK_TOO_MUCH_WORK");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_table_of_the_wrong_kind_is_refused() {
+    for (sets, says) in [
+        (["solver.integrator=erk", "solver.table=\"ARKODE_TRBDF2_3_3_2\""], "not an explicit table"),
+        (["solver.integrator=dirk", "solver.table=\"ARKODE_NONE\""], "no table ARKODE 5.4 knows"),
+        (["solver.integrator=bdf", "solver.table=\"ARKODE_TRBDF2_3_3_2\""], "takes no table"),
+    ] {
+        let (code, err) = granstokes(&["run", "fig3-rd2", "--set", sets[0], "--set", sets[1], "--out", "/nonexistent/never"]);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains("`solver.table`") && err.contains(says), "{err}");
+        assert_eq!(err.trim().lines().count(), 1);
+    }
+    let (code, err) = granstokes(&["sweep", "fig3-rd2", "--methods", "erk:ARKODE_SDIRK_2_1_2", "--out", "/nonexistent/never"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("`--methods`") && err.contains("ARKODE_DORMAND_PRINCE_7_4_5"), "{err}");
+}
