@@ -35,19 +35,26 @@ fn the_table_is_the_schema() {
     }
     for k in &table {
         // initial.file goes with initial.kind = "file", solver.table with a
-        // one-step integrator (which takes no max_order): set below.
-        assert!(keys.iter().any(|x| x == k) || *k == "initial.file" || *k == "solver.table", "`{k}` is in the table but not a case key");
+        // one-step integrator (which takes no max_order), solver.coupling
+        // with mri: set below.
+        let later = ["initial.file", "solver.table", "solver.coupling"];
+        assert!(keys.iter().any(|x| x == k) || later.contains(k), "`{k}` is in the table but not a case key");
         let (key, v) = parse_set(&format!("{k}=1")).unwrap();
         if let Err(e) = Case::load("fig3-rd2", &[(key, v)]) {
             assert!(!e.reason.contains("unknown field"), "`{k}`: {}", e.reason);
         }
     }
-    assert_eq!(table.len(), keys.len() + 2, "one row per key (and initial.file, solver.table)");
+    assert_eq!(table.len(), keys.len() + 3, "one row per key (and initial.file, solver.table, solver.coupling)");
     let dirk = [parse_set("solver.integrator=dirk").unwrap(), parse_set("solver.table=\"ARKODE_TRBDF2_3_3_2\"").unwrap()];
     let c = Case::load("fig3-rd2", &dirk).unwrap();
     let mut keys = Vec::new();
     leaves("", &toml::Value::try_from(&c).unwrap(), &mut keys);
     assert!(keys.iter().any(|k| k == "solver.table"));
+    let mri = [parse_set("solver.integrator=mri").unwrap(), parse_set("solver.coupling=\"ARKODE_MRI_GARK_IRK21a\"").unwrap()];
+    let c = Case::load("fig3-rd2", &mri).unwrap();
+    let mut keys = Vec::new();
+    leaves("", &toml::Value::try_from(&c).unwrap(), &mut keys);
+    assert!(keys.iter().any(|k| k == "solver.coupling"));
 }
 
 #[test]

@@ -26,11 +26,15 @@ fn implicit_runge_kutta_agrees_with_the_reference_and_conserves_phi() {
     assert!(r.ok());
     let d = &p.disc;
     let mean = |y: &[f64]| (0..d.n).map(|i| d.phi(y, i)).sum::<f64>() / d.n as f64;
-    for method in ["dirk", "dirk:ARKODE_TRBDF2_3_3_2", "dirk:ARKODE_ESDIRK547L2SA_7_4_5", "dirk-klu", "dirk-gmres-analytic"] {
+    let methods = [
+        "dirk", "dirk:ARKODE_TRBDF2_3_3_2", "dirk:ARKODE_ESDIRK547L2SA_7_4_5", "dirk-klu", "dirk-gmres-analytic", "imex", "imex:ARKODE_ARK548L2SA_DIRK_8_4_5",
+        "mri", "mri:ARKODE_MRI_GARK_IRK21a", "mri-klu",
+    ];
+    for method in methods {
         let (integrator, table) = method.split_once(':').map_or((method, None), |(a, b)| (a, Some(b)));
         let mut sets = vec!["solver.rtol=1e-7".to_string(), "solver.atol=1e-9".to_string()];
         let words: Vec<&str> = integrator.split('-').collect();
-        sets.push("solver.integrator=dirk".into());
+        sets.push(format!("solver.integrator={}", words[0]));
         if let Some(ls) = words.get(1) {
             sets.push(format!("solver.linear_solver={ls}"));
         }
@@ -38,7 +42,8 @@ fn implicit_runge_kutta_agrees_with_the_reference_and_conserves_phi() {
             sets.push("solver.jacobian=analytic".into());
         }
         if let Some(t) = table {
-            sets.push(format!("solver.table=\"{t}\""));
+            let key = if words[0] == "mri" { "coupling" } else { "table" };
+            sets.push(format!("solver.{key}=\"{t}\""));
         }
         let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
         let (_, o) = run(&refs);
@@ -81,10 +86,16 @@ fn a_table_of_the_wrong_kind_is_refused() {
         (["solver.integrator=erk", "solver.table=\"ARKODE_TRBDF2_3_3_2\""], "not an explicit table"),
         (["solver.integrator=dirk", "solver.table=\"ARKODE_NONE\""], "no table ARKODE 5.4 knows"),
         (["solver.integrator=bdf", "solver.table=\"ARKODE_TRBDF2_3_3_2\""], "takes no table"),
+        (["solver.integrator=imex", "solver.table=\"ARKODE_ESDIRK436L2SA_6_3_4\""], "not the implicit half of an additive pair"),
+        (["solver.integrator=mri", "solver.coupling=\"ARKODE_IMEX_MRI_GARK3a\""], "is an ImEx coupling"),
+        (["solver.integrator=mri", "solver.coupling=\"ARKODE_TRBDF2_3_3_2\""], "not an MRI coupling"),
+        (["solver.integrator=dirk", "solver.coupling=\"ARKODE_MRI_GARK_ERK45a\""], "takes no coupling"),
+        (["solver.integrator=imex", "model=\"momentum\""], "needs model = \"coupled\""),
     ] {
         let (code, err) = granstokes(&["run", "fig3-rd2", "--set", sets[0], "--set", sets[1], "--out", "/nonexistent/never"]);
         assert_eq!(code, Some(2), "{err}");
-        assert!(err.contains("`solver.table`") && err.contains(says), "{err}");
+        let key = ["table", "coupling", "integrator"].into_iter().find(|k| err.contains(&format!("`solver.{k}`"))).unwrap_or("none");
+        assert!(key != "none" && err.contains(says), "{err}");
         assert_eq!(err.trim().lines().count(), 1);
     }
     let (code, err) = granstokes(&["sweep", "fig3-rd2", "--methods", "erk:ARKODE_SDIRK_2_1_2", "--out", "/nonexistent/never"]);

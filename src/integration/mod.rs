@@ -15,7 +15,7 @@ mod solve;
 pub use diagnosis::{creeping_fraction, Locus};
 pub use error::{Failure, FailureRecord, InputError, RunError, SOLVER_FIELDS};
 pub use oracle::{errors_against, rhomboid, state_difference, steady_distance, steady_errors, steady_state, Steady};
-pub use scene::{Scene, QUASI_STATIC};
+pub use scene::{split_refusal, Scene, QUASI_STATIC};
 pub use solve::{
     check_jobs, cores, effective_atol, effective_jobs, fill_jacobian, in_parallel, integrator, kernel_threads, run, simulate_quiet, simulate_watched, start_of, velocity_atol_cap, ModelSystem,
     Observer, Outcome, Problem, Ran, Recovery, Report, Snapshot, Unwatched, Watch, Watching,

@@ -16,6 +16,18 @@ use crate::physics::Params;
 /// quasi-static model is the one that is).
 pub const QUASI_STATIC: &str = "model = \"quasi-static\"";
 
+/// Why `integrator` cannot integrate `model`, if it cannot: `imex` and
+/// `mri` split the momentum from segregation, which needs both fields.
+pub fn split_refusal(model: Model, integrator: sundials_wrap::Integrator) -> Option<String> {
+    (integrator.splits() && model != Model::Coupled).then(|| {
+        format!(
+            "{} splits the momentum (fast, implicit) from segregation (slow), which needs model = \"coupled\"; model {:?} has one field or no inertia (use dirk)",
+            integrator.word(),
+            model
+        )
+    })
+}
+
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub name: String,
@@ -60,6 +72,9 @@ impl Scene {
             let e = InputError::from_solver_option(e);
             InputError::new("--methods", format!("{}: `{}`: {}", m.name(), e.key, e.reason))
         })?;
+        if let Some(why) = split_refusal(self.model, m.integrator) {
+            return Err(InputError::new("--methods", format!("{}: {why}", m.name())));
+        }
         Ok(Scene { solver, ..self.clone() })
     }
 }

@@ -389,6 +389,11 @@ impl System for ModelSystem {
     fn mass(&self) -> Option<Vec<f64>> {
         (self.disc.model == Model::QuasiStatic).then(|| (0..self.disc.len()).map(|k| if self.disc.is_velocity(k) { 0.0 } else { 1.0 }).collect())
     }
+    /// The split of `imex` and `mri` (docs/numerics.md): the momentum rows
+    /// fast (implicit), the segregation rows slow (explicit for `imex`).
+    fn slow_rows(&self) -> Option<Vec<bool>> {
+        (self.disc.model == Model::Coupled).then(|| (0..self.disc.len()).map(|k| !self.disc.is_velocity(k)).collect())
+    }
 }
 
 /// Where `problem`'s integration starts: the initial state, the absolute

@@ -117,8 +117,10 @@ pub static KEYS: &[Key] = &[
     float!("initial.phi", initial.phi, "0.5", Some(Within(0.0, 1.0)), "0 … 1", "phibar (graded, inverse) or phi0 (mixed)"),
     other!("initial.file", "none", "with `kind = \"file\"`: a regular file of at most 64 MB, a CSV with columns `z_hat,phi_s`, both finite, `z_hat` increasing and covering [0, 1], `phi_s` in [0, 1]; a relative path is the working directory's, else the case file's directory's", "the initial profile's file"),
     int!("grid.cells", grid.cells, i64, "200", Some(Integer(4, MAX_CELLS)), "4 … 1 000 000; for `run` (and Python's `run`), at most about 1 GB of profiles (cells × output times)", "the cells N"),
-    other!("solver.integrator", "`bdf`", "`bdf`, `adams`, `ida` (SUNDIALS' CVODE and IDA); `erk`, `dirk` (ARKODE's explicit and diagonally implicit Runge–Kutta tables)", "the integrator"),
-    other!("solver.table", "`erk`: `ARKODE_DORMAND_PRINCE_7_4_5`; `dirk`: `ARKODE_ESDIRK436L2SA_6_3_4`", "for `erk` one of ARKODE's explicit tables, for `dirk` one of its diagonally implicit ones, by SUNDIALS' name (`granstokes cases --keys` lists the key; a wrong name is refused listing the right ones)", "the Runge–Kutta table"),
+    other!("solver.integrator", "`bdf`", "`bdf`, `adams`, `ida` (SUNDIALS' CVODE and IDA); `erk`, `dirk`, `imex`, `mri` (ARKODE's explicit, diagonally implicit, additive and multirate methods; `imex` and `mri` need `model = \"coupled\"`, and `mri` a matrix: `band`, `dense` or `klu`)", "the integrator"),
+    other!("solver.table", "`erk`: `ARKODE_DORMAND_PRINCE_7_4_5`; `dirk` and `mri`: `ARKODE_ESDIRK436L2SA_6_3_4`; `imex`: `ARKODE_ARK436L2SA_DIRK_6_3_4`", "for `erk` one of ARKODE's explicit tables, for `dirk` (and `mri`'s inner integrator) one of its diagonally implicit ones, for `imex` the implicit half of an additive pair (run with its `_ERK_` partner), by SUNDIALS' name (a wrong name is refused listing the right ones)", "the Runge–Kutta table"),
+    other!("solver.coupling", "`ARKODE_MRI_GARK_ESDIRK34a`", "with `mri`: one of ARKODE's explicit or implicit MRI couplings (`ARKODE_MIS_KW3`, `ARKODE_MRI_GARK_ERK33a`, `ARKODE_MRI_GARK_ERK45a`, `ARKODE_MRI_GARK_IRK21a`, `ARKODE_MRI_GARK_ESDIRK34a`, `ARKODE_MRI_GARK_ESDIRK46a`)", "the multirate coupling"),
+    float!("solver.slow_factor", solver.options.slow_factor, "1", Some(Within(1e-6, 1e6)), "1e-6 … 1e6", "`mri`: the slow step is this times `rtol^(1/q)` times the time reached (docs/numerics.md)"),
     other!("solver.linear_solver", "`band`", "`band`, `dense`, `klu`, `gmres`", "the linear solver"),
     other!("solver.jacobian", "`analytic`", "`analytic`, `dq` (not with `klu`; with `gmres`, `analytic` is the exact Jacobian-times-vector product, for CVODE and IDA)", "the Jacobian"),
     other!("solver.nonlinear", "`newton`", "`newton`, `fixed-point` (CVODE only)", "the nonlinear iteration"),
@@ -129,7 +131,7 @@ pub static KEYS: &[Key] = &[
     float_opt!("solver.atol_phi", solver.atol_phi, "`atol`", Some(Within(1e-300, 1e300)), "1e-300 … 1e300", "phi's absolute tolerance"),
     int!("solver.max_steps", solver.options.max_steps, i64, "500 000", None, ">= 1 (steps per output interval)", "the steps per output interval before too much work"),
     int!("solver.recoveries", solver.options.recoveries, i64, "4", None, "0 … 20 (automatic restarts per run; 0: none)", "the automatic restarts"),
-    int_opt!("solver.max_order", solver.options.max_order, "the integrator's (5 for BDF and IDA, 12 for Adams)", None, "1 … 5 (1 … 12 for Adams); not for `erk` and `dirk` (a table's order is fixed)", "the highest order"),
+    int_opt!("solver.max_order", solver.options.max_order, "the integrator's (5 for BDF and IDA, 12 for Adams)", None, "1 … 5 (1 … 12 for Adams); not for `erk`, `dirk`, `imex` and `mri` (a table's order is fixed)", "the highest order"),
     float_opt!("solver.init_step", solver.options.init_step, "the integrator's estimate", None, "1e-300 or more, finite", "the first step"),
     int!("solver.lsetup_frequency", solver.options.lsetup_frequency, i64, "5", None, ">= 1", "CVODE: steps between linear-solver setups"),
     int!("solver.jac_eval_frequency", solver.options.jac_eval_frequency, i64, "1", None, ">= 1", "CVODE: steps between Jacobian evaluations"),
@@ -218,6 +220,9 @@ impl Case {
             .options
             .validate_in(&SOLVER_FIELDS, (self.resolved_model() == Model::QuasiStatic).then_some(crate::integration::QUASI_STATIC))
             .map_err(InputError::from_solver_option)?;
+        if let Some(why) = crate::integration::split_refusal(self.resolved_model(), self.solver.options.integrator) {
+            return Err(InputError::new("solver.integrator", why));
+        }
         let t = &self.output.times;
         if t.is_empty() {
             return Err(InputError::new("output.times", "needs at least one time"));

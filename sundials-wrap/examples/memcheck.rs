@@ -131,7 +131,8 @@ fn main() {
     let heat: Rc<dyn System> = Rc::new(Heat { n: 20 });
     for name in [
         "bdf-band", "bdf-dense", "bdf-klu", "bdf-gmres-analytic", "bdf-gmres", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-gmres-analytic",
-        "erk", "dirk-band", "dirk-dense", "dirk-klu", "dirk-gmres", "dirk-gmres-analytic", "dirk-band:ARKODE_TRBDF2_3_3_2",
+        "erk", "dirk-band", "dirk-dense", "dirk-klu", "dirk-gmres", "dirk-gmres-analytic", "dirk-band:ARKODE_TRBDF2_3_3_2", "imex-band", "imex-gmres-analytic",
+        "mri-band", "mri-klu",
     ] {
         let options = SolverOptions::default().with_method(&MethodChoice::parse(name).unwrap());
         let y0 = Heat { n: 20 }.initial();

@@ -44,6 +44,9 @@ pub(crate) type CaughtPanic = Option<(f64, String)>;
 pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     pub(crate) n: usize,
     pub(crate) f: Box<F>,
+    /// ARKODE's second function: ARKStep's explicit part `f_E` of an ImEx
+    /// split, MRIStep's explicit slow part.
+    pub(crate) f2: Option<Box<F>>,
     pub(crate) jac: Option<Box<J>>,
     pub(crate) pattern: Option<crate::matrix::SparsePattern>,
     pub(crate) panic: CaughtPanic,
@@ -73,6 +76,7 @@ impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
         Box::new(CallbackData {
             n,
             f,
+            f2: None,
             jac: None,
             pattern: None,
             panic: None,

@@ -78,6 +78,8 @@ pub(crate) enum Package {
     Ark,
     ArkLs,
     Erk,
+    Mri,
+    MriLs,
     Ida,
     IdaLs,
     /// SUNLinearSolver/SUNMatrix/SUNNonlinSol generic codes.
@@ -107,6 +109,8 @@ pub(crate) fn flag_name(pkg: Package, flag: i32) -> String {
             Package::Ark => owned_name(ffi::ARKStepGetReturnFlagName(flag as _)),
             Package::ArkLs => owned_name(ffi::ARKStepGetLinReturnFlagName(flag as _)),
             Package::Erk => owned_name(ffi::ERKStepGetReturnFlagName(flag as _)),
+            Package::Mri => owned_name(ffi::MRIStepGetReturnFlagName(flag as _)),
+            Package::MriLs => owned_name(ffi::MRIStepGetLinReturnFlagName(flag as _)),
             Package::Ida => owned_name(ffi::IDAGetReturnFlagName(flag as _)),
             Package::IdaLs => owned_name(ffi::IDAGetLinReturnFlagName(flag as _)),
             Package::Generic => format!("SUN_FLAG_{flag}"),

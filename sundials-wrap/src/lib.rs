@@ -48,7 +48,7 @@ pub mod stepper;
 pub mod testproblems;
 
 pub use callback::{CallbackError, CallbackResult};
-pub use ark::{Dirk, Erk};
+pub use ark::{Dirk, Erk, Mri};
 pub use cvode::Cvode;
 pub use error::Error;
 pub use ida::Ida;

@@ -304,6 +304,34 @@ impl<'a> JacMatrix<'a> {
         }
     }
 
+    /// Zeroes every stored entry of the rows where `keep` is false (the
+    /// Jacobian of one part of a split by rows).
+    pub fn keep_rows(&mut self, keep: &[bool]) {
+        match self {
+            JacMatrix::Dense { data, n } => {
+                for col in data.chunks_mut(*n) {
+                    col.iter_mut().zip(keep).filter(|(_, k)| !**k).for_each(|(v, _)| *v = 0.0);
+                }
+            }
+            JacMatrix::Band { data, n, ldim, smu, upper, lower } => {
+                for j in 0..*n {
+                    for i in j.saturating_sub(*upper)..(j + *lower + 1).min(*n) {
+                        if !keep[i] {
+                            data[band_offset(i, j, *ldim, *smu)] = 0.0;
+                        }
+                    }
+                }
+            }
+            JacMatrix::Sparse { values, pattern } => {
+                for (k, &i) in pattern.rowval().iter().enumerate() {
+                    if !keep[i as usize] {
+                        values[k] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
     /// Reads `J[i][j]` (zero outside the structure).
     pub fn get(&self, i: usize, j: usize) -> f64 {
         match self {

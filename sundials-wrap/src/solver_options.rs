@@ -22,6 +22,12 @@ pub enum Integrator {
     Erk,
     /// ARKODE's ARKStep, implicit only: a diagonally implicit Runge–Kutta table.
     Dirk,
+    /// ARKODE's ARKStep ImEx: an additive pair of tables on the system's
+    /// split into a stiff implicit and a non-stiff explicit part.
+    Imex,
+    /// ARKODE's MRIStep: the system's slow part by a multirate coupling at
+    /// a fixed slow step, its fast part by an inner DIRK (ARKStep).
+    Mri,
 }
 
 impl Integrator {
@@ -33,21 +39,33 @@ impl Integrator {
             Integrator::Ida => "ida",
             Integrator::Erk => "erk",
             Integrator::Dirk => "dirk",
+            Integrator::Imex => "imex",
+            Integrator::Mri => "mri",
         }
     }
 
-    /// A one-step method of ARKODE, which takes a Butcher table.
+    /// A one-step method of ARKODE, which takes a Butcher table (for
+    /// `mri`, its coupling; see [`Integrator::tables`]).
     pub fn takes_table(self) -> bool {
-        matches!(self, Integrator::Erk | Integrator::Dirk)
+        matches!(self, Integrator::Erk | Integrator::Dirk | Integrator::Imex | Integrator::Mri)
     }
 
-    /// The tables it accepts (SUNDIALS' names) and its default.
+    /// The tables its method's name may name (SUNDIALS' names) and its
+    /// default: Butcher tables, for `imex` the implicit half of a pair,
+    /// for `mri` the coupling (its inner DIRK's table is `solver.table`).
     pub fn tables(self) -> (&'static [&'static str], Option<&'static str>) {
         match self {
             Integrator::Erk => (ERK_TABLES, Some(DEFAULT_ERK_TABLE)),
             Integrator::Dirk => (DIRK_TABLES, Some(DEFAULT_DIRK_TABLE)),
+            Integrator::Imex => (IMEX_TABLES, Some(DEFAULT_IMEX_TABLE)),
+            Integrator::Mri => (MRI_COUPLINGS, Some(DEFAULT_MRI_COUPLING)),
             _ => (&[], None),
         }
+    }
+
+    /// It splits the system (`imex`, `mri`): the system must say how.
+    pub fn splits(self) -> bool {
+        matches!(self, Integrator::Imex | Integrator::Mri)
     }
 
     /// It solves a nonlinear system at each step (needs a linear solver).
@@ -102,6 +120,44 @@ pub const DIRK_TABLES: &[&str] = &[
     "ARKODE_ESDIRK547L2SA2_7_4_5",
 ];
 
+/// ARKODE 5.4's additive ImEx pairs by their implicit halves: each
+/// `..._DIRK_...` runs with its `..._ERK_...` partner ([`imex_partner`]).
+pub const IMEX_TABLES: &[&str] = &[
+    "ARKODE_ARK324L2SA_DIRK_4_2_3",
+    "ARKODE_ARK436L2SA_DIRK_6_3_4",
+    "ARKODE_ARK437L2SA_DIRK_7_3_4",
+    "ARKODE_ARK548L2SA_DIRK_8_4_5",
+    "ARKODE_ARK548L2SAb_DIRK_8_4_5",
+];
+
+/// The explicit half of an ImEx pair of [`IMEX_TABLES`].
+pub fn imex_partner(dirk: &str) -> String {
+    dirk.replace("_DIRK_", "_ERK_")
+}
+
+/// ARKODE 5.4's explicit and implicit MRI couplings (`ARKODE_MRITableID`
+/// of arkode_mristep.h, without the ImEx ones).
+pub const MRI_COUPLINGS: &[&str] = &[
+    "ARKODE_MIS_KW3",
+    "ARKODE_MRI_GARK_ERK33a",
+    "ARKODE_MRI_GARK_ERK45a",
+    "ARKODE_MRI_GARK_IRK21a",
+    "ARKODE_MRI_GARK_ESDIRK34a",
+    "ARKODE_MRI_GARK_ESDIRK46a",
+];
+
+/// ARKODE 5.4's ImEx MRI couplings: they need the slow part split again,
+/// which the model's slow part (segregation, one function) is not.
+pub const IMEX_MRI_COUPLINGS: &[&str] = &["ARKODE_IMEX_MRI_GARK3a", "ARKODE_IMEX_MRI_GARK3b", "ARKODE_IMEX_MRI_GARK4"];
+
+/// `imex`'s pair: Kennedy & Carpenter's ARK4(3)6L[2]SA (ARKStep's own
+/// default ImEx method of order 4).
+pub const DEFAULT_IMEX_TABLE: &str = "ARKODE_ARK436L2SA_DIRK_6_3_4";
+/// `mri`'s coupling: the implicit MRI-GARK-ESDIRK34a of order 3 (an
+/// explicit one would hold the slow step to segregation diffusion's
+/// stability limit; docs/numerics.md).
+pub const DEFAULT_MRI_COUPLING: &str = "ARKODE_MRI_GARK_ESDIRK34a";
+
 /// `erk`'s table: Dormand–Prince 5(4), the method of SciPy's RK45.
 pub const DEFAULT_ERK_TABLE: &str = "ARKODE_DORMAND_PRINCE_7_4_5";
 /// `dirk`'s table: an L-stable, stiffly accurate ESDIRK of order 4
@@ -112,11 +168,20 @@ pub const DEFAULT_DIRK_TABLE: &str = "ARKODE_ESDIRK436L2SA_6_3_4";
 pub fn table_of(integrator: Integrator, name: &str) -> Result<&'static str, String> {
     let (tables, _) = integrator.tables();
     if tables.is_empty() {
-        return Err(format!("{} takes no table (erk and dirk do)", integrator.word()));
+        return Err(format!("{} takes no table (erk, dirk, imex and mri do)", integrator.word()));
     }
     tables.iter().copied().find(|t| *t == name).ok_or_else(|| {
-        let other = if integrator == Integrator::Erk { DIRK_TABLES } else { ERK_TABLES };
-        let kind = if other.contains(&name) { format!("`{name}` is not an {} table", if integrator == Integrator::Erk { "explicit" } else { "implicit" }) } else { format!("`{name}` is no table ARKODE 5.4 knows") };
+        let known = |l: &[&str]| l.contains(&name);
+        let kind = match integrator {
+            Integrator::Mri if known(IMEX_MRI_COUPLINGS) => format!("`{name}` is an ImEx coupling, and the slow part (segregation) is one function"),
+            Integrator::Mri if known(ERK_TABLES) || known(DIRK_TABLES) => format!("`{name}` is a Butcher table, not an MRI coupling"),
+            Integrator::Mri => format!("`{name}` is no MRI coupling ARKODE 5.4 knows"),
+            Integrator::Imex if known(DIRK_TABLES) || known(ERK_TABLES) => format!("`{name}` is not the implicit half of an additive pair"),
+            Integrator::Erk if known(DIRK_TABLES) => format!("`{name}` is not an explicit table"),
+            Integrator::Dirk if known(ERK_TABLES) => format!("`{name}` is not an implicit table"),
+            _ if known(MRI_COUPLINGS) || known(IMEX_MRI_COUPLINGS) => format!("`{name}` is an MRI coupling, not a Butcher table"),
+            _ => format!("`{name}` is no table ARKODE 5.4 knows"),
+        };
         format!("{kind}; {} takes {}", integrator.word(), tables.join(", "))
     })
 }
@@ -233,7 +298,7 @@ impl MethodChoice {
         let analytic_named = name.split('-').any(|w| w == "analytic");
         for w in name.split('-') {
             match w {
-                "bdf" | "adams" | "ida" | "erk" | "dirk" => {
+                "bdf" | "adams" | "ida" | "erk" | "dirk" | "imex" | "mri" => {
                     if seen_integrator {
                         return Err("names two integrators".into());
                     }
@@ -243,6 +308,8 @@ impl MethodChoice {
                         "adams" => Integrator::Adams,
                         "erk" => Integrator::Erk,
                         "dirk" => Integrator::Dirk,
+                        "imex" => Integrator::Imex,
+                        "mri" => Integrator::Mri,
                         _ => Integrator::Ida,
                     };
                 }
@@ -256,13 +323,13 @@ impl MethodChoice {
                 "noprec" => m.preconditioner = PreconditionerKind::None,
                 o => {
                     return Err(format!(
-                        "unknown word `{o}` (integrator bdf|adams|ida|erk|dirk; band|dense|klu|gmres|fixedpoint; dq; noprec; `:TABLE` for erk and dirk)"
+                        "unknown word `{o}` (integrator bdf|adams|ida|erk|dirk|imex|mri; band|dense|klu|gmres|fixedpoint; dq; noprec; `:TABLE` for erk, dirk and imex, `:COUPLING` for mri)"
                     ))
                 }
             }
         }
         if !seen_integrator {
-            return Err("names no integrator (bdf, adams, ida, erk or dirk)".into());
+            return Err("names no integrator (bdf, adams, ida, erk, dirk, imex or mri)".into());
         }
         if let Some(t) = table {
             m.table = Some(table_of(m.integrator, t)?);
@@ -285,11 +352,11 @@ impl MethodChoice {
         if self.integrator == Integrator::Erk {
             return format!("erk{table}");
         }
-        if self.integrator == Integrator::Dirk {
+        if matches!(self.integrator, Integrator::Dirk | Integrator::Imex | Integrator::Mri) {
             let mut m = *self;
             m.integrator = Integrator::Bdf;
             m.table = None;
-            return format!("dirk{}{table}", m.name().trim_start_matches("bdf"));
+            return format!("{i}{}{table}", m.name().trim_start_matches("bdf"));
         }
         if self.nonlinear == NonlinearKind::FixedPoint {
             return format!("{i}-fixedpoint");
@@ -342,7 +409,7 @@ defaults! {
     d_lsetup_frequency: i64 = 5, d_jac_eval_frequency: i64 = 1, d_delta_gamma_max: f64 = 1.0,
     d_integrator: Integrator = Integrator::Bdf, d_ls: LinearSolverKind = LinearSolverKind::Band,
     d_jac: JacobianKind = JacobianKind::Analytic, d_nonlinear: NonlinearKind = NonlinearKind::Newton,
-    d_prec: PreconditionerKind = PreconditionerKind::Band, d_recoveries: i64 = 4,
+    d_prec: PreconditionerKind = PreconditionerKind::Band, d_recoveries: i64 = 4, d_slow_factor: f64 = 1.0,
 }
 
 /// Everything that says how a system is integrated.
@@ -409,10 +476,18 @@ pub struct SolverOptions {
     /// lower maximum order, then a tighter rtol. 0 turns them off.
     #[serde(default = "d_recoveries")]
     pub recoveries: i64,
-    /// The Butcher table of a one-step method (`erk`, `dirk`), by SUNDIALS'
+    /// The Butcher table of a one-step method (`erk`, `dirk`, `imex`: the
+    /// implicit half of its pair; `mri`: its inner DIRK's), by SUNDIALS'
     /// name; the method's default when unset.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub table: Option<String>,
+    /// `mri`'s coupling, by SUNDIALS' name; its default when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling: Option<String>,
+    /// `mri`'s slow step factor `c` (the slow step is `c rtol^(1/q)` times
+    /// the time reached; docs/numerics.md).
+    #[serde(default = "d_slow_factor")]
+    pub slow_factor: f64,
     /// Threads for the kernels of large systems (loops over
     /// `par::PAR_MIN` unknowns or more split in two halves): 1, 2, or 0
     /// (the default) for two where the machine has two cores or more and
@@ -443,6 +518,8 @@ impl Default for SolverOptions {
             kernels: Kernels::Optimised,
             recoveries: d_recoveries(),
             table: None,
+            coupling: None,
+            slow_factor: d_slow_factor(),
             threads: 0,
         }
     }
@@ -457,8 +534,14 @@ impl SolverOptions {
             linear_solver: self.linear_solver,
             jacobian: self.jacobian,
             preconditioner: self.preconditioner,
-            table: self.table.as_deref().and_then(|t| table_of(self.integrator, t).ok()),
+            table: self.named_table().and_then(|t| table_of(self.integrator, t).ok()),
         }
+    }
+
+    /// The table the method's name names: the coupling for `mri`, the
+    /// table otherwise.
+    fn named_table(&self) -> Option<&str> {
+        if self.integrator == Integrator::Mri { self.coupling.as_deref() } else { self.table.as_deref() }
     }
 
     /// These options with the method `m`.
@@ -469,14 +552,21 @@ impl SolverOptions {
             linear_solver: m.linear_solver,
             jacobian: m.jacobian,
             preconditioner: m.preconditioner,
-            table: m.table.map(String::from),
+            table: if m.integrator == Integrator::Mri { self.table.clone() } else { m.table.map(String::from) },
+            coupling: if m.integrator == Integrator::Mri { m.table.map(String::from) } else { None },
             ..self.clone()
         }
     }
 
-    /// The table a one-step method runs: the one named, or its default.
+    /// The table a one-step method's name names (`mri`: its coupling):
+    /// the one given, or its default.
     pub fn table_name(&self) -> Option<&'static str> {
         self.method().table.or(self.integrator.tables().1)
+    }
+
+    /// `mri`'s inner DIRK table: `table`, or `dirk`'s default.
+    pub fn inner_table(&self) -> &'static str {
+        self.table.as_deref().and_then(|t| table_of(Integrator::Dirk, t).ok()).unwrap_or(DEFAULT_DIRK_TABLE)
     }
 
     /// Whether the options use a matrix that a user Jacobian can fill.
@@ -541,8 +631,26 @@ impl SolverOptions {
                 return Err(at.error(k, format!("must be >= 1 (steps), got {v}")));
             }
         }
-        if let Some(t) = &self.table {
-            table_of(self.integrator, t).map_err(|why| at.error("table", why))?;
+        match (self.integrator, &self.table, &self.coupling) {
+            (Integrator::Mri, t, c) => {
+                if let Some(t) = t {
+                    table_of(Integrator::Dirk, t).map_err(|why| at.error("table", format!("{why} (mri's table is its inner DIRK's)")))?;
+                }
+                if let Some(c) = c {
+                    table_of(Integrator::Mri, c).map_err(|why| at.error("coupling", why))?;
+                }
+            }
+            (i, t, c) => {
+                if let Some(t) = t {
+                    table_of(i, t).map_err(|why| at.error("table", why))?;
+                }
+                if c.is_some() {
+                    return Err(at.error("coupling", format!("{} = \"{}\" takes no coupling (mri does)", at.name("integrator"), i.word())));
+                }
+            }
+        }
+        if !(self.slow_factor > 0.0 && self.slow_factor.is_finite()) {
+            return Err(at.error("slow_factor", format!("must be > 0 and finite, got {}", num(self.slow_factor))));
         }
         if let (Some(_), true) = (self.max_order, self.integrator.takes_table()) {
             return Err(at.error("max_order", format!("a Runge–Kutta method's order is its table's ({} = \"{}\" takes none)", at.name("integrator"), self.integrator.word())));
@@ -570,8 +678,17 @@ impl MethodChoice {
         if let (Some(why), false) = (dae, self.integrator == Integrator::Ida) {
             return Err(at.error("integrator", format!("{why} is differential-algebraic: it needs {} = \"ida\"", f("integrator"))));
         }
-        if self.integrator == Integrator::Dirk && self.nonlinear == NonlinearKind::FixedPoint {
-            return Err(at.error("nonlinear", format!("{} = \"fixed-point\" is a CVODE option; {} = \"dirk\" uses Newton", f("nonlinear"), f("integrator"))));
+        if self.integrator.takes_table() && self.integrator.implicit() && self.nonlinear == NonlinearKind::FixedPoint {
+            return Err(at.error(
+                "nonlinear",
+                format!("{} = \"fixed-point\" is a CVODE option; {} = \"{}\" uses Newton", f("nonlinear"), f("integrator"), self.integrator.word()),
+            ));
+        }
+        if self.integrator == Integrator::Mri && self.linear_solver == LinearSolverKind::Gmres {
+            return Err(at.error(
+                "linear_solver",
+                format!("{} = \"mri\" takes a matrix for its slow and fast Newton iterations (band, dense or klu), not gmres", f("integrator")),
+            ));
         }
         if self.integrator == Integrator::Ida && self.nonlinear == NonlinearKind::FixedPoint {
             return Err(at.error(

@@ -68,6 +68,8 @@ pub struct Stats {
     pub last_order: i32,
     /// Time the integrator reached internally.
     pub current_time: f64,
+    /// A multirate method's inner (fast) steps; 0 otherwise.
+    pub fast_steps: i64,
 }
 
 impl Stats {
@@ -76,6 +78,7 @@ impl Stats {
     /// order and time are the later segment's.
     pub fn accumulate(&mut self, later: &Stats) {
         self.steps += later.steps;
+        self.fast_steps += later.fast_steps;
         self.rhs_evals += later.rhs_evals;
         self.rhs_evals_jac += later.rhs_evals_jac;
         self.rhs_evals_precond += later.rhs_evals_precond;

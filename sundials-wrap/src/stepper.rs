@@ -22,7 +22,7 @@ use crate::matrix::{JacMatrix, SparsePattern};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, JacobianKind, LinearSolverKind, NonlinearKind, SolverOptions};
 use crate::stats::Stats;
-use crate::ark::{Dirk, Erk};
+use crate::ark::{Dirk, Erk, Mri};
 use crate::{Cvode, Ida};
 
 /// A problem `M y' = f(t, y)`, `M = diag(mass)`, as every integrator sees it.
@@ -58,6 +58,53 @@ pub trait System {
     /// one; `None` for an ODE (`M = I`).
     fn mass(&self) -> Option<Vec<f64>> {
         None
+    }
+    /// The rows of the slow (non-stiff) part of a split `f = f_fast +
+    /// f_slow` by rows, for `imex` (the slow rows are its explicit part)
+    /// and `mri` (its slow part); `None`: the system has no split.
+    fn slow_rows(&self) -> Option<Vec<bool>> {
+        None
+    }
+}
+
+/// The two parts of a split by rows, from one evaluation of `f`: ARKODE
+/// asks for both parts at each stage's value, so the last `(t, y, f)` is
+/// kept and the second part read from it.
+struct SplitRhs {
+    system: Rc<dyn System>,
+    slow: Vec<bool>,
+    last: RefCell<(f64, Vec<f64>, Vec<f64>, bool)>,
+}
+
+impl SplitRhs {
+    fn new(system: Rc<dyn System>) -> Result<Rc<Self>> {
+        let slow = system.slow_rows().ok_or_else(|| Error::Invalid("the system has no split into fast and slow rows".into()))?;
+        let n = system.len();
+        Ok(Rc::new(SplitRhs { system, slow, last: RefCell::new((0.0, vec![0.0; n], vec![0.0; n], false)) }))
+    }
+
+    /// The slow rows of `f` (`slow`) or the fast ones, zero elsewhere.
+    fn part(&self, slow: bool, t: f64, y: &[f64], out: &mut [f64]) -> CallbackResult {
+        let mut last = self.last.borrow_mut();
+        let (lt, ly, lf, valid) = &mut *last;
+        if !(*valid && *lt == t && ly.as_slice() == y) {
+            *valid = false;
+            self.system.rhs(t, y, lf)?;
+            (*lt, *valid) = (t, true);
+            ly.copy_from_slice(y);
+        }
+        for ((o, &f), &s) in out.iter_mut().zip(lf.iter()).zip(&self.slow) {
+            *o = if s == slow { f } else { 0.0 };
+        }
+        Ok(())
+    }
+
+    /// The Jacobian of one part: `J` with the other part's rows zeroed.
+    fn jacobian(&self, slow: bool, t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
+        self.system.jacobian(t, y, jac)?;
+        let keep: Vec<bool> = self.slow.iter().map(|&s| s == slow).collect();
+        jac.keep_rows(&keep);
+        Ok(())
     }
 }
 
@@ -120,6 +167,8 @@ pub fn build(system: Rc<dyn System>, start: &Start, options: &SolverOptions) -> 
         Integrator::Ida => Ok(Box::new(build_ida(system, start, options)?)),
         Integrator::Erk => Ok(Box::new(build_erk(system, start, options)?)),
         Integrator::Dirk => Ok(Box::new(build_dirk(system, start, options)?)),
+        Integrator::Imex => Ok(Box::new(build_imex(system, start, options)?)),
+        Integrator::Mri => Ok(Box::new(build_mri(system, start, options)?)),
     }
 }
 
@@ -138,18 +187,107 @@ pub fn build_erk(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Re
 }
 
 /// ARKStep with the options' DIRK table, Newton with the options' linear
-/// solver and Jacobian as CVODE's (`build` of `dirk`).
+/// solver and Jacobian (`build` of `dirk`).
 pub fn build_dirk(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Dirk> {
     let table = s.table_name().expect("dirk has a default table");
     let sys = system.clone();
     let mut ark = Dirk::with_kernels(s.kernels, table, start.t0, start.y0, move |t, y, ydot| sys.rhs(t, y, ydot))?;
+    let sys = system.clone();
+    configure_ark(&mut ark, &*system, start, s, move |t, y, jac| sys.jacobian(t, y, jac), system.clone())?;
+    Ok(ark)
+}
+
+/// ARKStep ImEx with the options' additive pair on the system's split by
+/// rows: the fast rows implicit, the slow rows explicit (`build` of `imex`).
+pub fn build_imex(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Dirk> {
+    let dirk = s.table_name().expect("imex has a default table");
+    let split = SplitRhs::new(system.clone())?;
+    let (fi, fe) = (split.clone(), split.clone());
+    let mut ark = Dirk::imex(
+        s.kernels,
+        (dirk, &crate::solver_options::imex_partner(dirk)),
+        start.t0,
+        start.y0,
+        move |t, y, out| fi.part(false, t, y, out),
+        move |t, y, out| fe.part(true, t, y, out),
+    )?;
+    let j = split.clone();
+    configure_ark(&mut ark, &*system, start, s, move |t, y, jac| j.jacobian(false, t, y, jac), Rc::new(Part(split, false)))?;
+    Ok(ark)
+}
+
+/// MRIStep with the options' coupling on the system's split by rows: the
+/// slow rows by the coupling at a fixed slow step (an implicit coupling
+/// with the options' linear solver), the fast rows by an inner DIRK with
+/// the options' inner table and linear solver (`build` of `mri`).
+pub fn build_mri(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Mri> {
+    let coupling = s.table_name().expect("mri has a default coupling");
+    let split = SplitRhs::new(system.clone())?;
+    let (ff, fs) = (split.clone(), split.clone());
+    let mut mri = Mri::new(
+        s.kernels,
+        (s.inner_table(), coupling),
+        start.t0,
+        start.y0,
+        move |t, y, out| ff.part(false, t, y, out),
+        move |t, y, out| fs.part(true, t, y, out),
+    )?;
+    let j = split.clone();
+    configure_ark(mri.inner_mut(), &*system, start, s, move |t, y, jac| j.jacobian(false, t, y, jac), Rc::new(Part(split.clone(), false)))?;
+    mri.set_tolerances(s.rtol, &start.atol)?;
+    mri.set_max_steps(s.max_steps)?;
+    mri.set_slow_factor(s.slow_factor)?;
+    if mri.implicit() {
+        let kind = s.linear_solver;
+        mri.set_linear_solver(kind, s.preconditioner, &shape(&*system, kind)?)?;
+        if s.jacobian == JacobianKind::Analytic {
+            let j = split.clone();
+            mri.set_jacobian(move |t, y, _fy, jac| j.jacobian(true, t, y, jac))?;
+        }
+    }
+    Ok(mri)
+}
+
+/// One part of a split as a [`System`] (for GMRES's band products).
+struct Part(Rc<SplitRhs>, bool);
+
+impl System for Part {
+    fn len(&self) -> usize {
+        self.0.system.len()
+    }
+    fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
+        self.0.part(self.1, t, y, ydot)
+    }
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
+        self.0.jacobian(self.1, t, y, jac)
+    }
+    fn bandwidths(&self) -> (usize, usize) {
+        self.0.system.bandwidths()
+    }
+    fn stencil(&self) -> Vec<(usize, usize)> {
+        self.0.system.stencil()
+    }
+}
+
+/// An ARKStep's tolerances, limits and Newton iteration from the options:
+/// `jacobian` is the Jacobian of its implicit function, `implicit` that
+/// function as a system (for GMRES's band products).
+fn configure_ark(
+    ark: &mut Dirk,
+    system: &dyn System,
+    start: &Start,
+    s: &SolverOptions,
+    jacobian: impl FnMut(f64, &[f64], &mut JacMatrix) -> CallbackResult + 'static,
+    implicit: Rc<dyn System>,
+) -> Result<()> {
+    let mut jacobian = jacobian;
     ark.set_tolerances(s.rtol, &start.atol)?;
     ark.set_max_steps(s.max_steps)?;
     ark.set_threads(start.threads)?;
     if let Some(h) = s.init_step {
         ark.set_init_step(h)?;
     }
-    ark.set_linear_solver(s.linear_solver, s.preconditioner, &shape(&*system, s.linear_solver)?)?;
+    ark.set_linear_solver(s.linear_solver, s.preconditioner, &shape(system, s.linear_solver)?)?;
     ark.set_lsetup_frequency(s.lsetup_frequency.min(i32::MAX as i64) as i32)?;
     ark.set_jac_eval_frequency(s.jac_eval_frequency)?;
     ark.set_delta_gamma_max(s.delta_gamma_max)?;
@@ -162,19 +300,19 @@ pub fn build_dirk(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> R
     match (s.jacobian, s.linear_solver) {
         (JacobianKind::Dq, _) => {}
         (JacobianKind::Analytic, LinearSolverKind::Gmres) => {
-            let band = Rc::new(RefCell::new(BandJacobian::new(&*system)));
+            let band = Rc::new(RefCell::new(BandJacobian::new(&*implicit)));
             let b = band.clone();
             ark.set_jac_times(
-                move |t, y, _fy| b.borrow_mut().fill(&*system, t, y),
+                move |t, y, _fy| b.borrow_mut().fill(&*implicit, t, y),
                 move |_t, _y, _fy, v, jv| {
                     band.borrow().times(v, jv);
                     Ok(())
                 },
             )?;
         }
-        (JacobianKind::Analytic, _) => ark.set_jacobian(move |t, y, _fy, jac| system.jacobian(t, y, jac))?,
+        (JacobianKind::Analytic, _) => ark.set_jacobian(move |t, y, _fy, jac| jacobian(t, y, jac))?,
     }
-    Ok(ark)
+    Ok(())
 }
 
 /// The shape of `system`'s Jacobian that a `kind` linear solver needs.
@@ -403,6 +541,11 @@ stepper!(Ida, |s| restart: {
 
 stepper!(Dirk, |s| restart: {
     let (t, y) = (Dirk::t(s), Dirk::y(s).to_vec());
+    s.reinit(t, &y)
+}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });
+
+stepper!(Mri, |s| restart: {
+    let (t, y) = (Mri::t(s), Mri::y(s).to_vec());
     s.reinit(t, &y)
 }, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });
 

@@ -114,6 +114,11 @@ impl crate::System for Heat {
     fn stencil(&self) -> Vec<(usize, usize)> {
         (0..self.n).flat_map(|i| [(i, i.saturating_sub(1)), (i, i), (i, (i + 1).min(self.n - 1))]).collect()
     }
+    /// A split by rows for `imex` and `mri`: the second half of the rod is
+    /// the slow (explicit) part.
+    fn slow_rows(&self) -> Option<Vec<bool>> {
+        Some((0..self.n).map(|i| i >= self.n / 2).collect())
+    }
 }
 
 /// The DAE as a [`crate::System`]: `M y' = f(t, y)` with `M = diag(1, 0)`,

@@ -31,7 +31,8 @@ fn every_method_reaches_the_exact_solution_through_build() {
     for name in [
         "bdf-band", "bdf-dense", "bdf-klu", "bdf-band-dq", "bdf-gmres", "bdf-gmres-analytic", "bdf-gmres-noprec", "adams-band", "ida-band", "ida-dense", "ida-klu",
         "ida-band-dq", "ida-gmres", "ida-gmres-analytic", "dirk-band", "dirk-dense", "dirk-klu", "dirk-band-dq", "dirk-gmres", "dirk-gmres-analytic",
-        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3",
+        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3", "imex-band", "imex-klu",
+        "imex-band:ARKODE_ARK324L2SA_DIRK_4_2_3", "mri-band", "mri-dense", "mri-klu",
     ] {
         let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.01 };
         let mut s = build(system.clone(), &start, &options(name)).unwrap();
@@ -42,8 +43,9 @@ fn every_method_reaches_the_exact_solution_through_build() {
             err = err.max(max_diff(s.y(), &exact) / exact.iter().cloned().fold(0.0, f64::max));
         }
         // A one-step method of order 2 or 3 controls the local error of far
-        // more steps: its global error is larger (TRBDF2 measured 37 rtol).
-        let low_order = name.contains("TRBDF2") || name.contains("BOGACKI");
+        // more steps: its global error is larger (TRBDF2 measured 37 rtol);
+        // MRI's slow steps are fixed, with no error test (measured 26 rtol).
+        let low_order = name.contains("TRBDF2") || name.contains("BOGACKI") || name.contains("ARK324") || name.starts_with("mri");
         let bound = if low_order { 5.0 * BOUND } else { BOUND };
         assert!(err < bound, "{name}: relative error {err:e}");
         let st = s.stats();
@@ -53,14 +55,19 @@ fn every_method_reaches_the_exact_solution_through_build() {
         }
         let c = s.capabilities();
         // A table's order is the last number of its name (ARKODE_NAME_stages_embedding_order).
-        let table = name.split_once(':').map(|(_, t)| t).or(if name.starts_with("dirk") { Some("_4") } else if name.starts_with("erk") { Some("_5") } else { None });
+        let table = name.split_once(':').map(|(_, t)| t).or(match &name[..3] {
+            "dir" | "ime" => Some("_4"),
+            "erk" => Some("_5"),
+            "mri" => Some("_3"), // MRI-GARK-ESDIRK34a
+            _ => None,
+        });
         let order = match table {
             Some(t) => t.rsplit('_').next().unwrap().parse().unwrap(),
             None if name.starts_with("adams") => 12,
             None => 5,
         };
         assert_eq!((c.max_order, c.algebraic), (order, name.starts_with("ida")), "{name}");
-        let multistep = !(name.starts_with("dirk") || name.starts_with("erk"));
+        let multistep = !["dirk", "erk", "imex", "mri"].iter().any(|m| name.starts_with(m));
         assert_eq!((c.variable_order, c.sensitivities), (multistep, multistep), "{name}: CVODES and IDAS vary their order and integrate sensitivities; ARKODE's tables do neither");
     }
 }
