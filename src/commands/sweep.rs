@@ -31,10 +31,10 @@ use crate::integration::{simulate_watched, Outcome, Problem, Snapshot};
 pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// Comma-separated methods: words bdf|adams|ida, band|dense|klu|gmres|fixedpoint,
-    /// dq, analytic (GMRES's exact J v), noprec (e.g. bdf-band,bdf-klu,ida-band,bdf-gmres-noprec,
-    /// ida-gmres-analytic), or `default`
-    /// (bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band).
+    /// Comma-separated methods: words bdf|adams|ida|erk|dirk|imex|mri, band|dense|klu|gmres|fixedpoint,
+    /// dq, analytic (GMRES's exact J v), noprec, and `:TABLE` (`:COUPLING` for mri) by SUNDIALS'
+    /// name (e.g. bdf-band,ida-klu,bdf-gmres-noprec,dirk-band:ARKODE_TRBDF2_3_3_2,imex-band,mri-band,erk),
+    /// or `default` (bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band).
     #[arg(long, default_value = "default")]
     pub methods: String,
     /// Relative tolerances FROM..TO (one per decade) or FROM..TO:COUNT.

@@ -73,6 +73,61 @@ fn weighted(ctx: &Context, n: usize, get: impl FnOnce(ffi::N_Vector, ffi::N_Vect
     Ok(e.as_mut_slice().iter().zip(w).map(|(a, b)| a * b).collect())
 }
 
+/// The methods ARKStep's and ERKStep's wrappers share, from their
+/// modules' functions of the same role: the threads and kernels, the fixed
+/// order, the tolerances, the local error estimate and the state.
+macro_rules! one_step_common {
+    ($pkg:expr, $ss:ident, $sv:ident, $est:ident, $wts:ident) => {
+        /// As [`crate::Cvode::set_threads`].
+        pub fn set_threads(&mut self, threads: usize) -> Result<()> {
+            self.ctx.set_threads(threads)
+        }
+        pub fn threads(&self) -> usize {
+            self.ctx.threads()
+        }
+        /// The kernels its objects run (read from its state vector's ops table).
+        pub fn kernels(&self) -> Kernels {
+            self.y.kernels()
+        }
+        /// The table's order.
+        pub fn order(&self) -> i32 {
+            self.order
+        }
+        /// A Runge–Kutta table's order is fixed: nothing to set.
+        pub fn set_max_order(&mut self, _q: i32) -> Result<()> {
+            Ok(())
+        }
+        pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
+            let m = self.mem.0;
+            // SAFETY (both): mem is live; ARKODE copies the vector.
+            atol.apply(
+                &self.ctx,
+                self.n,
+                rtol,
+                |r, a| check($pkg, unsafe { ffi::$ss(m, r, a) }, stringify!($ss)).map(drop),
+                |r, v| check($pkg, unsafe { ffi::$sv(m, r, v.raw) }, stringify!($sv)).map(drop),
+            )
+        }
+        /// The last step's local error estimates times the error weights.
+        pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
+            weighted(&self.ctx, self.n, |e, w| {
+                // SAFETY: mem, e and w are live vectors of length n.
+                unsafe {
+                    check($pkg, ffi::$est(self.mem.0, e), stringify!($est))?;
+                    check($pkg, ffi::$wts(self.mem.0, w), stringify!($wts))?;
+                }
+                Ok(())
+            })
+        }
+        pub fn y(&self) -> &[f64] {
+            self.y.as_slice()
+        }
+        pub fn t(&self) -> f64 {
+            self.t
+        }
+    };
+}
+
 /// ARKStep with a DIRK table on `y' = f(t, y)` (all of it implicit): fields
 /// drop in declaration order (the memory, solvers, matrix, vectors, data,
 /// the context last).
@@ -147,64 +202,19 @@ impl Dirk {
         Ok(Dirk { mem, ls: None, mat: None, y, data, n: y0.len(), t: t0, linear: None, order, max_steps: DEFAULT_MAX_STEPS, ctx })
     }
 
-    /// As [`crate::Cvode::set_threads`].
-    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
-        self.ctx.set_threads(threads)
-    }
-    pub fn threads(&self) -> usize {
-        self.ctx.threads()
-    }
-    /// The kernels its objects run (read from its state vector's ops table).
-    pub fn kernels(&self) -> Kernels {
-        self.y.kernels()
-    }
-    /// The table's order.
-    pub fn order(&self) -> i32 {
-        self.order
-    }
-    /// A Runge–Kutta table's order is fixed: nothing to set.
-    pub fn set_max_order(&mut self, _q: i32) -> Result<()> {
-        Ok(())
-    }
-
-    pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
-        if !(rtol > 0.0) {
-            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
-        }
-        match atol {
-            // SAFETY: mem is live.
-            Tolerance::Scalar(a) => check(Package::Ark, unsafe { ffi::ARKStepSStolerances(self.mem.0, rtol, *a) }, "ARKStepSStolerances")?,
-            Tolerance::Vector(v) => {
-                if v.len() != self.n {
-                    return Err(Error::Invalid(format!("atol has {} components, the system {}", v.len(), self.n)));
-                }
-                let nv = NVector::from_slice(&self.ctx, v)?;
-                // SAFETY: ARKODE copies the vector.
-                check(Package::Ark, unsafe { ffi::ARKStepSVtolerances(self.mem.0, rtol, nv.raw) }, "ARKStepSVtolerances")?
-            }
-        };
-        Ok(())
-    }
+    one_step_common!(Package::Ark, ARKStepSStolerances, ARKStepSVtolerances, ARKStepGetEstLocalErrors, ARKStepGetErrWeights);
 
     /// Attaches the Newton iteration's linear solver (once), for a system
     /// of `shape` (GMRES with ARKODE's band preconditioner or none).
     pub fn set_linear_solver(&mut self, kind: LinearSolverKind, prec: PreconditionerKind, shape: &Shape) -> Result<()> {
-        if self.ls.is_some() {
-            return Err(Error::Invalid("the linear solver can be attached once".into()));
-        }
-        if shape.n != self.n {
-            return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {}", shape.n, self.n)));
-        }
-        if kind == LinearSolverKind::Klu {
-            self.data.pattern = Some(shape.pattern()?.clone());
-        }
-        let (mat, lsol) = linsol::make(&self.ctx, &self.y, kind, prec, shape)?;
-        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
-        // SAFETY: mem, lsol and the matrix are live and kept in self.
-        check(Package::ArkLs, unsafe { ffi::ARKStepSetLinearSolver(self.mem.0, lsol.0, mraw) }, "ARKStepSetLinearSolver")?;
+        let m = self.mem.0;
+        // SAFETY: mem, the solver and the matrix are live (kept in self).
+        let (mat, lsol) = linsol::attach(&self.ctx, &self.y, self.n, self.ls.is_some(), &mut self.data.pattern, (kind, prec), shape, |ls, a| {
+            check(Package::ArkLs, unsafe { ffi::ARKStepSetLinearSolver(m, ls, a) }, "ARKStepSetLinearSolver").map(drop)
+        })?;
         if (kind, prec) == (LinearSolverKind::Gmres, PreconditionerKind::Band) {
             // SAFETY: mem is live with an iterative solver attached.
-            check(Package::ArkLs, unsafe { ffi::ARKBandPrecInit(self.mem.0, self.n as _, shape.upper as _, shape.lower as _) }, "ARKBandPrecInit")?;
+            check(Package::ArkLs, unsafe { ffi::ARKBandPrecInit(m, self.n as _, shape.upper as _, shape.lower as _) }, "ARKBandPrecInit")?;
         }
         self.ls = Some(lsol);
         self.mat = mat;
@@ -214,11 +224,7 @@ impl Dirk {
 
     /// The Jacobian `df/dy` for the linear solver's matrix.
     pub fn set_jacobian(&mut self, jac: impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static) -> Result<()> {
-        match self.linear {
-            Some(LinearSolverKind::Gmres) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
-            Some(_) => {}
-            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
-        }
+        linsol::takes_jacobian(self.linear)?;
         self.data.jac = Some(Box::new(jac));
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::ArkLs, unsafe { ffi::ARKStepSetJacFn(self.mem.0, Some(cv_jac)) }, "ARKStepSetJacFn").map(drop)
@@ -320,24 +326,6 @@ impl Dirk {
         finish(&mut self.data, Package::Ark, "ARKStepEvolve", rc, t)
     }
 
-    pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
-        weighted(&self.ctx, self.n, |e, w| {
-            // SAFETY: mem, e and w are live vectors of length n.
-            unsafe {
-                check(Package::Ark, ffi::ARKStepGetEstLocalErrors(self.mem.0, e), "ARKStepGetEstLocalErrors")?;
-                check(Package::Ark, ffi::ARKStepGetErrWeights(self.mem.0, w), "ARKStepGetErrWeights")?;
-            }
-            Ok(())
-        })
-    }
-
-    pub fn y(&self) -> &[f64] {
-        self.y.as_slice()
-    }
-    pub fn t(&self) -> f64 {
-        self.t
-    }
-
     /// ARKStep's counters (`rhs_evals`: the implicit function's).
     pub fn stats(&self) -> Stats {
         let m = self.mem.0;
@@ -421,41 +409,7 @@ impl Erk {
         Ok(Erk { mem, y, data, n: y0.len(), t: t0, order, max_steps: DEFAULT_MAX_STEPS, ctx })
     }
 
-    pub fn set_threads(&mut self, threads: usize) -> Result<()> {
-        self.ctx.set_threads(threads)
-    }
-    pub fn threads(&self) -> usize {
-        self.ctx.threads()
-    }
-    pub fn kernels(&self) -> Kernels {
-        self.y.kernels()
-    }
-    pub fn order(&self) -> i32 {
-        self.order
-    }
-    /// A Runge–Kutta table's order is fixed: nothing to set.
-    pub fn set_max_order(&mut self, _q: i32) -> Result<()> {
-        Ok(())
-    }
-
-    pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
-        if !(rtol > 0.0) {
-            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
-        }
-        match atol {
-            // SAFETY: mem is live.
-            Tolerance::Scalar(a) => check(Package::Erk, unsafe { ffi::ERKStepSStolerances(self.mem.0, rtol, *a) }, "ERKStepSStolerances")?,
-            Tolerance::Vector(v) => {
-                if v.len() != self.n {
-                    return Err(Error::Invalid(format!("atol has {} components, the system {}", v.len(), self.n)));
-                }
-                let nv = NVector::from_slice(&self.ctx, v)?;
-                // SAFETY: ERKStep copies the vector.
-                check(Package::Erk, unsafe { ffi::ERKStepSVtolerances(self.mem.0, rtol, nv.raw) }, "ERKStepSVtolerances")?
-            }
-        };
-        Ok(())
-    }
+    one_step_common!(Package::Erk, ERKStepSStolerances, ERKStepSVtolerances, ERKStepGetEstLocalErrors, ERKStepGetErrWeights);
 
     /// Maximum steps per call of `solve` (counted by [`land`]).
     pub fn set_max_steps(&mut self, n: i64) -> Result<()> {
@@ -501,24 +455,6 @@ impl Erk {
             |t| unsafe { ffi::ERKStepEvolve(m, tout, y, t, ffi::ARK_ONE_STEP as c_int) },
         );
         finish(&mut self.data, Package::Erk, "ERKStepEvolve", rc, t)
-    }
-
-    pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
-        weighted(&self.ctx, self.n, |e, w| {
-            // SAFETY: mem, e and w are live vectors of length n.
-            unsafe {
-                check(Package::Erk, ffi::ERKStepGetEstLocalErrors(self.mem.0, e), "ERKStepGetEstLocalErrors")?;
-                check(Package::Erk, ffi::ERKStepGetErrWeights(self.mem.0, w), "ERKStepGetErrWeights")?;
-            }
-            Ok(())
-        })
-    }
-
-    pub fn y(&self) -> &[f64] {
-        self.y.as_slice()
-    }
-    pub fn t(&self) -> f64 {
-        self.t
     }
 
     pub fn stats(&self) -> Stats {
@@ -917,15 +853,15 @@ impl Mri {
     /// Both the slow and the fast integrator's tolerances.
     pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
         self.inner.dirk.set_tolerances(rtol, atol)?;
-        match atol {
-            // SAFETY: mem is live.
-            Tolerance::Scalar(a) => check(Package::Mri, unsafe { ffi::MRIStepSStolerances(self.mem.0, rtol, *a) }, "MRIStepSStolerances")?,
-            Tolerance::Vector(v) => {
-                let nv = NVector::from_slice(&self.inner.dirk.ctx, v)?;
-                // SAFETY: MRIStep copies the vector.
-                check(Package::Mri, unsafe { ffi::MRIStepSVtolerances(self.mem.0, rtol, nv.raw) }, "MRIStepSVtolerances")?
-            }
-        };
+        let m = self.mem.0;
+        // SAFETY (both): mem is live; MRIStep copies the vector.
+        atol.apply(
+            &self.inner.dirk.ctx,
+            self.n,
+            rtol,
+            |r, a| check(Package::Mri, unsafe { ffi::MRIStepSStolerances(m, r, a) }, "MRIStepSStolerances").map(drop),
+            |r, v| check(Package::Mri, unsafe { ffi::MRIStepSVtolerances(m, r, v.raw) }, "MRIStepSVtolerances").map(drop),
+        )?;
         self.rtol = rtol;
         Ok(())
     }
@@ -947,16 +883,11 @@ impl Mri {
         if self.kind != SlowKind::Implicit {
             return Err(Error::Invalid("an explicit coupling solves no slow nonlinear system".into()));
         }
-        if self.ls.is_some() {
-            return Err(Error::Invalid("the linear solver can be attached once".into()));
-        }
-        if kind == LinearSolverKind::Klu {
-            self.data.pattern = Some(shape.pattern()?.clone());
-        }
-        let (mat, lsol) = linsol::make(&self.inner.dirk.ctx, &self.y, kind, prec, shape)?;
-        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
-        // SAFETY: mem, lsol and the matrix are live and kept in self.
-        check(Package::MriLs, unsafe { ffi::MRIStepSetLinearSolver(self.mem.0, lsol.0, mraw) }, "MRIStepSetLinearSolver")?;
+        let m = self.mem.0;
+        // SAFETY: mem, the solver and the matrix are live (kept in self).
+        let (mat, lsol) = linsol::attach(&self.inner.dirk.ctx, &self.y, self.n, self.ls.is_some(), &mut self.data.pattern, (kind, prec), shape, |ls, a| {
+            check(Package::MriLs, unsafe { ffi::MRIStepSetLinearSolver(m, ls, a) }, "MRIStepSetLinearSolver").map(drop)
+        })?;
         self.ls = Some(lsol);
         self.mat = mat;
         self.linear = Some(kind);
@@ -965,11 +896,7 @@ impl Mri {
 
     /// The slow part's Jacobian `df_S/dy` (implicit couplings).
     pub fn set_jacobian(&mut self, jac: impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static) -> Result<()> {
-        match self.linear {
-            Some(LinearSolverKind::Gmres) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
-            Some(_) => {}
-            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
-        }
+        linsol::takes_jacobian(self.linear)?;
         self.data.jac = Some(Box::new(jac));
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::MriLs, unsafe { ffi::MRIStepSetJacFn(self.mem.0, Some(cv_jac)) }, "MRIStepSetJacFn").map(drop)
@@ -1074,17 +1001,9 @@ impl Mri {
                 s.current_time = h;
             }
         }
-        let f = self.inner.dirk.stats();
-        s.fast_steps = f.steps;
-        s.rhs_evals += f.rhs_evals;
-        s.rhs_evals_jac += f.rhs_evals_jac;
-        s.jac_evals += f.jac_evals;
-        s.lin_setups += f.lin_setups;
-        s.lin_iters += f.lin_iters;
-        s.lin_conv_fails += f.lin_conv_fails;
-        s.nonlin_iters += f.nonlin_iters;
-        s.nonlin_conv_fails += f.nonlin_conv_fails;
-        s.err_test_fails = f.err_test_fails;
+        let mut fast = self.inner.dirk.stats();
+        (fast.fast_steps, fast.steps) = (fast.steps, 0);
+        s.add_counts(&fast);
         s.last_order = self.order;
         s
     }

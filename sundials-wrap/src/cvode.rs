@@ -373,19 +373,11 @@ impl Cvode {
     /// SUNDIALS' difference-quotient Jacobian until [`Cvode::set_jacobian`]
     /// gives one; KLU requires it.
     pub fn set_linear_solver(&mut self, kind: LinearSolverKind, prec: PreconditionerKind, shape: &Shape) -> Result<()> {
-        if self.ls.is_some() {
-            return Err(Error::Invalid("the linear solver can be attached once".into()));
-        }
-        if shape.n != self.n {
-            return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {}", shape.n, self.n)));
-        }
-        if kind == LinearSolverKind::Klu {
-            self.data.pattern = Some(shape.pattern()?.clone());
-        }
-        let (mat, lsol) = linsol::make(&self.ctx, &self.y, kind, prec, shape)?;
-        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
-        // SAFETY: mem, lsol and the matrix are live and kept in self.
-        check(Package::CvodeLs, unsafe { ffi::CVodeSetLinearSolver(self.mem.0, lsol.0, mraw) }, "CVodeSetLinearSolver")?;
+        let m = self.mem.0;
+        // SAFETY: mem, the solver and the matrix are live (kept in self).
+        let (mat, lsol) = linsol::attach(&self.ctx, &self.y, self.n, self.ls.is_some(), &mut self.data.pattern, (kind, prec), shape, |ls, a| {
+            check(Package::CvodeLs, unsafe { ffi::CVodeSetLinearSolver(m, ls, a) }, "CVodeSetLinearSolver").map(drop)
+        })?;
         if (kind, prec) == (LinearSolverKind::Gmres, PreconditionerKind::Band) {
             // SAFETY: mem is live with an iterative solver attached.
             check(
@@ -451,11 +443,7 @@ impl Cvode {
         &mut self,
         jac: impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static,
     ) -> Result<()> {
-        match self.linear {
-            Some((LinearSolverKind::Gmres, _)) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
-            Some(_) => {}
-            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
-        }
+        linsol::takes_jacobian(self.linear.map(|(k, _)| k))?;
         self.data.jac = Some(Box::new(jac));
         if let (Some((upper, lower)), true) = (self.band, self.ctx.optimised()) {
             // The band path through cv_linsys, with a saved Jacobian of our own.

@@ -189,19 +189,15 @@ impl Ida {
     }
 
     pub fn set_tolerances(&mut self, rtol: f64, atol: &Tolerance) -> Result<()> {
-        if !(rtol > 0.0) {
-            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
-        }
-        match atol {
-            // SAFETY: mem is live.
-            Tolerance::Scalar(a) => check(Package::Ida, unsafe { ffi::IDASStolerances(self.mem.0, rtol, *a) }, "IDASStolerances")?,
-            Tolerance::Vector(v) => {
-                let nv = self.vector(v, "atol")?;
-                // SAFETY: IDA copies the vector.
-                check(Package::Ida, unsafe { ffi::IDASVtolerances(self.mem.0, rtol, nv.raw) }, "IDASVtolerances")?
-            }
-        };
-        Ok(())
+        let m = self.mem.0;
+        // SAFETY (both): mem is live; IDA copies the vector.
+        atol.apply(
+            &self.ctx,
+            self.n,
+            rtol,
+            |r, a| check(Package::Ida, unsafe { ffi::IDASStolerances(m, r, a) }, "IDASStolerances").map(drop),
+            |r, v| check(Package::Ida, unsafe { ffi::IDASVtolerances(m, r, v.raw) }, "IDASVtolerances").map(drop),
+        )
     }
 
     fn vector(&self, v: &[f64], what: &str) -> Result<NVector> {
@@ -236,19 +232,11 @@ impl Ida {
     /// GMRES runs without preconditioner here (the band preconditioner is
     /// CVODE's).
     pub fn set_linear_solver(&mut self, kind: LinearSolverKind, shape: &Shape) -> Result<()> {
-        if self.ls.is_some() {
-            return Err(Error::Invalid("the linear solver can be attached once".into()));
-        }
-        if shape.n != self.n {
-            return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {}", shape.n, self.n)));
-        }
-        if kind == LinearSolverKind::Klu {
-            self.data.pattern = Some(shape.pattern()?.clone());
-        }
-        let (mat, lsol) = linsol::make(&self.ctx, &self.y, kind, PreconditionerKind::None, shape)?;
-        let mraw = mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw);
-        // SAFETY: mem, lsol and the matrix are live and kept in self.
-        check(Package::IdaLs, unsafe { ffi::IDASetLinearSolver(self.mem.0, lsol.0, mraw) }, "IDASetLinearSolver")?;
+        let m = self.mem.0;
+        // SAFETY: mem, the solver and the matrix are live (kept in self).
+        let (mat, lsol) = linsol::attach(&self.ctx, &self.y, self.n, self.ls.is_some(), &mut self.data.pattern, (kind, PreconditionerKind::None), shape, |ls, a| {
+            check(Package::IdaLs, unsafe { ffi::IDASetLinearSolver(m, ls, a) }, "IDASetLinearSolver").map(drop)
+        })?;
         self.ls = Some(lsol);
         self.mat = mat;
         self.linear = Some(kind);
@@ -260,11 +248,7 @@ impl Ida {
         &mut self,
         jac: impl FnMut(f64, f64, &[f64], &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static,
     ) -> Result<()> {
-        match self.linear {
-            Some(LinearSolverKind::Gmres) => return Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
-            Some(_) => {}
-            None => return Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
-        }
+        linsol::takes_jacobian(self.linear)?;
         self.data.jac = Some(Box::new(jac));
         // SAFETY: mem is live with a matrix-based linear solver.
         check(Package::IdaLs, unsafe { ffi::IDASetJacFn(self.mem.0, Some(ida_jac)) }, "IDASetJacFn").map(drop)

@@ -37,6 +37,44 @@ impl Drop for NonlinSol {
 
 /// Makes the matrix (if any) and the linear solver of `kind` for a
 /// system of `shape` (GMRES with the preconditioner `prec`).
+/// Makes the Newton iteration's linear solver (and matrix) for a system
+/// of `n` unknowns and `shape`, once (`attached`: one already is), keeping
+/// KLU's pattern in `pattern` for the Jacobian callback; `set` hands it to
+/// the integrator (its `SetLinearSolver`).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn attach(
+    ctx: &Context,
+    y: &NVector,
+    n: usize,
+    attached: bool,
+    pattern: &mut Option<crate::matrix::SparsePattern>,
+    (kind, prec): (LinearSolverKind, PreconditionerKind),
+    shape: &Shape,
+    set: impl FnOnce(ffi::SUNLinearSolver, ffi::SUNMatrix) -> Result<()>,
+) -> Result<(Option<Matrix>, LinSol)> {
+    if attached {
+        return Err(Error::Invalid("the linear solver can be attached once".into()));
+    }
+    if shape.n != n {
+        return Err(Error::Invalid(format!("the linear solver's shape has {} unknowns, the system {n}", shape.n)));
+    }
+    if kind == LinearSolverKind::Klu {
+        *pattern = Some(shape.pattern()?.clone());
+    }
+    let (mat, lsol) = make(ctx, y, kind, prec, shape)?;
+    set(lsol.0, mat.as_ref().map_or(std::ptr::null_mut(), |m| m.raw))?;
+    Ok((mat, lsol))
+}
+
+/// A user Jacobian needs a matrix-based linear solver, attached first.
+pub(crate) fn takes_jacobian(linear: Option<LinearSolverKind>) -> Result<()> {
+    match linear {
+        Some(LinearSolverKind::Gmres) => Err(Error::Invalid("a user Jacobian needs a matrix; linear solver gmres has none".into())),
+        Some(_) => Ok(()),
+        None => Err(Error::Invalid("attach a linear solver before the Jacobian".into())),
+    }
+}
+
 pub(crate) fn make(ctx: &Context, y: &NVector, kind: LinearSolverKind, prec: PreconditionerKind, shape: &Shape) -> Result<(Option<Matrix>, LinSol)> {
     let c = ctx.raw;
     let n = shape.n;

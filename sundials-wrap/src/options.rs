@@ -12,6 +12,30 @@ pub enum Tolerance {
     Vector(Vec<f64>),
 }
 
+impl Tolerance {
+    /// Sets `rtol` and this tolerance through an integrator's two setters
+    /// (`scalar(rtol, atol)`, `vector(rtol, atol)` with the vector made in
+    /// `ctx`), checking rtol and the vector's length `n`.
+    pub(crate) fn apply(
+        &self,
+        ctx: &crate::context::Context,
+        n: usize,
+        rtol: f64,
+        scalar: impl FnOnce(f64, f64) -> Result<()>,
+        vector: impl FnOnce(f64, &crate::nvector::NVector) -> Result<()>,
+    ) -> Result<()> {
+        if !(rtol > 0.0) {
+            return Err(Error::Invalid(format!("rtol must be > 0, got {rtol}")));
+        }
+        match self {
+            Tolerance::Scalar(a) => scalar(rtol, *a),
+            Tolerance::Vector(v) if v.len() != n => Err(Error::Invalid(format!("atol has {} components, the system {n}", v.len()))),
+            // The integrators copy the vector.
+            Tolerance::Vector(v) => vector(rtol, &crate::nvector::NVector::from_slice(ctx, v)?),
+        }
+    }
+}
+
 /// The structure of a system's Jacobian that its linear solver is made
 /// for: the unknowns, the half-bandwidths (band matrices and the band
 /// preconditioner) and, for KLU, the nonzero pattern.

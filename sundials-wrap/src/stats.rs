@@ -77,24 +77,30 @@ impl Stats {
     /// reinitialisation, which resets SUNDIALS' counters); the last step,
     /// order and time are the later segment's.
     pub fn accumulate(&mut self, later: &Stats) {
-        self.steps += later.steps;
-        self.fast_steps += later.fast_steps;
-        self.rhs_evals += later.rhs_evals;
-        self.rhs_evals_jac += later.rhs_evals_jac;
-        self.rhs_evals_precond += later.rhs_evals_precond;
-        self.jac_evals += later.jac_evals;
-        self.lin_setups += later.lin_setups;
-        self.lin_iters += later.lin_iters;
-        self.lin_conv_fails += later.lin_conv_fails;
-        self.prec_evals += later.prec_evals;
-        self.prec_solves += later.prec_solves;
-        self.nonlin_iters += later.nonlin_iters;
-        self.nonlin_conv_fails += later.nonlin_conv_fails;
-        self.err_test_fails += later.err_test_fails;
-        self.backtracks += later.backtracks;
+        self.add_counts(later);
         self.last_step = later.last_step;
         self.last_order = later.last_order;
         self.current_time = later.current_time;
+    }
+
+    /// Adds every counter of `other` (the steps, evaluations, setups,
+    /// iterations and failures).
+    pub fn add_counts(&mut self, other: &Stats) {
+        self.steps += other.steps;
+        self.fast_steps += other.fast_steps;
+        self.rhs_evals += other.rhs_evals;
+        self.rhs_evals_jac += other.rhs_evals_jac;
+        self.rhs_evals_precond += other.rhs_evals_precond;
+        self.jac_evals += other.jac_evals;
+        self.lin_setups += other.lin_setups;
+        self.lin_iters += other.lin_iters;
+        self.lin_conv_fails += other.lin_conv_fails;
+        self.prec_evals += other.prec_evals;
+        self.prec_solves += other.prec_solves;
+        self.nonlin_iters += other.nonlin_iters;
+        self.nonlin_conv_fails += other.nonlin_conv_fails;
+        self.err_test_fails += other.err_test_fails;
+        self.backtracks += other.backtracks;
     }
 
     /// All right-hand side (residual) evaluations, including those spent
