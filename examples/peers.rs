@@ -28,6 +28,26 @@ const ATOL_FACTOR: f64 = 1e-2;
 /// (docs/performance.md, "How the peers are compared").
 const PHI_ATOL_FACTOR: f64 = 1e-3;
 const REPEATS: usize = 5;
+/// granstokes' methods compared (PEER_METHODS overrides the list): the
+/// multistep ones, and ARKODE's one-step ones with the peers' tables —
+/// TR-BDF2 (diffsol's, ARKODE's own table), Jørgensen et al.'s ESDIRK34 and
+/// Tsitouras' 5(4) (diffsol's, as user tables), Dormand–Prince 5(4)
+/// (SciPy's RK45) — and ARKODE's default ESDIRK4(3)6 and ESDIRK5(4)7 and
+/// MRI. `imex` is left out: its explicit segregation rows hold it to the
+/// diffusion limit (600 000 steps at N = 200, docs/numerics.md).
+const METHODS: &[&str] = &[
+    "bdf-band",
+    "bdf-klu",
+    "ida-band",
+    "bdf-band-dq",
+    "dirk-band",
+    "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5",
+    "dirk-band:ARKODE_TRBDF2_3_3_2",
+    "dirk-band:JKT_ESDIRK_4_2_3",
+    "mri-band",
+    "erk:TSITOURAS_7_4_5",
+    "erk",
+];
 /// Rungs walked past the one that reaches the target (every peer reads it
 /// from problem.json), so that a fit of time against error brackets it.
 const EXTRA_RUNGS: usize = 2;
@@ -98,7 +118,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(out.join("problem.json"), serde_json::to_string(&problem_json)?)?;
 
     let mut rows = Vec::new();
-    for m in ["bdf-band", "bdf-klu", "ida-band", "bdf-band-dq"] {
+    let methods = std::env::var("PEER_METHODS").unwrap_or_else(|_| METHODS.join(","));
+    for m in methods.split(',').filter(|m| !m.is_empty()) {
         let method = MethodChoice::parse(m)?;
         let (mut chosen, mut past) = (None, 0);
         for rtol in ladder(target) {
@@ -112,7 +133,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             c.solver.rtol = rtol;
             c.solver.atol = ATOL_FACTOR * rtol;
             c.atol_phi = Some(phi_af * rtol);
-            c.solver.max_steps = 200_000;
+            c.solver.max_steps = if method.integrator.implicit() { 200_000 } else { 20_000 };
             let p = Problem::new(&c);
             let t0 = Instant::now();
             let o = simulate_quiet(&p)?;
@@ -127,7 +148,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             });
             eprintln!("peers: granstokes {m:<12} rtol {rtol:.2e}: error u {eu:.2e} phi {ep:.2e}, {wall:.3} s, {} steps", o.stats.steps);
             rows.push(row);
-            if chosen.is_none() && o.ok() && eu.max(ep) <= target {
+            if !o.ok() {
+                break; // tighter tolerances fail at least as surely and cost more
+            }
+            if chosen.is_none() && eu.max(ep) <= target {
                 chosen = Some((rows.len() - 1, c, p));
             }
         }

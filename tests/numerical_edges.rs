@@ -59,7 +59,7 @@ fn edge(name: &str, sets: &[&str]) {
             "{r:?}"
         );
         assert!(
-            r.max_order < 5 || r.rtol < p.scene.solver.rtol,
+            r.max_order.is_some_and(|q| q < 5) || r.rtol < p.scene.solver.rtol,
             "{r:?} changed nothing"
         );
     }

@@ -10,14 +10,15 @@ Reads problem.json (written by `cargo run --release --example peers`),
 checks its right-hand side and Jacobian-vector product against granstokes'
 at the check state, then runs solve_ivp with BDF and Radau, each with the
 analytic sparse Jacobian and with finite differences of the sparsity pattern,
-and LSODA with finite differences of the band (`--variants all` adds LSODA
-with the analytic Jacobian as a dense matrix), walking the tolerance ladder from loose
+LSODA with finite differences of the band (`--variants all` adds LSODA
+with the analytic Jacobian as a dense matrix), and the explicit RK45 and
+DOP853 (each run capped at `--explicit-timeout` seconds), walking the tolerance ladder from loose
 to tight until the error against the reference reaches the target; the
 chosen tolerance is timed `repeats` times (at most 3; median), and
 problem.json's `extra_rungs` tighter rungs are run once each (for the fit of
 time against error in table.py). Writes scipy.json.
 
-    python scipy_peer.py OUT_DIR [--variants V1,V2,...|all] [--timeout SECONDS]
+    python scipy_peer.py OUT_DIR [--variants V1,V2,...|all] [--timeout SECONDS] [--explicit-timeout SECONDS]
 """
 
 import argparse
@@ -239,7 +240,9 @@ def run(model, pj, method, analytic, rtol, timeout):
     atol[1::2] = pj.get("phi_atol_factor", af) * rtol
     times = pj["times"]
     kw = {}
-    if method in ("BDF", "Radau"):
+    if method in ("RK45", "DOP853"):
+        pass  # explicit: no Jacobian
+    elif method in ("BDF", "Radau"):
         if analytic:
             kw["jac"] = model.jac
         else:
@@ -274,20 +277,26 @@ def run(model, pj, method, analytic, rtol, timeout):
         ok, flag = False, "returned %d of %d output times" % (len(states) - 1, len(times))
     eu, ep = errors(model, states, pj["reference_states"]) if len(states) > 1 else (float("nan"), float("nan"))
     return {
-        "peer": "scipy", "variant": "%s-%s" % (method, "analytic" if analytic else "fd"), "rtol": rtol, "ok": bool(ok),
+        "peer": "scipy", "variant": method if method in EXPLICIT else "%s-%s" % (method, "analytic" if analytic else "fd"), "rtol": rtol, "ok": bool(ok),
         "flag": flag, "t_reached": t_reached, "error_u_hat": eu, "error_phi": ep, "wall_seconds": wall,
         "rhs_evals": model.nfev, "jac_evals": model.njev, "timed": False,
     }
 
 
+# solve_ivp's explicit Runge-Kutta methods (Dormand-Prince 5(4) and 8(5,3)): on this stiff problem they
+# run into the stability limit of the still bed, so each run is capped at --explicit-timeout seconds.
+EXPLICIT = ("RK45", "DOP853")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out")
-    ap.add_argument("--variants", default="BDF-analytic,BDF-fd,Radau-analytic,Radau-fd,LSODA-fd",
+    ap.add_argument("--variants", default="BDF-analytic,BDF-fd,Radau-analytic,Radau-fd,LSODA-fd,RK45,DOP853",
                     help="comma-separated METHOD-analytic / METHOD-fd, or 'all' (adds LSODA-analytic: solve_ivp gives LSODA "
                          "an analytic Jacobian only as a dense matrix, a 2N x 2N LU per Jacobian; 8-250 times slower "
                          "than LSODA-fd on the benchmark cases, docs/performance.md)")
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per run before it counts as failed")
+    ap.add_argument("--explicit-timeout", type=float, default=60.0, help="the same for the explicit RK45 and DOP853")
     args = ap.parse_args()
     pj = json.load(open("%s/problem.json" % args.out))
     model = Model(pj)
@@ -301,21 +310,22 @@ def main():
     if not (ef < 1e-10 and ej < 1e-8):
         raise SystemExit("scipy peer: the discretisation does not match granstokes'; not timing it")
     target, rows = pj["target_error"], []
-    every = ["%s-%s" % (m, j) for m in ("BDF", "Radau", "LSODA") for j in ("analytic", "fd")]
+    every = ["%s-%s" % (m, j) for m in ("BDF", "Radau", "LSODA") for j in ("analytic", "fd")] + list(EXPLICIT)
     wanted = every if args.variants == "all" else args.variants.split(",")
     unknown = [v for v in wanted if v not in every]
     if unknown:
         raise SystemExit("scipy peer: --variants: unknown %s (known: %s)" % (", ".join(unknown), ", ".join(every)))
     for variant in [v for v in every if v in wanted]:
-        method, jacobian = variant.split("-")
+        method, _, jacobian = variant.partition("-")
         analytic = jacobian == "analytic"
+        timeout = args.explicit_timeout if method in EXPLICIT else args.timeout
         chosen, past = None, 0
         for rtol in pj["ladder"]:
             if chosen is not None:
                 if past == pj.get("extra_rungs", 0):
                     break
                 past += 1
-            row = run(model, pj, method, analytic, rtol, args.timeout)
+            row = run(model, pj, method, analytic, rtol, timeout)
             rows.append(row)
             print("scipy peer: %-16s rtol %.2e: %s, error u %.2e phi %.2e, %.2f s, %d RHS" % (
                 row["variant"], rtol, "ok" if row["ok"] else "FAILED (%s)" % row["flag"], row["error_u_hat"], row["error_phi"],
@@ -327,7 +337,7 @@ def main():
         if chosen is not None:
             walls = [chosen["wall_seconds"]]
             for _ in range(max(0, min(pj["repeats"], 3) - 1)):
-                walls.append(run(model, pj, method, analytic, chosen["rtol"], args.timeout)["wall_seconds"])
+                walls.append(run(model, pj, method, analytic, chosen["rtol"], timeout)["wall_seconds"])
             chosen["timed"] = True
             chosen["wall_all"] = walls
             chosen["wall_seconds"] = float(np.median(walls))

@@ -134,6 +134,47 @@ def main():
                 print("  %-10s %-28s %9.4f s  %6.1fx" % (peer, best["variant"], best["wall_seconds"], best["wall_seconds"] / base["wall_seconds"]))
             else:
                 print("  %-10s no variant reached the target" % peer)
+    one_step(rows, target)
+
+
+# granstokes' ARKODE methods and their counterparts: (granstokes variant, peer, peer variant, how alike).
+ONE_STEP = [
+    ("dirk-band:ARKODE_TRBDF2_3_3_2", "diffsol", "tr_bdf2-sparse-analytic-jv", "same table (ARKODE's TRBDF2_3_3_2)"),
+    ("dirk-band:JKT_ESDIRK_4_2_3", "diffsol", "esdirk34-sparse-analytic-jv", "same table (diffsol's, a user table in ARKODE)"),
+    ("erk:TSITOURAS_7_4_5", "diffsol", "tsit45", "same table (diffsol's, a user table in ARKODE)"),
+    ("erk", "scipy", "RK45", "same table (Dormand-Prince 5(4))"),
+    ("erk", "scipy", "DOP853", "nearest: DOP853 is order 8, erk's DOPRI order 5"),
+    ("dirk-band", "scipy", "Radau-analytic", "nearest: Radau IIA order 5 (fully implicit), ESDIRK4(3)6 order 4"),
+    ("dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "scipy", "Radau-analytic", "nearest: Radau IIA order 5, ESDIRK5(4)7 order 5"),
+    ("mri-band", "granstokes", "bdf-band", "granstokes' default"),
+    ("dirk-band", "granstokes", "bdf-band", "granstokes' default"),
+]
+
+
+def one_step(rows, target):
+    """Each ARKODE method of granstokes against its counterparts at the target error (median wall times)."""
+    def timed(peer, variant):
+        return next((r for r in rows if r["peer"] == peer and r["variant"] == variant and r.get("timed")), None)
+
+    def status(peer, variant):
+        mine = [r for r in rows if r["peer"] == peer and r["variant"] == variant]
+        if not mine:
+            return "not run"
+        t = timed(peer, variant)
+        if t:
+            return "%.4f s" % t["wall_seconds"]
+        last = mine[-1]
+        return "never reached the target" if last["ok"] else "failed (%s)" % (last["flag"] or "?")[:40]
+
+    print()
+    print("one-step methods at error %.0e: granstokes' ARKODE method, its counterpart, and the counterpart's time as a multiple" % target)
+    head = "%-38s %-10s %-28s %-24s %-24s %8s  %s" % ("granstokes", "peer", "variant", "granstokes", "peer", "x", "how alike")
+    print(head)
+    print("-" * len(head))
+    for mine, peer, variant, alike in ONE_STEP:
+        a, b = timed("granstokes", mine), timed(peer, variant)
+        ratio = "%8.1f" % (b["wall_seconds"] / a["wall_seconds"]) if a and b else "%8s" % "-"
+        print("%-38s %-10s %-28s %-24s %-24s %s  %s" % (mine, peer, variant, status("granstokes", mine), status(peer, variant), ratio, alike))
 
 
 def fastest(rows):

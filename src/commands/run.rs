@@ -286,8 +286,11 @@ fn print_recoveries(r: &[crate::integration::Recovery]) {
                 .map(describe)
                 .unwrap_or_else(|| "no local error estimate".into());
         crate::say!(
-            "recovered from {} at t_hat = {:.6e} ({place}): restarted with max order {}, rtol {:e}",
-            r.flag, r.t_hat, r.max_order, r.rtol
+            "recovered from {} at t_hat = {:.6e} ({place}): restarted with {}rtol {:e}",
+            r.flag,
+            r.t_hat,
+            r.max_order.map(|q| format!("max order {q}, ")).unwrap_or_default(),
+            r.rtol
         );
     }
 }

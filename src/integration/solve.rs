@@ -483,8 +483,9 @@ pub struct Recovery {
     pub flag: String,
     /// Where the failed step's weighted local error was largest.
     pub at: Option<Locus>,
-    /// The maximum order and the relative tolerance from then on.
-    pub max_order: i32,
+    /// The maximum order (a method that varies its order) and the
+    /// relative tolerance from then on.
+    pub max_order: Option<i32>,
     pub rtol: f64,
 }
 
@@ -565,7 +566,7 @@ pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn Fn
                             (order, rtol) = (o, r);
                             before.accumulate(&segment);
                             let flag = e.flag_name().unwrap_or("?").to_string();
-                            recoveries.push(Recovery { t_hat: t_failed, flag, at, max_order: order, rtol });
+                            recoveries.push(Recovery { t_hat: t_failed, flag, at, max_order: variable_order.then_some(order), rtol });
                             continue;
                         }
                     }

@@ -193,7 +193,13 @@ impl Dirk {
             check(Package::Ark, ffi::ARKStepSetUserData(mem.0, dp), "ARKStepSetUserData")?;
             check(Package::Ark, ffi::ARKStepSetErrHandlerFn(mem.0, Some(error_handler), mp), "ARKStepSetErrHandlerFn")?;
             check(Package::Ark, ffi::ARKStepSStolerances(mem.0, 1e-6, 1e-10), "ARKStepSStolerances")?;
-            check(Package::Ark, ffi::ARKStepSetTableName(mem.0, itable.as_ptr(), etable.as_ptr()), "ARKStepSetTableName")?;
+            if let Some(user) = crate::tables::user_table(dirk) {
+                // ARKStepSetTables copies the table.
+                let t = user.create()?;
+                check(Package::Ark, ffi::ARKStepSetTables(mem.0, user.q, user.p, t.0, std::ptr::null_mut()), "ARKStepSetTables")?;
+            } else {
+                check(Package::Ark, ffi::ARKStepSetTableName(mem.0, itable.as_ptr(), etable.as_ptr()), "ARKStepSetTableName")?;
+            }
             let (mut bi, mut be): (ffi::ARKodeButcherTable, ffi::ARKodeButcherTable) = (std::ptr::null_mut(), std::ptr::null_mut());
             if ffi::ARKStepGetCurrentButcherTables(mem.0, &mut bi, &mut be) >= 0 && !bi.is_null() {
                 order = (*bi).q;
@@ -262,6 +268,9 @@ impl Dirk {
         set_lsetup_frequency(n: i32) => ARKStepSetLSetupFrequency as c_int;
         /// Relative change of gamma that forces a setup (ARKODE's default 0.2).
         set_delta_gamma_max(d: f64) => ARKStepSetDeltaGammaMax;
+        /// Nonlinear convergence failures allowed in one step, each cutting
+        /// the step by 4 (ARKODE's default 10).
+        set_max_conv_fails(n: i32) => ARKStepSetMaxConvFails as c_int;
     }
     setters! { Package::ArkLs;
         /// Steps between Jacobian evaluations (ARKODE's default 51).
@@ -400,7 +409,13 @@ impl Erk {
             check(Package::Erk, ffi::ERKStepSetUserData(mem.0, dp), "ERKStepSetUserData")?;
             check(Package::Erk, ffi::ERKStepSetErrHandlerFn(mem.0, Some(error_handler), mp), "ERKStepSetErrHandlerFn")?;
             check(Package::Erk, ffi::ERKStepSStolerances(mem.0, 1e-6, 1e-10), "ERKStepSStolerances")?;
-            check(Package::Erk, ffi::ERKStepSetTableName(mem.0, name.as_ptr()), "ERKStepSetTableName")?;
+            if let Some(user) = crate::tables::user_table(table) {
+                // ERKStepSetTable copies the table.
+                let t = user.create()?;
+                check(Package::Erk, ffi::ERKStepSetTable(mem.0, t.0), "ERKStepSetTable")?;
+            } else {
+                check(Package::Erk, ffi::ERKStepSetTableName(mem.0, name.as_ptr()), "ERKStepSetTableName")?;
+            }
             let mut b: ffi::ARKodeButcherTable = std::ptr::null_mut();
             if ffi::ERKStepGetCurrentButcherTable(mem.0, &mut b) >= 0 && !b.is_null() {
                 order = (*b).q;
@@ -780,8 +795,10 @@ impl Mri {
             ffi::MRIStepCoupling_Free(c);
             check(Package::Mri, rc, "MRIStepSetCoupling")?;
             check(Package::Mri, ffi::MRIStepSStolerances(mem.0, 1e-6, 1e-10), "MRIStepSStolerances")?;
-            check(Package::Mri, ffi::MRIStepSetNonlinConvCoef(mem.0, SLOW_NONLIN_COEF), "MRIStepSetNonlinConvCoef")?;
-            check(Package::Mri, ffi::MRIStepSetMaxNonlinIters(mem.0, 10), "MRIStepSetMaxNonlinIters")?;
+            if kind == SlowKind::Implicit {
+                check(Package::Mri, ffi::MRIStepSetNonlinConvCoef(mem.0, SLOW_NONLIN_COEF), "MRIStepSetNonlinConvCoef")?;
+                check(Package::Mri, ffi::MRIStepSetMaxNonlinIters(mem.0, 10), "MRIStepSetMaxNonlinIters")?;
+            }
         }
         Ok(Mri {
             mem,

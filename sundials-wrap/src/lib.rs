@@ -45,6 +45,7 @@ pub mod par;
 pub mod solver_options;
 pub mod stats;
 pub mod stepper;
+pub mod tables;
 pub mod testproblems;
 
 pub use callback::{CallbackError, CallbackResult};

@@ -74,7 +74,8 @@ impl Integrator {
     }
 }
 
-/// ARKODE 5.4's explicit tables (`ARKODE_ERKTableID` of arkode_butcher_erk.h).
+/// ARKODE 5.4's explicit tables (`ARKODE_ERKTableID` of arkode_butcher_erk.h)
+/// and the explicit user tables of [`crate::tables`].
 pub const ERK_TABLES: &[&str] = &[
     "ARKODE_HEUN_EULER_2_1_2",
     "ARKODE_BOGACKI_SHAMPINE_4_2_3",
@@ -91,9 +92,12 @@ pub const ERK_TABLES: &[&str] = &[
     "ARKODE_KNOTH_WOLKE_3_3",
     "ARKODE_ARK437L2SA_ERK_7_3_4",
     "ARKODE_ARK548L2SAb_ERK_8_4_5",
+    // granstokes' user table (crate::tables), the method of diffsol's Tsit45.
+    "TSITOURAS_7_4_5",
 ];
 
-/// ARKODE 5.4's diagonally implicit tables (`ARKODE_DIRKTableID` of arkode_butcher_dirk.h).
+/// ARKODE 5.4's diagonally implicit tables (`ARKODE_DIRKTableID` of
+/// arkode_butcher_dirk.h) and the implicit user tables of [`crate::tables`].
 pub const DIRK_TABLES: &[&str] = &[
     "ARKODE_SDIRK_2_1_2",
     "ARKODE_BILLINGTON_3_3_2",
@@ -118,6 +122,8 @@ pub const DIRK_TABLES: &[&str] = &[
     "ARKODE_ESDIRK437L2SA_7_3_4",
     "ARKODE_ESDIRK547L2SA_7_4_5",
     "ARKODE_ESDIRK547L2SA2_7_4_5",
+    // granstokes' user table (crate::tables), the method of diffsol's ESDIRK34.
+    "JKT_ESDIRK_4_2_3",
 ];
 
 /// ARKODE 5.4's additive ImEx pairs by their implicit halves: each
@@ -180,7 +186,7 @@ pub fn table_of(integrator: Integrator, name: &str) -> Result<&'static str, Stri
             Integrator::Erk if known(DIRK_TABLES) => format!("`{name}` is not an explicit table"),
             Integrator::Dirk if known(ERK_TABLES) => format!("`{name}` is not an implicit table"),
             _ if known(MRI_COUPLINGS) || known(IMEX_MRI_COUPLINGS) => format!("`{name}` is an MRI coupling, not a Butcher table"),
-            _ => format!("`{name}` is no table ARKODE 5.4 knows"),
+            _ => format!("`{name}` is no table ARKODE 5.4 knows (nor a user table of granstokes)"),
         };
         format!("{kind}; {} takes {}", integrator.word(), tables.join(", "))
     })

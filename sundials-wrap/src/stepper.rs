@@ -269,6 +269,13 @@ impl System for Part {
     }
 }
 
+/// Nonlinear convergence failures an ARKStep allows in one step. With
+/// ARKODE's 10, `dirk` on fig3-rd2 (N = 200) stopped with ARK_CONV_FAILURE
+/// at `t_hat` 8.3e3 (rtol 1e-3) and 4.9e4 (rtol 1e-7), each time at a step
+/// cut to 1e-3 at the bottom cell, also after every restart; with 20 both
+/// finish (docs/numerics.md).
+const MAX_CONV_FAILS: i32 = 20;
+
 /// An ARKStep's tolerances, limits and Newton iteration from the options:
 /// `jacobian` is the Jacobian of its implicit function, `implicit` that
 /// function as a system (for GMRES's band products).
@@ -291,6 +298,7 @@ fn configure_ark(
     ark.set_lsetup_frequency(s.lsetup_frequency.min(i32::MAX as i64) as i32)?;
     ark.set_jac_eval_frequency(s.jac_eval_frequency)?;
     ark.set_delta_gamma_max(s.delta_gamma_max)?;
+    ark.set_max_conv_fails(MAX_CONV_FAILS)?;
     if let Some(c) = s.nonlin_conv_coef {
         ark.set_nonlin_conv_coef(c)?;
     }

@@ -31,7 +31,7 @@ fn every_method_reaches_the_exact_solution_through_build() {
     for name in [
         "bdf-band", "bdf-dense", "bdf-klu", "bdf-band-dq", "bdf-gmres", "bdf-gmres-analytic", "bdf-gmres-noprec", "adams-band", "ida-band", "ida-dense", "ida-klu",
         "ida-band-dq", "ida-gmres", "ida-gmres-analytic", "dirk-band", "dirk-dense", "dirk-klu", "dirk-band-dq", "dirk-gmres", "dirk-gmres-analytic",
-        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3", "imex-band", "imex-klu",
+        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3", "imex-band", "imex-klu", "dirk-band:JKT_ESDIRK_4_2_3", "erk:TSITOURAS_7_4_5",
         "imex-band:ARKODE_ARK324L2SA_DIRK_4_2_3", "mri-band", "mri-dense", "mri-klu",
     ] {
         let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.01 };
@@ -151,11 +151,32 @@ fn a_table_of_the_wrong_kind_or_unknown_is_refused_listing_the_right_ones() {
     // errors for names they do not know: these are checked first).
     let p = Heat { n: 5 };
     let y0 = p.initial();
-    for (kind, tables) in [("erk", sundials_wrap::ERK_TABLES), ("dirk-dense", sundials_wrap::DIRK_TABLES)] {
+    let lists = [
+        ("erk", sundials_wrap::ERK_TABLES),
+        ("dirk-dense", sundials_wrap::DIRK_TABLES),
+        ("imex-dense", sundials_wrap::solver_options::IMEX_TABLES),
+        ("mri-dense", sundials_wrap::solver_options::MRI_COUPLINGS),
+    ];
+    for (kind, tables) in lists {
         for t in tables {
             let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-10), threads: 1, first_output: 0.01 };
             let s = build(Rc::new(p), &start, &options(&format!("{kind}:{t}"))).unwrap_or_else(|e| panic!("{t}: {e}"));
             assert!(s.capabilities().max_order >= 1, "{t}");
         }
+    }
+}
+
+#[test]
+fn the_user_tables_meet_their_order_conditions() {
+    use sundials_wrap::tables::{USER_DIRK, USER_ERK};
+    for t in USER_DIRK.iter().chain(USER_ERK) {
+        let s = t.c.len();
+        assert!(t.a.len() == s && t.a.iter().all(|r| r.len() == s) && t.b.len() == s && t.e.len() == s, "{}: shapes", t.name);
+        for (i, r) in t.a.iter().enumerate() {
+            assert!((r.iter().sum::<f64>() - t.c[i]).abs() < 1e-12, "{}: row {i} sums to c", t.name);
+        }
+        assert!(t.order_met(t.b, 4) >= (t.q as usize).min(4), "{}: the solution's weights are of order {}", t.name, t.q);
+        assert!(t.order_met(t.e, 4) >= (t.p as usize).min(4), "{}: the embedding's weights are of order {}", t.name, t.p);
+        assert!(t.order_met(&[0.0; 8][..s], 1) == 0, "the check can fail");
     }
 }

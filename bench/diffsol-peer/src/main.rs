@@ -2,10 +2,12 @@
 //!
 //! The same semi-discrete system as granstokes (src/fv.rs, called through the
 //! library: the same right-hand side and analytic Jacobian), integrated by
-//! diffsol's BDF with faer's sparse LU. Two forms: the analytic
+//! diffsol's BDF with faer's sparse LU in two forms: the analytic
 //! Jacobian–vector product (from which diffsol colours and assembles its
 //! sparse Jacobian), and a finite-difference product of the right-hand side
-//! (what a user without a Jacobian writes). The tolerance ladder is walked
+//! (what a user without a Jacobian writes); and by its one-step methods with
+//! the analytic product: the SDIRKs TR-BDF2 and ESDIRK34 (faer sparse LU)
+//! and the explicit Tsit45. The tolerance ladder is walked
 //! from loose to tight until the error against the reference of
 //! problem.json reaches the target; that tolerance is timed REPEATS times
 //! (median), and problem.json's `extra_rungs` tighter rungs are run once
@@ -38,7 +40,42 @@ struct RunResult {
     steps: usize,
 }
 
-fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool) -> RunResult {
+/// diffsol's methods.
+#[derive(Clone, Copy)]
+enum Method {
+    Bdf,
+    TrBdf2,
+    Esdirk34,
+    Tsit45,
+}
+
+/// Steps `s` to each output time and interpolates there: the flag of a
+/// failure, the states, the time reached and the steps.
+fn drive<'a, Eqn, S>(mut s: S, times: &[f64], states: &mut Vec<Vec<f64>>) -> (Option<String>, f64, usize)
+where
+    Eqn: diffsol::OdeEquations<T = f64, V = diffsol::FaerVec<f64>> + 'a,
+    S: OdeSolverMethod<'a, Eqn>,
+{
+    let mut flag = None;
+    'outer: for &t in times {
+        while s.state().t < t {
+            if let Err(e) = s.step() {
+                flag = Some(format!("step: {e}"));
+                break 'outer;
+            }
+        }
+        match s.interpolate(t) {
+            Ok(y) => states.push(y.clone_as_vec()),
+            Err(e) => {
+                flag = Some(format!("interpolate: {e}"));
+                break;
+            }
+        }
+    }
+    (flag, s.state().t, s.get_statistics().number_of_steps)
+}
+
+fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool, method: Method) -> RunResult {
     let d = Rc::new(p.disc.clone());
     let n = d.len();
     let count = Rc::new(Cell::new(0usize));
@@ -95,31 +132,13 @@ fn solve(p: &Problem, times: &[f64], rtol: f64, atol: &[f64], fd: bool) -> RunRe
     // A run that needs more steps than this counts as failed (the FD form at the start from rest).
     problem.ode_options.max_number_timesteps = MAX_STEPS;
     let mut states = vec![p.y0.clone()];
-    let mut flag = None;
-    let mut steps = 0;
-    let mut t_reached = 0.0;
-    match problem.bdf::<LS>() {
-        Ok(mut s) => {
-            'outer: for &t in times {
-                while s.state().t < t {
-                    if let Err(e) = s.step() {
-                        flag = Some(format!("step: {e}"));
-                        break 'outer;
-                    }
-                }
-                match s.interpolate(t) {
-                    Ok(y) => states.push(y.clone_as_vec()),
-                    Err(e) => {
-                        flag = Some(format!("interpolate: {e}"));
-                        break;
-                    }
-                }
-            }
-            t_reached = s.state().t;
-            steps = s.get_statistics().number_of_steps;
-        }
-        Err(e) => flag = Some(format!("bdf: {e}")),
-    }
+    let run = match method {
+        Method::Bdf => problem.bdf::<LS>().map(|s| drive(s, times, &mut states)),
+        Method::TrBdf2 => problem.tr_bdf2::<LS>().map(|s| drive(s, times, &mut states)),
+        Method::Esdirk34 => problem.esdirk34::<LS>().map(|s| drive(s, times, &mut states)),
+        Method::Tsit45 => problem.tsit45().map(|s| drive(s, times, &mut states)),
+    };
+    let (flag, t_reached, steps) = run.unwrap_or_else(|e| (Some(format!("solver: {e}")), 0.0, 0));
     RunResult { ok: flag.is_none(), flag, t_reached, states, wall: t0.elapsed().as_secs_f64(), rhs: count.get(), steps }
 }
 
@@ -147,9 +166,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let phi_af = pj["phi_atol_factor"].as_f64().unwrap_or(af);
     let repeats = pj["repeats"].as_u64().unwrap_or(5) as usize;
     let extra = pj["extra_rungs"].as_u64().unwrap_or(0) as usize;
-    eprintln!("diffsol peer (diffsol 0.19.0, BDF + faer sparse LU): {name}, N = {cells}");
+    eprintln!("diffsol peer (diffsol 0.19.0: BDF, TR-BDF2, ESDIRK34 + faer sparse LU; Tsit45): {name}, N = {cells}");
     let mut rows: Vec<Value> = Vec::new();
-    for (variant, fd) in [("bdf-sparse-analytic-jv", false), ("bdf-sparse-fd-jv", true)] {
+    let variants = [
+        ("bdf-sparse-analytic-jv", false, Method::Bdf),
+        ("bdf-sparse-fd-jv", true, Method::Bdf),
+        ("tr_bdf2-sparse-analytic-jv", false, Method::TrBdf2),
+        ("esdirk34-sparse-analytic-jv", false, Method::Esdirk34),
+        ("tsit45", false, Method::Tsit45),
+    ];
+    for (variant, fd, method) in variants {
         let (mut chosen, mut past) = (None, 0);
         for &rtol in &ladder {
             if chosen.is_some() {
@@ -159,7 +185,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 past += 1;
             }
             let atol: Vec<f64> = (0..p.disc.len()).map(|k| if p.disc.is_velocity(k) { (af * rtol).min(cap) } else { phi_af * rtol }).collect();
-            let r = solve(&p, &times, rtol, &atol, fd);
+            let r = solve(&p, &times, rtol, &atol, fd, method);
             let (eu, ep) = if r.states.len() > 1 { errors(&p, &r.states, &reference) } else { (f64::NAN, f64::NAN) };
             eprintln!(
                 "diffsol peer: {variant:<24} rtol {rtol:.2e}: {}, error u {eu:.2e} phi {ep:.2e}, {:.3} s, {} steps, {} RHS",
@@ -180,9 +206,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if let Some((at, rtol, atol)) = chosen {
             // A run of over a second varies by a few per cent from run to run: three repeats
             // (as SciPy's) are enough there.
-            let first = solve(&p, &times, rtol, &atol, fd).wall;
+            let first = solve(&p, &times, rtol, &atol, fd, method).wall;
             let n = if first > 1.0 { repeats.min(3) } else { repeats };
-            let mut walls: Vec<f64> = std::iter::once(first).chain((1..n).map(|_| solve(&p, &times, rtol, &atol, fd).wall)).collect();
+            let mut walls: Vec<f64> = std::iter::once(first).chain((1..n).map(|_| solve(&p, &times, rtol, &atol, fd, method).wall)).collect();
             walls.sort_by(f64::total_cmp);
             let row = &mut rows[at];
             row["timed"] = json!(true);
