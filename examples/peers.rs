@@ -43,7 +43,7 @@ const METHODS: &[&str] = &[
     "dirk-band",
     "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5",
     "dirk-band:ARKODE_TRBDF2_3_3_2",
-    "dirk-band:JKT_ESDIRK_4_2_3",
+    "dirk-band:JKT_ESDIRK_4_4_3",
     "mri-band",
     "erk:TSITOURAS_7_4_5",
     "erk",

@@ -46,6 +46,8 @@ def fitted(mine, target):
     if they lie on both sides of it (at least three)."""
     pts = []
     for r in mine:
+        if not r["ok"] or r["error_u_hat"] is None or r["error_phi"] is None:
+            continue  # a failed run has no error (NaN, written as null)
         e = max(r["error_u_hat"], r["error_phi"])
         if r["ok"] and e > 0 and target / FIT_SPAN <= e <= target * FIT_SPAN:
             pts.append((math.log(e), math.log(r["wall_seconds"])))
@@ -140,7 +142,7 @@ def main():
 # granstokes' ARKODE methods and their counterparts: (granstokes variant, peer, peer variant, how alike).
 ONE_STEP = [
     ("dirk-band:ARKODE_TRBDF2_3_3_2", "diffsol", "tr_bdf2-sparse-analytic-jv", "same table (ARKODE's TRBDF2_3_3_2)"),
-    ("dirk-band:JKT_ESDIRK_4_2_3", "diffsol", "esdirk34-sparse-analytic-jv", "same table (diffsol's, a user table in ARKODE)"),
+    ("dirk-band:JKT_ESDIRK_4_4_3", "diffsol", "esdirk34-sparse-analytic-jv", "same table (diffsol's, a user table in ARKODE)"),
     ("erk:TSITOURAS_7_4_5", "diffsol", "tsit45", "same table (diffsol's, a user table in ARKODE)"),
     ("erk", "scipy", "RK45", "same table (Dormand-Prince 5(4))"),
     ("erk", "scipy", "DOP853", "nearest: DOP853 is order 8, erk's DOPRI order 5"),
@@ -173,7 +175,7 @@ def one_step(rows, target):
     print("-" * len(head))
     for mine, peer, variant, alike in ONE_STEP:
         a, b = timed("granstokes", mine), timed(peer, variant)
-        ratio = "%8.1f" % (b["wall_seconds"] / a["wall_seconds"]) if a and b else "%8s" % "-"
+        ratio = "%8.3g" % (b["wall_seconds"] / a["wall_seconds"]) if a and b else "%8s" % "-"
         print("%-38s %-10s %-28s %-24s %-24s %s  %s" % (mine, peer, variant, status("granstokes", mine), status(peer, variant), ratio, alike))
 
 

@@ -195,3 +195,20 @@ def test_python_values_go_in_typed_and_arrays_come_out_of_rusts_vectors():
     with pytest.raises(g.InputError) as e:
         g.run("fig3-rd2", {"grid.cells": 2**70})
     assert "too large" in e.value.reason
+
+
+def test_arkode_methods_through_the_same_keys():
+    # solver.integrator, solver.table and solver.coupling are the case's keys
+    # in Python too: ARKODE's dirk and mri reach BDF's states at N = 50
+    # within ten times rtol (tests/one_step_methods.rs: 9e-8 and 3e-7).
+    base = {"grid.cells": 50, "solver.rtol": 1e-7, "solver.atol": 1e-9}
+    ref = g.run("fig3-rd2", {"grid.cells": 50, "solver.rtol": 1e-12, "solver.atol": 1e-14})
+    for extra in ({"solver.integrator": "dirk", "solver.table": "ARKODE_ESDIRK547L2SA_7_4_5"},
+                  {"solver.integrator": "mri", "solver.coupling": "ARKODE_MRI_GARK_ESDIRK34a"}):
+        r = g.run("fig3-rd2", {**base, **extra})
+        assert r.status == "ok" and r.case["solver"]["integrator"] == extra["solver.integrator"]
+        worst = max(np.abs(r.phi - ref.phi).max(), np.abs(r.u_hat - ref.u_hat).max())
+        assert worst < 1e-6, (extra, worst)
+    with pytest.raises(g.InputError) as e:
+        g.run("fig3-rd2", {"solver.integrator": "erk", "solver.table": "ARKODE_TRBDF2_3_3_2"})
+    assert e.value.key == "solver.table"

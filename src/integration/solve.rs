@@ -502,7 +502,7 @@ fn next_rung(order: i32, rtol: f64) -> (i32, f64) {
     if order > 2 {
         (order.min(5) - 1, rtol)
     } else {
-        (order, (rtol * 0.1).max(1e-12))
+        (order, (rtol / 10.0).max(1e-12))
     }
 }
 
@@ -560,7 +560,7 @@ pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn Fn
                         // Counted and recorded only once the restart has happened.
                         let (segment, t_failed) = (cv.stats(), cv.t());
                         // A Runge–Kutta table's order is fixed: only a tighter rtol.
-                        let (o, r) = if variable_order { next_rung(order, rtol) } else { (order, (rtol * 0.1).max(1e-12)) };
+                        let (o, r) = if variable_order { next_rung(order, rtol) } else { (order, (rtol / 10.0).max(1e-12)) };
                         let restarted = cv.restart_here().and_then(|()| cv.set_max_order(o)).and_then(|()| cv.set_tolerances(r, &atol_vector(&problem.disc, scene)));
                         if restarted.is_ok() {
                             (order, rtol) = (o, r);

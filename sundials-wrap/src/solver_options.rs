@@ -123,7 +123,7 @@ pub const DIRK_TABLES: &[&str] = &[
     "ARKODE_ESDIRK547L2SA_7_4_5",
     "ARKODE_ESDIRK547L2SA2_7_4_5",
     // granstokes' user table (crate::tables), the method of diffsol's ESDIRK34.
-    "JKT_ESDIRK_4_2_3",
+    "JKT_ESDIRK_4_4_3",
 ];
 
 /// ARKODE 5.4's additive ImEx pairs by their implicit halves: each

@@ -21,11 +21,12 @@ pub struct UserTable {
 
 const G: f64 = 0.435_866_521_508_459;
 
-/// Jørgensen, Kristensen & Thomsen's ESDIRK3(2)4 (arXiv:1803.01613), the
-/// coefficients of diffsol 0.19's `Tableau::esdirk34` (its error weights
-/// `d` give the embedding `b - d`).
-pub const JKT_ESDIRK_4_2_3: UserTable = UserTable {
-    name: "JKT_ESDIRK_4_2_3",
+/// Jørgensen, Kristensen & Thomsen's ESDIRK34 (arXiv:1803.01613): order 3
+/// with an embedded method of order 4, four stages, the coefficients of
+/// diffsol 0.19's `Tableau::esdirk34` (its error weights `d` give the
+/// embedding `b - d`).
+pub const JKT_ESDIRK_4_4_3: UserTable = UserTable {
+    name: "JKT_ESDIRK_4_4_3",
     c: &[0.0, 0.871_733_043_016_918, 0.468_238_744_851_844_4, 1.0],
     a: &[
         &[0.0, 0.0, 0.0, 0.0],
@@ -41,7 +42,7 @@ pub const JKT_ESDIRK_4_2_3: UserTable = UserTable {
         G - 0.326_899_891_131_344_27,
     ],
     q: 3,
-    p: 2,
+    p: 4,
 };
 
 /// Tsitouras' 5(4) pair (Comput. Math. Appl. 62, 2011), the coefficients
@@ -89,7 +90,7 @@ pub const TSITOURAS_7_4_5: UserTable = UserTable {
 };
 
 /// The implicit user tables, and the explicit ones.
-pub const USER_DIRK: &[&UserTable] = &[&JKT_ESDIRK_4_2_3];
+pub const USER_DIRK: &[&UserTable] = &[&JKT_ESDIRK_4_4_3];
 pub const USER_ERK: &[&UserTable] = &[&TSITOURAS_7_4_5];
 
 /// The user table called `name`, if one is.

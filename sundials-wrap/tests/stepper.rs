@@ -31,7 +31,7 @@ fn every_method_reaches_the_exact_solution_through_build() {
     for name in [
         "bdf-band", "bdf-dense", "bdf-klu", "bdf-band-dq", "bdf-gmres", "bdf-gmres-analytic", "bdf-gmres-noprec", "adams-band", "ida-band", "ida-dense", "ida-klu",
         "ida-band-dq", "ida-gmres", "ida-gmres-analytic", "dirk-band", "dirk-dense", "dirk-klu", "dirk-band-dq", "dirk-gmres", "dirk-gmres-analytic",
-        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3", "imex-band", "imex-klu", "dirk-band:JKT_ESDIRK_4_2_3", "erk:TSITOURAS_7_4_5",
+        "dirk-band:ARKODE_TRBDF2_3_3_2", "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "erk", "erk:ARKODE_BOGACKI_SHAMPINE_4_2_3", "imex-band", "imex-klu", "dirk-band:JKT_ESDIRK_4_4_3", "erk:TSITOURAS_7_4_5",
         "imex-band:ARKODE_ARK324L2SA_DIRK_4_2_3", "mri-band", "mri-dense", "mri-klu",
     ] {
         let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-12), threads: 1, first_output: 0.01 };
