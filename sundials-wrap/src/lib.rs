@@ -32,6 +32,7 @@ mod callback;
 mod context;
 pub mod fast;
 mod linsol;
+pub mod mri;
 pub mod cvode;
 pub mod error;
 mod ffi;
@@ -49,7 +50,8 @@ pub mod tables;
 pub mod testproblems;
 
 pub use callback::{CallbackError, CallbackResult};
-pub use ark::{Dirk, Erk, Mri};
+pub use ark::{Dirk, Erk};
+pub use mri::Mri;
 pub use cvode::Cvode;
 pub use error::Error;
 pub use ida::Ida;

@@ -22,7 +22,8 @@ use crate::matrix::{JacMatrix, SparsePattern};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, JacobianKind, LinearSolverKind, NonlinearKind, SolverOptions};
 use crate::stats::Stats;
-use crate::ark::{Dirk, Erk, Mri};
+use crate::ark::{Dirk, Erk};
+use crate::mri::Mri;
 use crate::{Cvode, Ida};
 
 /// A problem `M y' = f(t, y)`, `M = diag(mass)`, as every integrator sees it.
