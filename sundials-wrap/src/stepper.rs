@@ -74,6 +74,8 @@ pub trait System {
 struct SplitRhs {
     system: Rc<dyn System>,
     slow: Vec<bool>,
+    /// The rows each part keeps in its Jacobian (fast, slow), made once.
+    keep: [Vec<bool>; 2],
     last: RefCell<(f64, Vec<f64>, Vec<f64>, bool)>,
 }
 
@@ -81,7 +83,8 @@ impl SplitRhs {
     fn new(system: Rc<dyn System>) -> Result<Rc<Self>> {
         let slow = system.slow_rows().ok_or_else(|| Error::Invalid("the system has no split into fast and slow rows".into()))?;
         let n = system.len();
-        Ok(Rc::new(SplitRhs { system, slow, last: RefCell::new((0.0, vec![0.0; n], vec![0.0; n], false)) }))
+        let keep = [slow.iter().map(|s| !s).collect(), slow.clone()];
+        Ok(Rc::new(SplitRhs { system, slow, keep, last: RefCell::new((0.0, vec![0.0; n], vec![0.0; n], false)) }))
     }
 
     /// The slow rows of `f` (`slow`) or the fast ones, zero elsewhere.
@@ -103,8 +106,7 @@ impl SplitRhs {
     /// The Jacobian of one part: `J` with the other part's rows zeroed.
     fn jacobian(&self, slow: bool, t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
         self.system.jacobian(t, y, jac)?;
-        let keep: Vec<bool> = self.slow.iter().map(|&s| s == slow).collect();
-        jac.keep_rows(&keep);
+        jac.keep_rows(&self.keep[slow as usize]);
         Ok(())
     }
 }
