@@ -3,7 +3,7 @@
 
 CARGO ?= cargo
 
-.PHONY: all deps build run test memcheck bench bench-peers bench-scaling clean
+.PHONY: all deps build run test memcheck bench bench-peers bench-scaling bench-sensitivity clean
 
 all: build
 
@@ -65,6 +65,12 @@ bench-peers:
 bench-scaling: deps
 	mkdir -p bench/out
 	$(CARGO) run --release --example scaling -- bench/out | tee bench/out/scaling.txt
+
+# Sensitivities against plain runs and central differences, and a fit, in
+# one process (docs/performance.md, "Sensitivities and fitting").
+bench-sensitivity: deps
+	mkdir -p bench/out
+	$(CARGO) run --release --example sensitivity_bench -- fig3-rd2 5 | tee bench/out/sensitivity.txt
 
 clean:
 	$(CARGO) clean

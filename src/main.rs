@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use granstokes::commands::{cases, convergence, plot, run, scales, stability, steady, sweep};
+use granstokes::commands::{cases, convergence, fit, plot, run, scales, sensitivity, stability, steady, sweep};
 use granstokes::integration::RunError;
 
 #[derive(Parser)]
@@ -37,6 +37,14 @@ enum Command {
     /// against a reference at rtol 1e-12 (checked with IDA), wall time and
     /// counters; writes sweep.csv, sweep.json and the work-precision chart.
     Sweep(sweep::Args),
+    /// How the solution moves with parameters: forward sensitivities
+    /// (CVODES, IDAS) d(u_hat, phi)/d(key) for numeric case keys; writes
+    /// sensitivity.csv, sensitivity-history.csv, run.json and charts.
+    Sensitivity(sensitivity::Args),
+    /// Fit case keys to measured profiles (t_hat, z_hat, phi_s and/or u_hat)
+    /// by Levenberg-Marquardt with the sensitivities as the Jacobian; writes
+    /// fit.json (values, standard errors, correlations), fit.csv and a chart.
+    Fit(fit::Args),
     /// Where methods fail: outcome of each method over a grid of one or two
     /// case keys; writes stability.csv and a chart per method.
     Stability(stability::Args),
@@ -60,6 +68,8 @@ fn main() -> ExitCode {
         Command::Scales(a) => scales::execute(a),
         Command::Sweep(a) => sweep::execute(a),
         Command::Stability(a) => stability::execute(a),
+        Command::Sensitivity(a) => sensitivity::execute(a),
+        Command::Fit(a) => fit::execute(a),
         Command::Plot(a) => plot::execute(a),
         Command::Convergence(a) => convergence::execute(a),
         Command::Cases(a) => cases::execute(a),

@@ -17,6 +17,13 @@ Overrides are a dict of dotted keys, as the command line's ``--set``::
     r.phi.shape          # (output times, cells)
     g.steady("fig3-rd2", {"grid.cells": 100}).phi
 
+:func:`sensitivity` gives the derivatives of the profiles with respect to
+case keys (forward sensitivities, as ``granstokes sensitivity``) and
+:func:`fit` finds case keys from measured profiles (as ``granstokes fit``)::
+
+    s = g.sensitivity("fig3-rd2", ["mixture.chi_mu"], {"grid.cells": 50})
+    s["d_phi"].shape     # (output times, parameters, cells)
+
 Bad input raises :class:`InputError` (naming the key), a solver failure
 :class:`SolverError` (with the run up to the failure in ``.partial``), and
 Ctrl-C during a solve stops it and raises ``KeyboardInterrupt``.
@@ -24,11 +31,11 @@ Ctrl-C during a solve stops it and raises ``KeyboardInterrupt``.
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping, Union
+from typing import Any, Dict, Mapping, Optional, Sequence, Union
 import os
 
 from . import _native
-from ._native import InputError, Run, SolverError, Steady, cases, run, run_many, scales, steady
+from ._native import InputError, Run, SolverError, Steady, cases, run, run_many, scales, sensitivity, steady
 
 __all__ = [
     "cases",
@@ -37,6 +44,8 @@ __all__ = [
     "run_many",
     "steady",
     "scales",
+    "sensitivity",
+    "fit",
     "Run",
     "Steady",
     "InputError",
@@ -55,3 +64,35 @@ def case(name_or_path: CaseLike, **overrides: Any) -> Dict[str, Any]:
     (``grid={"cells": 100}``, merged into the section as on the command line)."""
     dotted = {k.replace("__", "."): v for k, v in overrides.items()}
     return _native.case(name_or_path, dotted)
+
+
+def fit(
+    case: CaseLike,
+    data: Any,
+    params: Sequence[str],
+    overrides: Optional[Mapping[str, Any]] = None,
+    *,
+    max_iterations: int = 30,
+) -> Dict[str, Any]:
+    """Fits the case keys ``params`` to measured profiles, as ``granstokes
+    fit``: ``data`` is a dict of arrays or a pandas DataFrame with columns
+    ``t_hat``, ``z_hat`` and ``phi_s`` and/or ``u_hat``. Returns a dict with
+    ``values`` and ``standard_errors`` (dicts by key), ``correlations``,
+    ``ssr``, ``rms``, ``iterations``, ``runs``, ``status``, ``reason``,
+    ``model`` and ``residual`` per measurement, and ``profiles``: the
+    :class:`Run` of the case at the fitted values and the data's times."""
+    if hasattr(data, "columns") and not isinstance(data, Mapping):
+        columns = {str(c): data[c].to_numpy() for c in data.columns}
+    else:
+        columns = dict(data)
+    r = _native.fit(case, columns, list(params), overrides, max_iterations=max_iterations)
+    keys = list(r["parameters"])
+    r["values"] = dict(zip(keys, r["values"]))
+    r["standard_errors"] = dict(zip(keys, r["standard_errors"]))
+    r["initial"] = dict(zip(keys, r["initial"]))
+    times = sorted(set(float(t) for t in columns["t_hat"]))
+    fitted = dict(overrides or {})
+    fitted.update(r["values"])
+    r["profiles"] = run(case, fitted, times=times)
+    return r
+

@@ -438,6 +438,99 @@ fn scales(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, 
     py_record(py, &granstokes::physics::Scales::new(&scene.params, scene.phibar()))
 }
 
+/// The parameter keys of `sensitivity` and `fit`: a list of strings.
+fn keys_of(params: &Bound<'_, PyAny>) -> Result<Vec<String>, CoreInputError> {
+    let bad = || CoreInputError::new("params", "is a list of case keys (strings), e.g. [\"mixture.chi_mu\", \"segregation.diffusion\"]");
+    if params.is_instance_of::<PyString>() {
+        return Err(bad());
+    }
+    let items: Vec<String> = params.try_iter().map_err(|_| bad())?.map(|k| k.and_then(|k| k.extract::<String>())).collect::<PyResult<_>>().map_err(|_| bad())?;
+    granstokes::commands::sensitivity::parse_params(&items.join(",")).map_err(|e| CoreInputError::new("params", e.reason))
+}
+
+fn array3(py: Python<'_>, v: &[Vec<Vec<f64>>]) -> PyResult<PyObject> {
+    let (a, b) = (v.len(), v.first().map_or(0, Vec::len));
+    let c = v.first().and_then(|x| x.first()).map_or(0, Vec::len);
+    let flat: Vec<f64> = v.iter().flatten().flatten().copied().collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([a, b, c])?.into_any().unbind())
+}
+
+fn rows2(py: Python<'_>, v: &[Vec<f64>]) -> PyResult<PyObject> {
+    let (a, b) = (v.len(), v.first().map_or(0, Vec::len));
+    array2(py, v.iter().flatten().copied().collect(), a, b)
+}
+
+/// Forward sensitivities of `case` to the case keys `params` (CVODES or
+/// IDAS, the case's integrator; the GIL released): a dict with `t_hat`,
+/// `z_hat`, `parameters` (key, value, scale and the difference steps),
+/// `u_hat` and `phi` `(time, cell)`, `d_u_hat` and `d_phi`
+/// `(time, parameter, cell)` per unit of each parameter at fixed t_hat and
+/// z_hat, `history` (the derivatives of the centre of mass, the wall
+/// friction, the wall cell's velocity and the mean of phi per time and
+/// parameter) and `stats`. A failure raises `SolverError`.
+#[pyfunction]
+#[pyo3(signature = (case, params, overrides=None, *, times=None, error_control=true))]
+fn sensitivity(py: Python<'_>, case: &Bound<'_, PyAny>, params: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, times: Option<Vec<f64>>, error_control: bool) -> PyResult<PyObject> {
+    let keys = keys_of(params).map_err(|e| input_error(py, &e))?;
+    let (c, _) = resolved(case, overrides, times).map_err(|e| input_error(py, &e))?;
+    let guard = sigint::Guard::new();
+    let done = py.allow_threads(|| granstokes::commands::sensitivity::compute(&c, &keys, error_control, sigint::watch()));
+    drop(guard);
+    let r = done.map_err(|e| run_error(py, &e))?;
+    if let Some(f) = &r.outcome.error {
+        return Err(match f {
+            Failure::Interrupted { t_hat, .. } => PyKeyboardInterrupt::new_err(format!("granstokes: the solve stopped at t_hat = {t_hat:e}")),
+            f => solver_error(py, &f.to_string(), f.flag_name(), r.outcome.t_hat_reached, None),
+        });
+    }
+    let d = PyDict::new(py);
+    d.set_item("t_hat", array(py, r.t_hat.clone()))?;
+    d.set_item("z_hat", array(py, r.z_hat.clone()))?;
+    d.set_item("parameters", py_record(py, &r.params)?)?;
+    d.set_item("u_hat", rows2(py, &r.u_hat)?)?;
+    d.set_item("phi", rows2(py, &r.phi)?)?;
+    d.set_item("d_u_hat", array3(py, &r.d_u_hat)?)?;
+    d.set_item("d_phi", array3(py, &r.d_phi)?)?;
+    d.set_item("history", py_record(py, &r.history)?)?;
+    d.set_item("stats", py_record(py, &r.outcome.stats)?)?;
+    Ok(d.into_any().unbind())
+}
+
+/// Fits the case keys `params` of `case` to `data` (a dict of columns
+/// `t_hat`, `z_hat` and `phi_s` and/or `u_hat`) by Levenberg–Marquardt with
+/// the sensitivities as its Jacobian, from the case's values (the GIL
+/// released): a dict with `values`, `standard_errors`, `correlations`,
+/// `ssr`, `rms`, `iterations`, `runs`, `status`, `reason`, `history` and
+/// per measurement `model` and `residual`. Bad data raises `InputError`
+/// naming the row and column.
+#[pyfunction]
+#[pyo3(signature = (case, data, params, overrides=None, *, max_iterations=30))]
+fn fit(py: Python<'_>, case: &Bound<'_, PyAny>, data: &Bound<'_, PyDict>, params: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, max_iterations: usize) -> PyResult<PyObject> {
+    use granstokes::commands::fit::{fit as fit_case, Data};
+    let keys = keys_of(params).map_err(|e| input_error(py, &e))?;
+    let (c, _) = resolved(case, overrides, None).map_err(|e| input_error(py, &e))?;
+    let mut columns = Vec::new();
+    for (k, v) in data.iter() {
+        let k: String = k.extract().map_err(|_| input_error(py, &CoreInputError::new("data", "column names are strings")))?;
+        let v: Vec<f64> = v
+            .call_method0("tolist")
+            .unwrap_or(v.clone())
+            .extract()
+            .map_err(|_| input_error(py, &CoreInputError::new("data", format!("column `{k}` is not a sequence of numbers"))))?;
+        columns.push((k, v));
+    }
+    let data = Data::from_columns("data", columns).map_err(|e| input_error(py, &e))?;
+    let guard = sigint::Guard::new();
+    let done = py.allow_threads(|| fit_case(&c, &keys, &data, max_iterations, sigint::watch()));
+    drop(guard);
+    let r = done.map_err(|e| run_error(py, &e))?;
+    let d = py_record(py, &r)?;
+    let d = d.bind(py).downcast::<PyDict>()?.clone();
+    d.set_item("model", array(py, r.points.iter().map(|p| p.model).collect()))?;
+    d.set_item("residual", array(py, r.points.iter().map(|p| p.residual).collect()))?;
+    Ok(d.into_any().unbind())
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cases, m)?)?;
@@ -446,6 +539,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_many, m)?)?;
     m.add_function(wrap_pyfunction!(steady, m)?)?;
     m.add_function(wrap_pyfunction!(scales, m)?)?;
+    m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_class::<Run>()?;
     m.add_class::<Steady>()?;
     m.add("InputError", m.py().get_type::<InputError>())?;

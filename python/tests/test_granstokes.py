@@ -212,3 +212,35 @@ def test_arkode_methods_through_the_same_keys():
     with pytest.raises(g.InputError) as e:
         g.run("fig3-rd2", {"solver.integrator": "erk", "solver.table": "ARKODE_TRBDF2_3_3_2"})
     assert e.value.key == "solver.table"
+
+
+def test_sensitivities_equal_differences_and_a_fit_recovers_its_data():
+    # The sensitivity of phi to chi_mu against central differences of two
+    # runs (h = 1e-4; rtol 1e-10, so the differences hold to ~1e-6 of the
+    # largest derivative), the derivative of the mean of phi zero; then a
+    # fit of chi_mu to the profiles made at chi_mu = 0.02 (a DataFrame-like
+    # dict of arrays) recovers it.
+    o = {"grid.cells": 30, "solver.rtol": 1e-10, "solver.atol": 1e-12}
+    times = [10.0, 100.0]
+    s = g.sensitivity("fig3-rd2", ["mixture.chi_mu"], o, times=times)
+    assert s["d_phi"].shape == (3, 1, 30) and s["parameters"][0]["key"] == "mixture.chi_mu"
+    h = 1e-4
+    lo = g.run("fig3-rd2", {**o, "mixture.chi_mu": -h}, times=times).phi
+    hi = g.run("fig3-rd2", {**o, "mixture.chi_mu": h}, times=times).phi
+    fd = (hi - lo) / (2 * h)
+    assert np.abs(s["d_phi"][:, 0, :] - fd).max() <= 1e-4 * np.abs(fd).max()
+    assert all(abs(row["d_phi_mean"]) < 1e-9 for row in s["history"])
+    truth = g.run("fig3-rd2", {**o, "mixture.chi_mu": 0.02}, times=times)
+    t, z = np.meshgrid(truth.t_hat[1:], truth.z_hat, indexing="ij")
+    data = {"t_hat": t.ravel(), "z_hat": z.ravel(), "phi_s": truth.phi[1:].ravel()}
+    f = g.fit("fig3-rd2", data, ["mixture.chi_mu"], o)
+    assert f["status"] == "converged", f["reason"]
+    assert abs(f["values"]["mixture.chi_mu"] - 0.02) < 1e-6 * 0.02
+    assert f["profiles"].phi.shape == (3, 30)
+    with pytest.raises(g.InputError) as e:
+        g.fit("fig3-rd2", {"t_hat": [10.0], "z_hat": [2.0], "phi_s": [0.5]}, ["mixture.chi_mu"])
+    assert "row 1, column z_hat" in e.value.reason
+    with pytest.raises(g.InputError) as e:
+        g.sensitivity("fig3-rd2", ["grid.cells"])
+    assert e.value.key == "grid.cells"
+

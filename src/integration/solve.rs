@@ -59,6 +59,9 @@ pub struct Snapshot {
     pub y: Vec<f64>,
     /// Steps taken so far.
     pub steps: i64,
+    /// The forward sensitivities `dy/dp_i` at this time, one vector per
+    /// parameter, in a sensitivity run (`sensitivity`); `None` otherwise.
+    pub sens: Option<Vec<Vec<f64>>>,
 }
 
 pub use crate::integration::error::Failure;
@@ -181,7 +184,7 @@ fn rhs_by_halves(disc: &Discretisation, y: &[f64], out: &mut [f64], finish: impl
 }
 
 /// `ydot = f(y)` ([`rhs_by_halves`]), checked finite.
-fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_wrap::CallbackResult {
+pub(crate) fn rhs_checked(disc: &Discretisation, y: &[f64], ydot: &mut [f64]) -> sundials_wrap::CallbackResult {
     retry_unless(rhs_by_halves(disc, y, ydot, |_, part| all_finite(part)))
 }
 
@@ -514,12 +517,24 @@ fn next_rung(order: i32, rtol: f64) -> (i32, f64) {
 /// `solver.recoveries` times; each restart is kept in
 /// [`Outcome::recoveries`].
 pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
+    simulate_on(problem, watch, &|w| integrator(problem, w), on_output)
+}
+
+/// [`simulate`] with the integrator that `build` makes (a sensitivity
+/// run's: its snapshots carry the sensitivities).
+pub(crate) fn simulate_on(
+    problem: &Problem,
+    watch: Arc<dyn Watch>,
+    build: &dyn Fn(Arc<dyn Watch>) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error>,
+    on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>,
+) -> Result<Outcome, RunError> {
     let start = Instant::now();
     let scene = &problem.scene;
-    let mut cv = integrator(problem, watch.clone()).map_err(|e| RunError::Solver { t_hat: 0.0, source: e.into() })?;
+    let solver_error = |t_hat: f64| move |e: sundials_wrap::Error| RunError::Solver { t_hat, source: e.into() };
+    let mut cv = build(watch.clone()).map_err(solver_error(0.0))?;
     let setup_seconds = start.elapsed().as_secs_f64();
     // The quasi-static model's initial velocity is the consistent one.
-    let first = Snapshot { t_hat: 0.0, y: cv.y().to_vec(), steps: 0 };
+    let first = Snapshot { t_hat: 0.0, y: cv.y().to_vec(), steps: 0, sens: cv.sensitivities().map_err(solver_error(0.0))? };
     on_output(&first)?;
     let mut snapshots = vec![first];
     let mut error = None;
@@ -545,7 +560,8 @@ pub fn simulate(problem: &Problem, watch: Arc<dyn Watch>, on_output: &mut dyn Fn
                         error = Some(Failure::NonFinite { t_hat: t, what });
                         break 'times;
                     }
-                    let snap = Snapshot { t_hat: t, y: cv.y().to_vec(), steps: total(&before, &cv).steps };
+                    let sens = cv.sensitivities().map_err(solver_error(t))?;
+                    let snap = Snapshot { t_hat: t, y: cv.y().to_vec(), steps: total(&before, &cv).steps, sens };
                     on_output(&snap)?;
                     snapshots.push(snap);
                     break;

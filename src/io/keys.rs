@@ -9,7 +9,7 @@
 //! which owns the solver's rules; their rows here say the same.
 
 use super::schema::{show, Case, Number, Range};
-use crate::integration::{InputError, SOLVER_FIELDS};
+use crate::integration::{InputError, Perturbation, SOLVER_FIELDS};
 use crate::physics::{InitialKind, Law, Model, WallCondition};
 
 /// A number a key holds, typed: its range (where this table checks it),
@@ -256,4 +256,41 @@ impl Case {
         Ok(c)
     }
 
+
+    /// Parameter `name` of a sensitivity run: its value and scale, and this
+    /// case at `value ± RELATIVE_STEP * scale` (the value itself at the
+    /// end of the key's range, where the difference is one-sided), each
+    /// checked as a case. Refused: a key that is not a number, that changes
+    /// the grid, the output times or the solver, or that has no value of
+    /// its own here.
+    pub fn perturbation(&self, name: &str) -> Result<Perturbation, InputError> {
+        let refuse = |why: &str| Err(InputError::new(name, why.to_string()));
+        let Some(k) = key(name) else {
+            return refuse("is not a case key (docs/cases.md lists them)");
+        };
+        let Some(numeric) = k.numeric.as_ref() else {
+            return refuse("is a choice, a text or a list, not a number: a sensitivity is to a number that enters the equations");
+        };
+        if name.starts_with("solver.") {
+            return refuse("is a solver setting, not a parameter of the equations");
+        }
+        if name.starts_with("output.") || numeric.integer {
+            return refuse("changes the number of cells or the output times, not a parameter of the equations");
+        }
+        let Some(value) = (numeric.get)(self).map(|n| n.value()) else {
+            return refuse("has no value of its own in this case (it is computed from others): set it to take its sensitivity");
+        };
+        let scale = if value != 0.0 { value.abs() } else { 1.0 };
+        let delta = crate::integration::RELATIVE_STEP * scale;
+        let at = |v: f64| self.with_numbers(&[(name, v)]).and_then(|c| c.scene()).ok().map(|s| (v, s));
+        let base = || self.scene().map(|s| (value, s));
+        let (lo, hi) = match (at(value - delta), at(value + delta)) {
+            (Some(l), Some(h)) => (l, h),
+            (Some(l), None) => (l, base()?),
+            (None, Some(h)) => (base()?, h),
+            (None, None) => return refuse("cannot be moved by a small step either way within its admissible range"),
+        };
+        Ok(Perturbation { key: name.to_string(), value, scale, lo, hi })
+    }
 }
+

@@ -10,7 +10,7 @@ mod keys;
 mod output;
 mod schema;
 
-pub use case::{builtin_cases, parse_set};
+pub use case::{builtin_cases, parse_set, read_input_file};
 pub use keys::{is_integer_key, key, markdown_table, Key, KEYS, MAX_CELLS};
 pub use schema::{clip, Case, ModelKind, Number, Range};
 pub use chart::{axis_for, save, uniq, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};

@@ -188,14 +188,16 @@ impl Discretisation {
         (i as f64 + 0.5) * self.dz
     }
 
-    fn iu(&self, i: usize) -> Option<usize> {
+    /// The unknown holding cell `i`'s `u_hat`, if the model solves it.
+    pub fn iu(&self, i: usize) -> Option<usize> {
         match self.model {
             Model::Coupled | Model::QuasiStatic => Some(2 * i),
             Model::Momentum => Some(i),
             Model::Segregation => None,
         }
     }
-    fn iphi(&self, i: usize) -> Option<usize> {
+    /// The unknown holding cell `i`'s `phi`, if the model solves it.
+    pub fn iphi(&self, i: usize) -> Option<usize> {
         match self.model {
             Model::Coupled | Model::QuasiStatic => Some(2 * i + 1),
             Model::Segregation => Some(i),

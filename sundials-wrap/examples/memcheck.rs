@@ -2,14 +2,15 @@
 //! dense/band/sparse matrices, dense/band (one and two chains)/KLU/SPGMR solvers with the band
 //! preconditioner, the optimised Newton solver and SUNDIALS' in its place,
 //! the fixed-point nonlinear solver, CVODE and IDA, every method that
-//! `build` makes through the one interface, and the error paths), for
+//! `build` makes through the one interface, CVODES' and IDAS' forward
+//! sensitivities (`build_sensitive`), and the error paths), for
 //! `make memcheck` to run under valgrind.
 
 use std::rc::Rc;
 
-use sundials_wrap::testproblems::{Dae, Heat};
+use sundials_wrap::testproblems::{Dae, Heat, ParamHeat};
 use sundials_wrap::{
-    build, Cvode, Ida, Integrator, LinearSolverKind as L, MethodChoice, NonlinearKind, PreconditionerKind as P, Shape, SolverOptions, SparsePattern, Start,
+    build, build_sensitive, Cvode, Ida, Parametric, SensSettings, Sensitive, Integrator, LinearSolverKind as L, MethodChoice, NonlinearKind, PreconditionerKind as P, Shape, SolverOptions, SparsePattern, Start,
     System, Tolerance,
 };
 
@@ -149,4 +150,23 @@ fn main() {
     let mut s = build(dae, &start, &options).unwrap();
     s.advance(1.0).unwrap();
     println!("the DAE through build ok, y2 = {:.6}", s.y()[1]);
+    // Forward sensitivities: the arrays of vectors, the staggered
+    // corrector's solver, across a restart; and a refused build.
+    let ph = ParamHeat { heat: Heat { n: 20 }, kappa: 0.7, a: 2.0 };
+    let system: Rc<dyn Parametric> = Rc::new(ph);
+    for name in ["bdf-band", "bdf-klu", "bdf-gmres", "adams-band", "ida-band", "ida-klu", "dirk-band"] {
+        let options = SolverOptions::default().with_method(&MethodChoice::parse(name).unwrap());
+        let y0 = ph.initial();
+        let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-10), threads: 1, first_output: 0.01 };
+        let sens = Sensitive { s0: ph.initial_sensitivities(), settings: SensSettings::new(vec![0.7, 2.0]) };
+        match build_sensitive(system.clone(), &start, &options, &sens) {
+            Ok(mut s) => {
+                s.advance(0.01).unwrap();
+                s.restart_here().unwrap();
+                s.advance(0.02).unwrap();
+                println!("{name} with sensitivities ok, s[0][0] = {:.6}", s.sensitivities().unwrap().unwrap()[0][0]);
+            }
+            Err(e) => println!("{name} with sensitivities refused: {e}"),
+        }
+    }
 }

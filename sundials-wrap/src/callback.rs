@@ -69,6 +69,9 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     /// IDA with an iterative linear solver: the user's product and its setup.
     pub(crate) ida_jt_setup: Option<Box<IdaJacTimesSetupFn>>,
     pub(crate) ida_jt_times: Option<Box<IdaJacTimesFn>>,
+    /// CVODES' and IDAS' sensitivity right-hand side and residual.
+    pub(crate) cv_sens: Option<Box<crate::sens::CvSensFn>>,
+    pub(crate) ida_sens: Option<Box<crate::sens::IdaSensFn>>,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
@@ -89,6 +92,8 @@ impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
             jt_times: None,
             ida_jt_setup: None,
             ida_jt_times: None,
+            cv_sens: None,
+            ida_sens: None,
         })
     }
 }

@@ -1,5 +1,6 @@
 //! CVODE: `y' = f(t, y)` by BDF or Adams, Newton or fixed-point iteration,
-//! with a dense, band, KLU or SPGMR linear solver.
+//! with a dense, band, KLU or SPGMR linear solver; as CVODES, with forward
+//! sensitivities (staggered corrector, [`Cvode::set_sensitivities`]).
 
 use std::os::raw::{c_int, c_long, c_void};
 
@@ -12,6 +13,7 @@ use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, Kernels, LinearSolverKind, NonlinearKind, PreconditionerKind};
+use crate::sens::{views, views_mut, SensSettings, VectorArray};
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Right-hand side `f(t, y) -> ydot`.
@@ -43,6 +45,9 @@ pub struct Cvode {
     /// The saved Jacobian of the band path through `cv_linsys`.
     saved_jac: Option<Matrix>,
     y: NVector,
+    /// The sensitivities at the time last returned (CVodeGetSens's
+    /// target), when they are integrated.
+    sens: Option<VectorArray>,
     data: Box<CvData>,
     n: usize,
     t: f64,
@@ -102,6 +107,29 @@ pub(crate) unsafe extern "C" fn cv_jt_times(
     let n = d.n;
     let Some(times) = d.jt_times.as_mut() else { return -1 };
     guarded(&mut d.panic, t, || times(t, slice(y, n), slice(fy, n), slice(v, n), slice_mut(jv, n)))
+}
+
+pub(crate) unsafe extern "C" fn cv_sens_rhs(
+    ns: c_int,
+    t: f64,
+    y: ffi::N_Vector,
+    ydot: ffi::N_Vector,
+    ys: *mut ffi::N_Vector,
+    ysdot: *mut ffi::N_Vector,
+    ud: *mut c_void,
+    _t1: ffi::N_Vector,
+    _t2: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as cv_rhs; ys and ysdot hold ns serial vectors of length n,
+    // distinct from each other and from y and ydot.
+    let d = &mut *(ud as *mut CvData);
+    let (n, ns) = (d.n, ns as usize);
+    let Some(f) = d.cv_sens.as_mut() else { return -1 };
+    guarded(&mut d.panic, t, || {
+        let s = views(ys, ns, n);
+        let mut sdot = views_mut(ysdot, ns, n);
+        f(t, slice(y, n), slice(ydot, n), &s, &mut sdot)
+    })
 }
 
 /// Runs the Jacobian closure into `m` under the guard (0, 1 or -1).
@@ -254,6 +282,7 @@ impl Cvode {
             mat: None,
             saved_jac: None,
             y,
+            sens: None,
             data,
             n: y0.len(),
             t: t0,
@@ -496,6 +525,59 @@ impl Cvode {
         self.data.jac_fills_band = fills;
     }
 
+    /// Integrates the forward sensitivities `s_i = dy/dp_i` beside the
+    /// state from `s0` (one vector per parameter), with `rhs` their
+    /// equations' right-hand side `s_i' = J s_i + df/dp_i` for all `i` at
+    /// once; the staggered corrector (the state's step is accepted first,
+    /// then the sensitivities' linear systems are solved with the same
+    /// iteration matrix), SUNDIALS' estimated tolerances scaled by
+    /// `settings.pbar`, and the sensitivities in the error test unless
+    /// `settings.error_control` is off. Once per integrator.
+    pub fn set_sensitivities(
+        &mut self,
+        s0: &[Vec<f64>],
+        settings: &SensSettings,
+        rhs: impl FnMut(f64, &[f64], &[f64], &[&[f64]], &mut [&mut [f64]]) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        settings.check(s0.len())?;
+        if self.sens.is_some() {
+            return Err(Error::Invalid("the sensitivities are set once".into()));
+        }
+        let start = VectorArray::new(&self.y, self.n, s0)?;
+        self.data.cv_sens = Some(Box::new(rhs));
+        let mut pbar = settings.pbar.clone();
+        // SAFETY: mem and start are live; CVODES copies the initial
+        // sensitivities and the scales (pbar); p and plist are null (no
+        // difference quotients of its own); the closure lives in the
+        // callback box as long as mem.
+        unsafe {
+            let m = self.mem.0;
+            check(Package::Cvode, ffi::CVodeSensInit(m, s0.len() as c_int, ffi::CV_STAGGERED as c_int, Some(cv_sens_rhs), start.raw), "CVodeSensInit")?;
+            check(Package::Cvode, ffi::CVodeSensEEtolerances(m), "CVodeSensEEtolerances")?;
+            check(Package::Cvode, ffi::CVodeSetSensParams(m, std::ptr::null_mut(), pbar.as_mut_ptr(), std::ptr::null_mut()), "CVodeSetSensParams")?;
+            check(Package::Cvode, ffi::CVodeSetSensErrCon(m, settings.error_control as c_int), "CVodeSetSensErrCon")?;
+        }
+        self.sens = Some(start);
+        Ok(())
+    }
+
+    /// The sensitivities at the time last returned, one vector per
+    /// parameter; `None` without [`Cvode::set_sensitivities`].
+    pub fn sensitivities(&mut self) -> Result<Option<Vec<Vec<f64>>>> {
+        let Some(arr) = self.sens.as_ref() else { return Ok(None) };
+        if self.data.cv_sens.is_none() {
+            return Ok(None);
+        }
+        // Before the first step CVODES has no interpolant (its values at t0
+        // are NaN): the array still holds the initial sensitivities.
+        if self.stats().steps > 0 {
+            let mut t = self.t;
+            // SAFETY: mem and arr are live, arr holds Ns vectors of length n.
+            check(Package::Cvode, unsafe { ffi::CVodeGetSens(self.mem.0, &mut t, arr.raw) }, "CVodeGetSens")?;
+        }
+        Ok(Some(arr.to_vecs()))
+    }
+
     setters! { Package::Cvode;
         /// Maximum number of internal steps per call of `solve` (CVODE's default is 500).
         set_max_steps(n: i64) => CVodeSetMaxNumSteps as c_long;
@@ -531,13 +613,21 @@ impl Cvode {
     }
 
     /// Restarts from `(t0, y0)` with the same options; resets the counters.
+    /// The sensitivities, when integrated, restart from those at the time
+    /// last returned (a restart from the state reached keeps them).
     pub fn reinit(&mut self, t0: f64, y0: &[f64]) -> Result<()> {
         if y0.len() != self.n {
             return Err(Error::Invalid(format!("y0 has {} components, the system {}", y0.len(), self.n)));
         }
+        let sens = self.sensitivities()?;
         self.y.as_mut_slice().copy_from_slice(y0);
         // SAFETY: mem and y are live.
         check(Package::Cvode, unsafe { ffi::CVodeReInit(self.mem.0, t0, self.y.raw) }, "CVodeReInit")?;
+        if let Some(s) = sens {
+            let start = VectorArray::new(&self.y, self.n, &s)?;
+            // SAFETY: mem and start are live; CVODES copies the vectors.
+            check(Package::Cvode, unsafe { ffi::CVodeSensReInit(self.mem.0, ffi::CV_STAGGERED as c_int, start.raw) }, "CVodeSensReInit")?;
+        }
         self.t = t0;
         Ok(())
     }
@@ -631,6 +721,14 @@ impl Cvode {
                 read_counters!(m, s; CVBandPrecGetNumRhsEvals => rhs_evals_precond);
             }
             read_step_info!(m, s; CVodeGetLastOrder, CVodeGetLastStep, CVodeGetCurrentTime);
+            if self.sens.is_some() {
+                read_counters!(m, s;
+                    CVodeGetSensNumRhsEvals => sens_rhs_evals,
+                    CVodeGetSensNumErrTestFails => sens_err_test_fails,
+                    CVodeGetSensNumNonlinSolvIters => sens_nonlin_iters,
+                    CVodeGetSensNumNonlinSolvConvFails => sens_nonlin_conv_fails,
+                    CVodeGetSensNumLinSolvSetups => sens_lin_setups);
+            }
         }
         s
     }

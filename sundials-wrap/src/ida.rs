@@ -1,6 +1,8 @@
 //! IDA: implicit DAEs `F(t, y, y') = 0`, with the differential/algebraic id
 //! vector, consistent initial conditions by `IDACalcIC`, inequality
-//! constraints, and a dense, band, KLU or (unpreconditioned) SPGMR solver.
+//! constraints, and a dense, band, KLU or (unpreconditioned) SPGMR solver;
+//! as IDAS, with forward sensitivities (staggered corrector,
+//! [`Ida::set_sensitivities`]).
 
 use std::os::raw::{c_int, c_long, c_void};
 
@@ -13,6 +15,7 @@ use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Kernels, LinearSolverKind, PreconditionerKind};
+use crate::sens::{views, views_mut, SensSettings, VectorArray};
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Residual `F(t, y, y') -> r`.
@@ -22,6 +25,9 @@ pub type ResFn = dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult;
 pub type IdaJacFn = dyn FnMut(f64, f64, &[f64], &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
 
 type IdaData = CallbackData<ResFn, IdaJacFn>;
+
+/// The sensitivities and their time derivatives, one vector per parameter each.
+pub type SensAndDerivatives = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
 struct IdaMem(*mut c_void);
 impl Drop for IdaMem {
@@ -39,6 +45,9 @@ pub struct Ida {
     mat: Option<Matrix>,
     y: NVector,
     yp: NVector,
+    /// The sensitivities and their derivatives at the time last returned
+    /// (IDAGetSens's and IDAGetSensDky's targets), when integrated.
+    sens: Option<(VectorArray, VectorArray)>,
     data: Box<IdaData>,
     n: usize,
     t: f64,
@@ -125,6 +134,33 @@ unsafe extern "C" fn ida_jt_times(
     })
 }
 
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn ida_sens_res(
+    ns: c_int,
+    t: f64,
+    y: ffi::N_Vector,
+    yp: ffi::N_Vector,
+    r: ffi::N_Vector,
+    ys: *mut ffi::N_Vector,
+    yps: *mut ffi::N_Vector,
+    rs: *mut ffi::N_Vector,
+    ud: *mut c_void,
+    _t1: ffi::N_Vector,
+    _t2: ffi::N_Vector,
+    _t3: ffi::N_Vector,
+) -> c_int {
+    // SAFETY: as ida_res; ys, yps and rs hold ns serial vectors of length
+    // n, distinct from each other and from y, yp and r.
+    let d = &mut *(ud as *mut IdaData);
+    let (n, ns) = (d.n, ns as usize);
+    let Some(f) = d.ida_sens.as_mut() else { return -1 };
+    guarded(&mut d.panic, t, || {
+        let (s, sp) = (views(ys, ns, n), views(yps, ns, n));
+        let mut out = views_mut(rs, ns, n);
+        f(t, slice(y, n), slice(yp, n), slice(r, n), &s, &sp, &mut out)
+    })
+}
+
 impl Ida {
     /// Creates IDA for `F(t, y, y') = 0` from `(t0, y0, yp0)`; tolerances
     /// rtol 1e-6, atol 1e-10 until changed.
@@ -163,7 +199,7 @@ impl Ida {
             check(Package::Ida, ffi::IDASetErrHandlerFn(mem.0, Some(error_handler), mp), "IDASetErrHandlerFn")?;
             check(Package::Ida, ffi::IDASStolerances(mem.0, 1e-6, 1e-10), "IDASStolerances")?;
         }
-        Ok(Ida { mem, ls: None, mat: None, y, yp, data, n: y0.len(), t: t0, linear: None, ctx })
+        Ok(Ida { mem, ls: None, mat: None, y, yp, sens: None, data, n: y0.len(), t: t0, linear: None, ctx })
     }
 
     /// As [`crate::Cvode::set_threads`].
@@ -300,6 +336,7 @@ impl Ida {
                 self.n
             )));
         }
+        let sens = self.sensitivities_and_derivatives()?;
         self.y.as_mut_slice().copy_from_slice(y0);
         self.yp.as_mut_slice().copy_from_slice(yp0);
         // SAFETY: mem, y and yp are live.
@@ -308,6 +345,12 @@ impl Ida {
             unsafe { ffi::IDAReInit(self.mem.0, t0, self.y.raw, self.yp.raw) },
             "IDAReInit",
         )?;
+        if let Some((s, sp)) = sens {
+            // The sensitivities restart from those reached, as the state.
+            let (a, b) = (VectorArray::new(&self.y, self.n, &s)?, VectorArray::new(&self.y, self.n, &sp)?);
+            // SAFETY: mem, a and b are live; IDAS copies the vectors.
+            check(Package::Ida, unsafe { ffi::IDASensReInit(self.mem.0, ffi::IDA_STAGGERED as c_int, a.raw, b.raw) }, "IDASensReInit")?;
+        }
         self.t = t0;
         Ok(())
     }
@@ -332,6 +375,65 @@ impl Ida {
         }
         let w = w.as_mut_slice().to_vec();
         Ok(e.as_mut_slice().iter().zip(w).map(|(a, b)| a * b).collect())
+    }
+
+    /// Integrates the forward sensitivities `s_i = dy/dp_i` beside the
+    /// state from `(s0, sp0)` (values and derivatives, one vector per
+    /// parameter), with `res` the sensitivity residual `dF/dy s_i + dF/dy'
+    /// s_i' + dF/dp_i` for all `i` at once; as [`crate::Cvode::set_sensitivities`]
+    /// (staggered, estimated tolerances scaled by `settings.pbar`, error
+    /// control unless off). With algebraic components, set them before
+    /// [`Ida::calc_ic`], which then makes the sensitivities consistent too.
+    pub fn set_sensitivities(
+        &mut self,
+        s0: &[Vec<f64>],
+        sp0: &[Vec<f64>],
+        settings: &SensSettings,
+        res: impl FnMut(f64, &[f64], &[f64], &[f64], &[&[f64]], &[&[f64]], &mut [&mut [f64]]) -> CallbackResult + 'static,
+    ) -> Result<()> {
+        settings.check(s0.len())?;
+        if sp0.len() != s0.len() {
+            return Err(Error::Invalid(format!("{} sensitivities and {} derivatives", s0.len(), sp0.len())));
+        }
+        if self.sens.is_some() {
+            return Err(Error::Invalid("the sensitivities are set once".into()));
+        }
+        let (a, b) = (VectorArray::new(&self.y, self.n, s0)?, VectorArray::new(&self.y, self.n, sp0)?);
+        self.data.ida_sens = Some(Box::new(res));
+        let mut pbar = settings.pbar.clone();
+        // SAFETY: as Cvode::set_sensitivities; IDAS copies the vectors and
+        // the scales.
+        unsafe {
+            let m = self.mem.0;
+            check(Package::Ida, ffi::IDASensInit(m, s0.len() as c_int, ffi::IDA_STAGGERED as c_int, Some(ida_sens_res), a.raw, b.raw), "IDASensInit")?;
+            check(Package::Ida, ffi::IDASensEEtolerances(m), "IDASensEEtolerances")?;
+            check(Package::Ida, ffi::IDASetSensParams(m, std::ptr::null_mut(), pbar.as_mut_ptr(), std::ptr::null_mut()), "IDASetSensParams")?;
+            check(Package::Ida, ffi::IDASetSensErrCon(m, settings.error_control as c_int), "IDASetSensErrCon")?;
+        }
+        self.sens = Some((a, b));
+        Ok(())
+    }
+
+    /// The sensitivities and their time derivatives at the time last
+    /// returned; `None` without [`Ida::set_sensitivities`].
+    pub fn sensitivities_and_derivatives(&mut self) -> Result<Option<SensAndDerivatives>> {
+        let Some((a, b)) = self.sens.as_ref() else { return Ok(None) };
+        // Before the first step the arrays hold the initial (or, after
+        // IDACalcIC, the consistent) sensitivities.
+        if self.stats().steps > 0 {
+            let mut t = self.t;
+            // SAFETY: mem, a and b are live arrays of Ns vectors of length n.
+            unsafe {
+                check(Package::Ida, ffi::IDAGetSens(self.mem.0, &mut t, a.raw), "IDAGetSens")?;
+                check(Package::Ida, ffi::IDAGetSensDky(self.mem.0, t, 1, b.raw), "IDAGetSensDky")?;
+            }
+        }
+        Ok(Some((a.to_vecs(), b.to_vecs())))
+    }
+
+    /// The sensitivities at the time last returned.
+    pub fn sensitivities(&mut self) -> Result<Option<Vec<Vec<f64>>>> {
+        Ok(self.sensitivities_and_derivatives()?.map(|(s, _)| s))
     }
 
     setters! { Package::Ida;
@@ -384,7 +486,12 @@ impl Ida {
         let rc = unsafe { ffi::IDACalcIC(self.mem.0, ffi::IDA_YA_YDP_INIT as c_int, tout1) };
         self.finish("IDACalcIC", rc, self.t)?;
         // SAFETY: mem, y, yp are live.
-        check(Package::Ida, unsafe { ffi::IDAGetConsistentIC(self.mem.0, self.y.raw, self.yp.raw) }, "IDAGetConsistentIC").map(drop)
+        check(Package::Ida, unsafe { ffi::IDAGetConsistentIC(self.mem.0, self.y.raw, self.yp.raw) }, "IDAGetConsistentIC")?;
+        if let Some((a, b)) = self.sens.as_ref() {
+            // SAFETY: mem, a and b are live arrays of Ns vectors.
+            check(Package::Ida, unsafe { ffi::IDAGetSensConsistentIC(self.mem.0, a.raw, b.raw) }, "IDAGetSensConsistentIC")?;
+        }
+        Ok(())
     }
 
     fn advance(&mut self, tout: f64, mode: c_int) -> Result<f64> {
@@ -442,6 +549,14 @@ impl Ida {
                     IDAGetNumPrecSolves => prec_solves);
             }
             read_step_info!(m, s; IDAGetLastOrder, IDAGetLastStep, IDAGetCurrentTime);
+            if self.sens.is_some() {
+                read_counters!(m, s;
+                    IDAGetSensNumResEvals => sens_rhs_evals,
+                    IDAGetSensNumErrTestFails => sens_err_test_fails,
+                    IDAGetSensNumNonlinSolvIters => sens_nonlin_iters,
+                    IDAGetSensNumNonlinSolvConvFails => sens_nonlin_conv_fails,
+                    IDAGetSensNumLinSolvSetups => sens_lin_setups);
+            }
         }
         s
     }

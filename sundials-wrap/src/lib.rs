@@ -6,7 +6,8 @@
 //! constraints), linked as CVODES and IDAS, with dense, band, KLU (sparse
 //! CSC) and SPGMR linear solvers. A caller describes its problem as a
 //! [`System`] and gets the integrator its [`SolverOptions`] name from
-//! [`build`], as a [`TimeStepper`] (`stepper`).
+//! [`build`], as a [`TimeStepper`] (`stepper`). CVODES and IDAS integrate
+//! forward sensitivities beside the state ([`build_sensitive`], `sens`).
 //!
 //! # Ownership
 //!
@@ -43,6 +44,7 @@ pub mod matrix;
 mod nvector;
 pub mod options;
 pub mod par;
+pub mod sens;
 pub mod solver_options;
 pub mod stats;
 pub mod stepper;
@@ -61,8 +63,9 @@ pub use solver_options::{
     parse_method_list, table_of, Fields, DIRK_TABLES, ERK_TABLES, Integrator, JacobianKind, Kernels, LinearSolverKind, MethodChoice, NonlinearKind, OptionError, PreconditionerKind,
     SolverOptions,
 };
+pub use sens::SensSettings;
 pub use stats::Stats;
-pub use stepper::{build, build_cvode, build_ida, BandJacobian, Capabilities, Start, System, TimeStepper};
+pub use stepper::{build, build_cvode, build_ida, build_sensitive, BandJacobian, Capabilities, Parametric, Sensitive, Start, System, TimeStepper};
 
 // sundials-sys builds a vendored SUNDIALS 7 when bindgen cannot read the
 // system headers. The API differs, and the project is specified against

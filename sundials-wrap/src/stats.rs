@@ -70,6 +70,15 @@ pub struct Stats {
     pub current_time: f64,
     /// A multirate method's inner (fast) steps; 0 otherwise.
     pub fast_steps: i64,
+    /// Forward sensitivities (CVODES, IDAS; 0 without): evaluations of
+    /// the sensitivity right-hand side (residual) for all parameters,
+    /// their error-test failures, their nonlinear iterations and
+    /// convergence failures, and the linear-solver setups they caused.
+    pub sens_rhs_evals: i64,
+    pub sens_err_test_fails: i64,
+    pub sens_nonlin_iters: i64,
+    pub sens_nonlin_conv_fails: i64,
+    pub sens_lin_setups: i64,
 }
 
 impl Stats {
@@ -101,6 +110,11 @@ impl Stats {
         self.nonlin_conv_fails += other.nonlin_conv_fails;
         self.err_test_fails += other.err_test_fails;
         self.backtracks += other.backtracks;
+        self.sens_rhs_evals += other.sens_rhs_evals;
+        self.sens_err_test_fails += other.sens_err_test_fails;
+        self.sens_nonlin_iters += other.sens_nonlin_iters;
+        self.sens_nonlin_conv_fails += other.sens_nonlin_conv_fails;
+        self.sens_lin_setups += other.sens_lin_setups;
     }
 
     /// All right-hand side (residual) evaluations, including those spent

@@ -21,6 +21,7 @@ use crate::error::{Error, Result};
 use crate::matrix::{JacMatrix, SparsePattern};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, JacobianKind, LinearSolverKind, NonlinearKind, SolverOptions};
+use crate::sens::SensSettings;
 use crate::stats::Stats;
 use crate::ark::{Dirk, Erk};
 use crate::mri::Mri;
@@ -65,6 +66,128 @@ pub trait System {
     /// and `mri` (its slow part); `None`: the system has no split.
     fn slow_rows(&self) -> Option<Vec<bool>> {
         None
+    }
+}
+
+/// A [`System`] whose right-hand side has parameters `p_i`: what the
+/// forward sensitivity equations `s_i' = J s_i + df/dp_i` need besides
+/// the Jacobian ([`build_sensitive`]).
+pub trait Parametric: System {
+    /// The number of parameters.
+    fn parameters(&self) -> usize;
+    /// `out[i] = df/dp_i` at `(t, y)` for every parameter.
+    fn df_dp(&self, t: f64, y: &[f64], out: &mut [Vec<f64>]) -> CallbackResult;
+}
+
+/// Where the sensitivities start, and how they are integrated.
+#[derive(Clone, Debug)]
+pub struct Sensitive {
+    /// `s_i(t0) = dy0/dp_i`, one vector per parameter.
+    pub s0: Vec<Vec<f64>>,
+    pub settings: SensSettings,
+}
+
+/// The sensitivity equations' right-hand side `J s_i + df/dp_i` for all
+/// parameters: `J` (the system's analytic one, in a band array) and every
+/// `df/dp_i` are formed once per `(t, y)` and kept, since the staggered
+/// corrector evaluates it at the accepted state for each of its iterations.
+struct SensRhs {
+    system: Rc<dyn Parametric>,
+    band: BandJacobian,
+    /// `J` by diagonals, for the products (contiguous, vectorised loops).
+    diagonals: Vec<(isize, Vec<f64>)>,
+    dfdp: Vec<Vec<f64>>,
+    at: Option<(f64, Vec<f64>)>,
+}
+
+impl SensRhs {
+    fn new(system: Rc<dyn Parametric>) -> Self {
+        let (n, p) = (system.len(), system.parameters());
+        SensRhs { band: BandJacobian::new(&*system), diagonals: Vec::new(), dfdp: vec![vec![0.0; n]; p], at: None, system }
+    }
+
+    /// `J` and `df/dp` at `(t, y)`, unless they are kept from the last call.
+    fn prepare(&mut self, t: f64, y: &[f64]) -> CallbackResult {
+        if self.at.as_ref().is_some_and(|(ta, ya)| *ta == t && ya.as_slice() == y) {
+            return Ok(());
+        }
+        self.at = None;
+        self.band.fill(&*self.system, t, y)?;
+        self.band.diagonals_into(&mut self.diagonals);
+        self.system.df_dp(t, y, &mut self.dfdp)?;
+        self.at = Some((t, y.to_vec()));
+        Ok(())
+    }
+
+    /// `out[i] = J s[i] + df/dp_i`.
+    fn rhs(&mut self, t: f64, y: &[f64], s: &[&[f64]], out: &mut [&mut [f64]]) -> CallbackResult {
+        self.prepare(t, y)?;
+        for ((si, oi), di) in s.iter().zip(out.iter_mut()).zip(&self.dfdp) {
+            oi.copy_from_slice(di);
+            for (d, diag) in &self.diagonals {
+                // Diagonal d: rows from max(0, -d), columns from max(0, d).
+                let (row0, col0) = if *d >= 0 { (0, *d as usize) } else { (d.unsigned_abs(), 0) };
+                for ((o, a), x) in oi[row0..].iter_mut().zip(diag).zip(&si[col0..]) {
+                    *o += a * x;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// [`build`] with forward sensitivities: CVODES (`bdf`, `adams`) or IDAS
+/// (`ida`) integrates `s_i = dy/dp_i` beside the state, from `sens.s0`,
+/// with the sensitivity equations formed from the system's analytic
+/// Jacobian and its `df/dp` ([`Parametric`]). Integrators without
+/// sensitivities (ARKODE's) are refused.
+pub fn build_sensitive(system: Rc<dyn Parametric>, start: &Start, options: &SolverOptions, sens: &Sensitive) -> Result<Box<dyn TimeStepper>> {
+    let algebraic = system.mass().is_some_and(|m| m.contains(&0.0));
+    options.validate(algebraic).map_err(|e| Error::Invalid(e.to_string()))?;
+    if sens.s0.len() != system.parameters() {
+        return Err(Error::Invalid(format!("{} initial sensitivities for {} parameters", sens.s0.len(), system.parameters())));
+    }
+    let plain: Rc<dyn System> = system.clone();
+    match options.integrator {
+        Integrator::Bdf | Integrator::Adams => {
+            let mut cv = build_cvode(plain, start, options)?;
+            let mut f = SensRhs::new(system);
+            cv.set_sensitivities(&sens.s0, &sens.settings, move |t, y, _ydot, s, out| f.rhs(t, y, s, out))?;
+            Ok(Box::new(cv))
+        }
+        Integrator::Ida => {
+            let n = system.len();
+            let mass = system.mass().unwrap_or_else(|| vec![1.0; n]);
+            // s_i'(0) = M (J s_i + df/dp_i); IDACalcIC corrects the algebraic rows.
+            let mut f = SensRhs::new(system.clone());
+            let mut sp0 = vec![vec![0.0; n]; sens.s0.len()];
+            {
+                let s: Vec<&[f64]> = sens.s0.iter().map(Vec::as_slice).collect();
+                let mut out: Vec<&mut [f64]> = sp0.iter_mut().map(Vec::as_mut_slice).collect();
+                f.rhs(start.t0, start.y0, &s, &mut out).map_err(|e| Error::Invalid(format!("the sensitivity equations at the start: {e:?}")))?;
+            }
+            for v in sp0.iter_mut() {
+                for (x, m) in v.iter_mut().zip(&mass) {
+                    *x *= m;
+                }
+            }
+            let settings = sens.settings.clone();
+            let s0 = sens.s0.clone();
+            let ida = build_ida_then(plain, start, options, move |ida| {
+                ida.set_sensitivities(&s0, &sp0, &settings, move |t, y, _yp, _r, s, sp, out| {
+                    // r_i = M s_i' - J s_i - df/dp_i
+                    f.rhs(t, y, s, out)?;
+                    for ((o, spi), _) in out.iter_mut().zip(sp).zip(0..) {
+                        for ((x, &d), &m) in o.iter_mut().zip(spi.iter()).zip(&mass) {
+                            *x = m * d - *x;
+                        }
+                    }
+                    Ok(())
+                })
+            })?;
+            Ok(Box::new(ida))
+        }
+        other => Err(Error::Invalid(format!("{} integrates no sensitivities: CVODES' bdf and adams and IDAS' ida do", other.word()))),
     }
 }
 
@@ -147,6 +270,10 @@ pub trait TimeStepper {
     fn threads(&self) -> usize;
     /// The kernels installed into its objects (read from its state vector).
     fn kernels(&self) -> crate::Kernels;
+    /// The forward sensitivities at [`TimeStepper::t`], one vector per
+    /// parameter, when the integrator was built with them
+    /// ([`build_sensitive`]).
+    fn sensitivities(&mut self) -> Result<Option<Vec<Vec<f64>>>>;
 }
 
 /// Where an integration starts, besides the options.
@@ -393,6 +520,12 @@ pub fn build_cvode(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> 
 /// `ida`. With algebraic components, `IDACalcIC` makes the initial state
 /// consistent.
 pub fn build_ida(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Result<Ida> {
+    build_ida_then(system, start, s, |_| Ok(()))
+}
+
+/// [`build_ida`], with `before_ic` run on the integrator before
+/// `IDACalcIC` (which makes the sensitivities consistent too).
+fn build_ida_then(system: Rc<dyn System>, start: &Start, s: &SolverOptions, before_ic: impl FnOnce(&mut Ida) -> Result<()>) -> Result<Ida> {
     let n = system.len();
     let mass = Rc::new(system.mass().unwrap_or_else(|| vec![1.0; n]));
     let mut yp0 = vec![0.0; n];
@@ -450,6 +583,7 @@ pub fn build_ida(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> Re
             })?;
         }
     }
+    before_ic(&mut ida)?;
     if mass.contains(&0.0) {
         ida.calc_ic(start.first_output)?;
     }
@@ -481,24 +615,43 @@ impl BandJacobian {
         system.jacobian(t, y, &mut m)
     }
 
-    /// `jv = J v`.
+    /// `J`'s diagonals: `(d, values)` with `values[k] = J[r + k][r + k + d]`
+    /// from the first row `r = max(0, -d)` on, for `d` in `-lower ..= upper`.
+    pub fn diagonals_into(&self, out: &mut Vec<(isize, Vec<f64>)>) {
+        let (n, upper, lower) = (self.n, self.upper as isize, self.lower as isize);
+        let w = self.upper + self.lower + 1;
+        out.resize_with((upper + lower + 1) as usize, || (0, Vec::new()));
+        for (slot, d) in out.iter_mut().zip(-lower..=upper) {
+            let first = (-d).max(0) as usize;
+            let len = n.saturating_sub(d.unsigned_abs());
+            slot.0 = d;
+            slot.1.clear();
+            // Entry (i, j) sits at data[j w + i + upper - j] = data[j w + upper - d].
+            slot.1.extend((first..first + len).map(|i| self.data[(i as isize + d) as usize * w + (upper - d) as usize]));
+        }
+    }
+
+    /// `jv = J v`: column by column, each column's rows a slice (no index
+    /// checks in the inner loop).
     pub fn times(&self, v: &[f64], jv: &mut [f64]) {
         jv.fill(0.0);
-        let w = self.upper + self.lower + 1;
-        for (j, &vj) in v.iter().enumerate() {
-            let col = &self.data[j * w..(j + 1) * w];
-            let top = j.saturating_sub(self.upper);
-            for i in top..(j + self.lower + 1).min(self.n) {
-                jv[i] += col[i + self.upper - j] * vj;
+        let (n, upper, lower) = (self.n, self.upper, self.lower);
+        let w = upper + lower + 1;
+        for ((j, &vj), col) in v.iter().enumerate().zip(self.data.chunks_exact(w)) {
+            let (top, end) = (j.saturating_sub(upper), (j + lower + 1).min(n));
+            let first = top + upper - j;
+            for (x, a) in jv[top..end].iter_mut().zip(&col[first..first + (end - top)]) {
+                *x += a * vj;
             }
         }
     }
 }
 
 /// [`TimeStepper`] for an integrator whose inherent methods have its names;
-/// `restart` restarts `$s` at the state reached, `caps` are its capabilities.
+/// `restart` restarts `$s` at the state reached, `caps` are its capabilities,
+/// `sens` its sensitivities.
 macro_rules! stepper {
-    ($t:ident, |$s:ident| restart: $restart:expr, caps: $caps:expr) => {
+    ($t:ident, |$s:ident| restart: $restart:expr, caps: $caps:expr, sens: $sens:expr) => {
         impl TimeStepper for $t {
             fn advance(&mut self, tout: f64) -> Result<f64> {
                 self.solve(tout)
@@ -536,6 +689,11 @@ macro_rules! stepper {
             fn kernels(&self) -> crate::Kernels {
                 $t::kernels(self)
             }
+            #[allow(unused_variables)]
+            fn sensitivities(&mut self) -> Result<Option<Vec<Vec<f64>>>> {
+                let $s = self;
+                $sens
+            }
         }
     };
 }
@@ -543,24 +701,24 @@ macro_rules! stepper {
 stepper!(Cvode, |s| restart: {
     let (t, y) = (Cvode::t(s), Cvode::y(s).to_vec());
     s.reinit(t, &y)
-}, caps: Capabilities { max_order: if s.method() == Integrator::Adams { 12 } else { 5 }, variable_order: true, algebraic: false, sensitivities: true });
+}, caps: Capabilities { max_order: if s.method() == Integrator::Adams { 12 } else { 5 }, variable_order: true, algebraic: false, sensitivities: true }, sens: Cvode::sensitivities(s));
 
 stepper!(Ida, |s| restart: {
     let (t, y, yp) = (Ida::t(s), Ida::y(s).to_vec(), s.yp().to_vec());
     s.reinit(t, &y, &yp)
-}, caps: Capabilities { max_order: 5, variable_order: true, algebraic: true, sensitivities: true });
+}, caps: Capabilities { max_order: 5, variable_order: true, algebraic: true, sensitivities: true }, sens: Ida::sensitivities(s));
 
 stepper!(Dirk, |s| restart: {
     let (t, y) = (Dirk::t(s), Dirk::y(s).to_vec());
     s.reinit(t, &y)
-}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });
+}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false }, sens: Ok(None));
 
 stepper!(Mri, |s| restart: {
     let (t, y) = (Mri::t(s), Mri::y(s).to_vec());
     s.reinit(t, &y)
-}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });
+}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false }, sens: Ok(None));
 
 stepper!(Erk, |s| restart: {
     let (t, y) = (Erk::t(s), Erk::y(s).to_vec());
     s.reinit(t, &y)
-}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false });
+}, caps: Capabilities { max_order: s.order(), variable_order: false, algebraic: false, sensitivities: false }, sens: Ok(None));

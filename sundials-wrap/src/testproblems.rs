@@ -149,3 +149,87 @@ impl crate::System for Dae {
         Some(vec![1.0, 0.0])
     }
 }
+
+/// The heat equation with parameters, `u_t = kappa u_xx`, `u(x, 0) = a
+/// sin(pi x)`, on [`Heat`]'s grid, as a [`crate::Parametric`] system with
+/// `p = (kappa, a)`. Exact: `u = a sin(pi x) exp(-kappa lambda t)`, so
+/// `du/dkappa = -lambda t u` and `du/da = u / a`.
+#[derive(Clone, Copy, Debug)]
+pub struct ParamHeat {
+    pub heat: Heat,
+    pub kappa: f64,
+    pub a: f64,
+}
+
+impl ParamHeat {
+    pub fn initial(&self) -> Vec<f64> {
+        self.heat.initial().into_iter().map(|u| self.a * u).collect()
+    }
+    pub fn exact(&self, t: f64) -> Vec<f64> {
+        let d = self.a * (-self.kappa * self.heat.lambda() * t).exp();
+        self.heat.initial().into_iter().map(|u| u * d).collect()
+    }
+    /// The exact sensitivities at `t`: to `kappa`, then to `a`.
+    pub fn exact_sensitivities(&self, t: f64) -> [Vec<f64>; 2] {
+        let u = self.exact(t);
+        let l = self.heat.lambda();
+        [u.iter().map(|v| -l * t * v).collect(), u.iter().map(|v| v / self.a).collect()]
+    }
+    /// The initial sensitivities: zero to `kappa`, `sin(pi x)` to `a`.
+    pub fn initial_sensitivities(&self) -> Vec<Vec<f64>> {
+        vec![vec![0.0; self.heat.n], self.heat.initial()]
+    }
+    fn laplacian(&self, u: &[f64], out: &mut [f64]) {
+        let n = self.heat.n;
+        let c = 1.0 / (self.heat.h() * self.heat.h());
+        for i in 0..n {
+            let l = if i > 0 { u[i - 1] } else { 0.0 };
+            let r = if i + 1 < n { u[i + 1] } else { 0.0 };
+            out[i] = c * (l - 2.0 * u[i] + r);
+        }
+    }
+}
+
+impl crate::System for ParamHeat {
+    fn len(&self) -> usize {
+        self.heat.n
+    }
+    fn rhs(&self, _t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
+        self.laplacian(y, ydot);
+        ydot.iter_mut().for_each(|v| *v *= self.kappa);
+        Ok(())
+    }
+    fn jacobian(&self, _t: f64, _y: &[f64], j: &mut JacMatrix) -> CallbackResult {
+        let n = self.heat.n;
+        let c = self.kappa / (self.heat.h() * self.heat.h());
+        for i in 0..n {
+            j.add(i, i, -2.0 * c);
+            if i > 0 {
+                j.add(i, i - 1, c);
+            }
+            if i + 1 < n {
+                j.add(i, i + 1, c);
+            }
+        }
+        Ok(())
+    }
+    fn bandwidths(&self) -> (usize, usize) {
+        (1, 1)
+    }
+    fn stencil(&self) -> Vec<(usize, usize)> {
+        let n = self.heat.n;
+        (0..n).flat_map(|i| [(i, i.wrapping_sub(1)), (i, i), (i, i + 1)]).filter(|&(_, j)| j < n).collect()
+    }
+}
+
+impl crate::Parametric for ParamHeat {
+    fn parameters(&self) -> usize {
+        2
+    }
+    /// `df/dkappa = u_xx`; `f` does not depend on `a`.
+    fn df_dp(&self, _t: f64, y: &[f64], out: &mut [Vec<f64>]) -> CallbackResult {
+        self.laplacian(y, &mut out[0]);
+        out[1].fill(0.0);
+        Ok(())
+    }
+}

@@ -1,0 +1,90 @@
+//! Benchmark of the forward sensitivities and of `fit` (docs/performance.md,
+//! "Sensitivities and fitting"), in one process, side by side:
+//!
+//!     cargo run --release --example sensitivity_bench -- [CASE] [REPS]
+//!
+//! For the case (default fig3-rd2, its default grid and tolerances): the
+//! median wall time of a plain run, of a run with p = 1, 2, 3 sensitivities
+//! (`mixture.chi_mu`, `segregation.diffusion`, `wall.pressure`) with the
+//! sensitivities in the error test and without, and of the 2p plain runs
+//! that central differences would need, each as a multiple of the plain
+//! run; then a two-parameter fit (chi_mu and `segregation.diffusion`) of
+//! phi profiles at t_hat = 10, 100, 1000 made at chi_mu = 0.02, A = 0.09,
+//! from the case's values, in runs and as a multiple of a plain run to the
+//! same times.
+
+use std::rc::Rc;
+use std::sync::Arc;
+use std::time::Instant;
+
+use granstokes::commands::fit::{fit, Data};
+use granstokes::commands::sensitivity::problem;
+use granstokes::integration::{simulate_quiet, simulate_sensitive, Problem, Unwatched};
+use granstokes::io::Case;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn timed(reps: usize, mut f: impl FnMut()) -> f64 {
+    median((0..reps).map(|_| {
+        let t = Instant::now();
+        f();
+        t.elapsed().as_secs_f64()
+    }).collect())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let name = args.first().map_or("fig3-rd2", String::as_str);
+    let reps: usize = args.get(1).map_or(Ok(5), |s| s.parse())?;
+    let case = Case::load(name, &[])?;
+    let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())).unwrap_or_default();
+    println!("sensitivity benchmark: {name}, {} cells, rtol {:e}, medians of {reps}; CPU {cpu}", case.grid.cells, case.solver.options.rtol);
+    let plain_problem = Problem::new(&case.scene()?);
+    let mut steps = 0;
+    let plain = timed(reps, || steps = simulate_quiet(&plain_problem).expect("plain run").stats.steps);
+    println!("{:<44} {:>9.4} s {:>7.2}x  {:>7} steps", "plain run", plain, 1.0, steps);
+    let all = ["mixture.chi_mu", "segregation.diffusion", "wall.pressure"];
+    for p in 1..=all.len() {
+        let keys: Vec<String> = all[..p].iter().map(|k| k.to_string()).collect();
+        for error_control in [true, false] {
+            let mut sp = problem(&case, &keys)?;
+            sp.error_control = error_control;
+            let sp = Rc::new(sp);
+            let mut st = 0;
+            let t = timed(reps, || st = simulate_sensitive(&sp, Arc::new(Unwatched), &mut |_| Ok(())).expect("sensitivity run").stats.steps);
+            let label = format!("p = {p}, error control {}", if error_control { "on" } else { "off" });
+            println!("{label:<44} {t:>9.4} s {:>7.2}x  {st:>7} steps   (budget 1 + p = {})", t / plain, 1 + p);
+        }
+        println!("{:<44} {:>9.4} s {:>7.2}x", format!("p = {p}, central differences: {} plain runs", 2 * p), 2.0 * p as f64 * plain, 2.0 * p as f64);
+    }
+    // The fit: data made at other values, from the case's own.
+    let mut short = case.clone();
+    short.output.times = vec![10.0, 100.0, 1000.0];
+    let truth = short.with_numbers(&[("mixture.chi_mu", 0.02), ("segregation.diffusion", 0.09)])?;
+    let tp = Problem::new(&truth.scene()?);
+    let o = simulate_quiet(&tp)?;
+    let d = &tp.disc;
+    let (mut t, mut z, mut phi) = (vec![], vec![], vec![]);
+    for s in o.snapshots.iter().skip(1) {
+        for i in 0..d.n {
+            t.push(s.t_hat);
+            z.push((i as f64 + 0.5) / d.n as f64);
+            phi.push(d.phi(&s.y, i));
+        }
+    }
+    let data = Data::from_columns("data", vec![("t_hat".into(), t), ("z_hat".into(), z), ("phi_s".into(), phi)])?;
+    let short_problem = Problem::new(&short.scene()?);
+    let plain_short = timed(reps, || drop(simulate_quiet(&short_problem).expect("plain run")));
+    let keys = vec!["mixture.chi_mu".to_string(), "segregation.diffusion".to_string()];
+    let mut r = None;
+    let tf = timed(reps.min(3), || r = Some(fit(&short, &keys, &data, 30, Arc::new(Unwatched)).expect("fit")));
+    let r = r.expect("a fit ran");
+    println!(
+        "fit of chi_mu, A to phi at t_hat 10, 100, 1000: {tf:.4} s = {:.1} plain runs to t_hat 1000 ({plain_short:.4} s); {} iterations, {} runs, {}; chi_mu {:.9} (0.02), A {:.9} (0.09)",
+        tf / plain_short, r.iterations, r.runs, r.status, r.values[0], r.values[1]
+    );
+    Ok(())
+}

@@ -1,0 +1,261 @@
+//! Forward sensitivities of a run to its parameters (docs/numerics.md,
+//! "Sensitivities"). The semi-discrete system of docs/model.md §3,
+//! `dy/dt_hat = f(y; p)`, gains for each parameter `p_i` the linear system
+//! `ds_i/dt_hat = J s_i + df/dp_i`, `s_i(0) = dy0/dp_i`, which CVODES or
+//! IDAS integrates beside the state (sundials-wrap's `build_sensitive`).
+//! `J` is the analytic Jacobian (`fv/jacobian.rs`); `df/dp_i` and
+//! `dy0/dp_i` are central differences between two discretisations built
+//! from the case with `p_i` moved by `±delta_i` (`delta_i = 6e-6 scale_i`,
+//! one-sided at the end of a key's range), at the same `(t_hat, y)`: the
+//! perturbed discretisation is the whole model at the other value, so the
+//! parameter's effect through the depth H and the time map `t_hat = u_w t /
+//! H` is in it. Derivatives are per unit of the parameter at fixed `t_hat`
+//! and `z_hat`; those of outputs (a profile's value, the centre of mass,
+//! the wall friction) are directional differences along `(s_i, 1)` in the
+//! same pair of discretisations ([`SensProblem::derivative`]).
+
+use std::rc::Rc;
+use std::sync::Arc;
+
+use sundials_wrap::{CallbackResult, JacMatrix, Parametric, SensSettings, Sensitive, System, TimeStepper};
+
+use crate::integration::error::{InputError, RunError};
+use crate::integration::scene::Scene;
+use crate::integration::solve::{rhs_checked, start_of, simulate_on, ModelSystem, Outcome, Problem, Snapshot, Watch};
+use crate::physics::Discretisation;
+
+/// The relative step of the central differences in a parameter: about
+/// the cube root of the double precision, where truncation (`delta^2`) and
+/// rounding (`eps / delta`) errors balance, both near 1e-11.
+pub const RELATIVE_STEP: f64 = 6e-6;
+
+/// One parameter: its key and value, its scale (the value, or 1 where the
+/// value is 0: the sensitivities' error weights are the state's for
+/// `scale * s`), and the case at two values about it (`lo < hi`, one of
+/// them the value itself at the end of the key's range).
+#[derive(Clone, Debug)]
+pub struct Perturbation {
+    pub key: String,
+    pub value: f64,
+    pub scale: f64,
+    pub lo: (f64, Scene),
+    pub hi: (f64, Scene),
+}
+
+/// What a sensitivity output names of a parameter.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Parameter {
+    pub key: String,
+    pub value: f64,
+    pub scale: f64,
+    /// The two values its differences are taken between.
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// A scene with parameters: its problem, and per parameter the two
+/// perturbed discretisations and initial states.
+pub struct SensProblem {
+    pub problem: Problem,
+    pub params: Vec<Parameter>,
+    /// Whether the sensitivities take part in the error test (the default).
+    pub error_control: bool,
+    lo: Vec<Problem>,
+    hi: Vec<Problem>,
+}
+
+impl SensProblem {
+    /// The base scene's problem and, per parameter, the problems at its two
+    /// values, in the base's model (a perturbed case is not re-resolved).
+    /// A parameter that enters neither `f` nor `y0` of the model the base
+    /// solves is refused, naming the model.
+    pub fn new(base: &Scene, perturbations: Vec<Perturbation>) -> Result<SensProblem, InputError> {
+        let problem = Problem::new(base);
+        let (mut lo, mut hi, mut params) = (Vec::new(), Vec::new(), Vec::new());
+        for p in perturbations {
+            let make = |s: &Scene| {
+                let mut s = s.clone();
+                s.model = base.model;
+                Problem::new(&s)
+            };
+            let (l, h) = (make(&p.lo.1), make(&p.hi.1));
+            if l.y0.len() != problem.y0.len() || h.y0.len() != problem.y0.len() {
+                return Err(InputError::new(&p.key, "changes the number of unknowns"));
+            }
+            params.push(Parameter { key: p.key, value: p.value, scale: p.scale, lo: p.lo.0, hi: p.hi.0 });
+            lo.push(l);
+            hi.push(h);
+        }
+        let sp = SensProblem { problem, params, error_control: true, lo, hi };
+        sp.check_entry()?;
+        Ok(sp)
+    }
+
+    /// Refuses a parameter whose `df/dp` vanishes identically at the start
+    /// and at a sheared state, and whose `dy0/dp` vanishes: it does not
+    /// enter the equations this model solves (a segregation constant in
+    /// the momentum model, which solves no segregation), and its
+    /// sensitivity would be a zero that says nothing.
+    fn check_entry(&self) -> Result<(), InputError> {
+        let d = &self.problem.disc;
+        let mut sheared = self.problem.y0.clone();
+        for k in 0..d.len() {
+            let z = (d.cell_of(k) as f64 + 0.5) / d.n as f64;
+            sheared[k] = if d.is_velocity(k) { 1.0 - z } else { 0.2 + 0.6 * z };
+        }
+        let s0 = self.s0();
+        let mut out = vec![vec![0.0; d.len()]; self.params.len()];
+        for (i, p) in self.params.iter().enumerate() {
+            let mut enters = s0[i].iter().any(|v| *v != 0.0);
+            for y in [&self.problem.y0, &sheared] {
+                // A state out of the model's domain says nothing either way.
+                if self.df_dp_one(i, y, &mut out[i]).is_ok() {
+                    enters |= out[i].iter().any(|v| *v != 0.0);
+                }
+            }
+            if !enters {
+                return Err(InputError::new(
+                    &p.key,
+                    format!("does not enter the equations this case solves (the {} model): its sensitivity would be zero by construction", model_word(d)),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// `dy0/dp_i` per parameter.
+    pub fn s0(&self) -> Vec<Vec<f64>> {
+        self.params
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.hi[i].y0.iter().zip(&self.lo[i].y0).map(|(h, l)| (h - l) / (p.hi - p.lo)).collect())
+            .collect()
+    }
+
+    fn df_dp_one(&self, i: usize, y: &[f64], out: &mut [f64]) -> CallbackResult {
+        let n = y.len();
+        let mut f_lo = vec![0.0; n];
+        rhs_checked(&self.lo[i].disc, y, &mut f_lo)?;
+        rhs_checked(&self.hi[i].disc, y, out)?;
+        let w = self.params[i].hi - self.params[i].lo;
+        for (o, l) in out.iter_mut().zip(&f_lo) {
+            *o = (*o - l) / w;
+        }
+        Ok(())
+    }
+
+    /// The derivative of a field (`Discretisation::u` or `::phi`) in every
+    /// cell with respect to parameter `i` at a state `y` with sensitivity
+    /// `s`: the sensitivity itself where the model solves the field, else
+    /// the difference of the field the model prescribes (the frozen
+    /// concentration of the momentum model, the uniform shear of the
+    /// segregation model) between the two discretisations.
+    pub fn cell_derivatives(&self, i: usize, y: &[f64], s: &[f64], field: Field) -> Vec<f64> {
+        let d = &self.problem.disc;
+        let p = &self.params[i];
+        let (index, value): (fn(&Discretisation, usize) -> Option<usize>, fn(&Discretisation, &[f64], usize) -> f64) = match field {
+            Field::U => (Discretisation::iu, Discretisation::u),
+            Field::Phi => (Discretisation::iphi, Discretisation::phi),
+        };
+        (0..d.n)
+            .map(|c| match index(d, c) {
+                Some(k) => s[k],
+                None => (value(&self.hi[i].disc, y, c) - value(&self.lo[i].disc, y, c)) / (p.hi - p.lo),
+            })
+            .collect()
+    }
+
+    /// The derivative of an output `g(disc, y)` with respect to parameter
+    /// `i` at a state `y` with sensitivity `s`: `(g(hi, y + (hi - p) s) -
+    /// g(lo, y - (p - lo) s)) / (hi - lo)`, which is `dg/dy s + dg/dp` to
+    /// second order in the step.
+    pub fn derivative(&self, i: usize, y: &[f64], s: &[f64], g: impl Fn(&Discretisation, &[f64]) -> f64) -> f64 {
+        let p = &self.params[i];
+        let shift = |d: f64| -> Vec<f64> { y.iter().zip(s).map(|(a, b)| a + d * b).collect() };
+        let (yh, yl) = (shift(p.hi - p.value), shift(p.lo - p.value));
+        (g(&self.hi[i].disc, &yh) - g(&self.lo[i].disc, &yl)) / (p.hi - p.lo)
+    }
+}
+
+/// A field of the profiles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Field {
+    U,
+    Phi,
+}
+
+/// The name of the model a discretisation solves.
+fn model_word(d: &Discretisation) -> &'static str {
+    match d.model {
+        crate::physics::Model::Coupled => "coupled",
+        crate::physics::Model::Momentum => "momentum",
+        crate::physics::Model::Segregation => "segregation",
+        crate::physics::Model::QuasiStatic => "quasi-static",
+    }
+}
+
+/// The model's system with its parameters: every [`System`] call is the
+/// base model's, and `df/dp` the central differences of [`SensProblem`].
+struct ParametricModel {
+    base: Rc<ModelSystem>,
+    sp: Rc<SensProblem>,
+}
+
+impl System for ParametricModel {
+    fn len(&self) -> usize {
+        self.base.len()
+    }
+    fn rhs(&self, t: f64, y: &[f64], ydot: &mut [f64]) -> CallbackResult {
+        self.base.rhs(t, y, ydot)
+    }
+    fn residual(&self, t: f64, y: &[f64], yp: &[f64], mass: &[f64], r: &mut [f64]) -> CallbackResult {
+        self.base.residual(t, y, yp, mass, r)
+    }
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut JacMatrix) -> CallbackResult {
+        self.base.jacobian(t, y, jac)
+    }
+    fn bandwidths(&self) -> (usize, usize) {
+        self.base.bandwidths()
+    }
+    fn stencil(&self) -> Vec<(usize, usize)> {
+        self.base.stencil()
+    }
+    fn jacobian_fills_band(&self) -> bool {
+        self.base.jacobian_fills_band()
+    }
+    fn mass(&self) -> Option<Vec<f64>> {
+        self.base.mass()
+    }
+}
+
+impl Parametric for ParametricModel {
+    fn parameters(&self) -> usize {
+        self.sp.params.len()
+    }
+    fn df_dp(&self, _t: f64, y: &[f64], out: &mut [Vec<f64>]) -> CallbackResult {
+        for (i, o) in out.iter_mut().enumerate() {
+            self.sp.df_dp_one(i, y, o)?;
+        }
+        Ok(())
+    }
+}
+
+/// The integrator of a sensitivity run: the scene's (CVODES or IDAS) with
+/// the sensitivities from `dy0/dp`, their error weights scaled by each
+/// parameter's scale, error control on.
+fn sensitive_integrator(sp: &Rc<SensProblem>, watch: Arc<dyn Watch>) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
+    let problem = &sp.problem;
+    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone() });
+    let mut settings = SensSettings::new(sp.params.iter().map(|p| p.scale).collect());
+    settings.error_control = sp.error_control;
+    let sens = Sensitive { s0: sp.s0(), settings };
+    sundials_wrap::build_sensitive(system, &start_of(problem), &problem.scene.solver, &sens)
+}
+
+/// Integrates the scene with its sensitivities through its output times,
+/// as `solve::simulate` does (the same recovery ladder; `on_output` sees
+/// each snapshot with its sensitivities as soon as it is reached).
+pub fn simulate_sensitive(sp: &Rc<SensProblem>, watch: Arc<dyn Watch>, on_output: &mut dyn FnMut(&Snapshot) -> Result<(), RunError>) -> Result<Outcome, RunError> {
+    let build = |w: Arc<dyn Watch>| sensitive_integrator(sp, w);
+    simulate_on(&sp.problem, watch, &build, on_output)
+}
