@@ -38,18 +38,32 @@ impl Steady {
 
 /// docs/model.md §4.1–4.2 at the centres of the scene's cells.
 pub fn steady_state(scene: &Scene) -> Steady {
+    steady_with(scene, true)
+}
+
+/// The exact steady state, with the paper's (3.4) velocity too when
+/// `paper34` (else `u_paper34` is empty). With `chi_mu = 0` the two
+/// friction forms are one, and the velocity is computed once.
+fn steady_with(scene: &Scene, paper34: bool) -> Steady {
     let p = &scene.params;
     let n = scene.cells;
     let z: Vec<f64> = (0..n).map(|i| (i as f64 + 0.5) * p.depth / n as f64).collect();
     let frozen = scene.model == Model::Momentum;
     let sc = SteadyConcentration::new(p, scene.phibar());
     let depth = p.depth;
-    let phi_fn = |zz: f64| if frozen { scene.initial.at(zz / depth) } else { sc.phi(zz) };
+    // The quadrature asks for phi at increasing depths: each inversion
+    // starts from the last one's root.
+    let near = std::cell::Cell::new(f64::NAN);
+    let phi_fn = |zz: f64| if frozen { scene.initial.at(zz / depth) } else { sc.phi_near(zz, &near) };
     let breaks: Vec<f64> = if frozen { scene.initial.breaks().iter().map(|b| b * depth).collect() } else { vec![] };
     let phi: Vec<f64> = z.iter().map(|&zz| phi_fn(zz)).collect();
     let exact = steady_velocity(p, &phi_fn, FrictionForm::Exact, &z, &breaks);
-    let paper = steady_velocity(p, &phi_fn, FrictionForm::Paper34, &z, &breaks);
-    Steady { z, phi, u: exact.u, u_paper34: paper.u, mu_c: exact.mu_c }
+    let u_paper34 = match (paper34, p.chi_mu == 0.0) {
+        (false, _) => Vec::new(),
+        (true, true) => exact.u.clone(),
+        (true, false) => steady_velocity(p, &phi_fn, FrictionForm::Paper34, &z, &breaks).u,
+    };
+    Steady { z, phi, u: exact.u, u_paper34, mu_c: exact.mu_c }
 }
 
 /// The transient ("rhomboid") velocity of figure 6a: §4.2 with the graded
@@ -85,7 +99,7 @@ pub fn steady_errors(scene: &Scene, watch: std::sync::Arc<dyn crate::integration
 /// Max-norm distances `(phi, u_hat)` of the state `y` of `problem` from the
 /// exact steady state of docs/model.md §4 at the cell centres.
 pub fn steady_distance(problem: &Problem, y: &[f64]) -> (f64, f64) {
-    let exact = steady_state(&problem.scene);
+    let exact = steady_with(&problem.scene, false);
     let d = &problem.disc;
     let (mut ep, mut eu) = (0.0f64, 0.0f64);
     for i in 0..d.n {

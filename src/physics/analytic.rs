@@ -12,6 +12,8 @@
 //!    `m(phi) = 1/(1 - chi_mu phi)` (exact) or the paper's empirical (3.4)
 //!    `(1 - 2.7 (1 - phi) chi_mu)/(1 - chi_mu phi)`.
 
+use std::cell::RefCell;
+
 use crate::physics::params::{Params, PressureProfile, WallCondition};
 
 /// Which friction factor `m(phi)` of §4.3.
@@ -56,7 +58,13 @@ pub fn g_of_phi(phi: f64, eps: f64) -> f64 {
 /// The `phi` with `G(phi) = target` (Newton in the logit, where
 /// `dG/ds = 1/(1 + eps (1 - phi))` lies in `[1/(1+eps), 1]`).
 pub fn g_inverse(target: f64, eps: f64) -> f64 {
-    let mut s = target;
+    logistic(g_inverse_logit(target, eps, target))
+}
+
+/// [`g_inverse`] as the logit `s` of phi, from the start `s0` (a nearby
+/// root: the logit `G`'s inverse took for a nearby target).
+pub fn g_inverse_logit(target: f64, eps: f64, s0: f64) -> f64 {
+    let mut s = s0;
     for _ in 0..100 {
         let phi = logistic(s);
         let step = (g_of_logit(s, eps) - target) * (1.0 + eps * (1.0 - phi));
@@ -65,7 +73,7 @@ pub fn g_inverse(target: f64, eps: f64) -> f64 {
             break;
         }
     }
-    logistic(s)
+    s
 }
 
 /// Quadrature of `f` on `[a, b]` with `panels` 5-point Gauss–Legendre panels.
@@ -90,13 +98,21 @@ impl SteadyConcentration {
         if segregates {
             let h = params.depth;
             let eps = sc.eps;
-            let nodes = gauss_nodes(&[0.0, h], h / 2000.0);
+            let kh = sc.k_integral(h);
+            if params.profile == PressureProfile::Constant && kh > 1e-3 {
+                sc.g0 = Some(constant_pressure_g0(eps, kh, phibar));
+                return sc;
+            }
+            let nodes = gauss_nodes(&[0.0, h], h / 500.0);
             let ks: Vec<f64> = nodes.iter().map(|&(z, _)| sc.k_integral(z)).collect();
-            // mean(g0) and its derivative, d phi / d G = phi (1-phi) (1 + eps (1-phi)).
+            // mean(g0) and its derivative, d phi / d G = phi (1-phi) (1 + eps (1-phi));
+            // each node's logit starts from its root for the last g0 tried.
+            let starts = RefCell::new(ks.clone());
             let mean = |g0: f64| {
                 let (mut m, mut dm) = (0.0, 0.0);
-                for (&(_, w), &k) in nodes.iter().zip(&ks) {
-                    let ph = g_inverse(g0 + k, eps);
+                for ((&(_, w), &k), s0) in nodes.iter().zip(&ks).zip(starts.borrow_mut().iter_mut()) {
+                    *s0 = g_inverse_logit(g0 + k, eps, *s0);
+                    let ph = logistic(*s0);
                     m += w * ph;
                     dm += w * ph * (1.0 - ph) * (1.0 + eps * (1.0 - ph));
                 }
@@ -131,6 +147,49 @@ impl SteadyConcentration {
             None => self.phibar,
         }
     }
+
+    /// [`SteadyConcentration::phi`] with the inversion started from the
+    /// logit in `near` (the root at a nearby depth; NaN for none), which
+    /// then holds this one's: for a sequence of close depths.
+    pub fn phi_near(&self, z: f64, near: &std::cell::Cell<f64>) -> f64 {
+        match self.g0 {
+            Some(g0) => {
+                let target = g0 + self.k_integral(z);
+                let start = if near.get().is_finite() { near.get() } else { target };
+                let s = g_inverse_logit(target, self.eps, start);
+                near.set(s);
+                logistic(s)
+            }
+            None => self.phibar,
+        }
+    }
+}
+
+/// `G(phi(0))` for constant pressure, where `G(phi(z)) = G(phi(0)) + k z`
+/// is linear in depth and the mean has a closed form: with `dz = dG / k`,
+/// `H phibar = (1/k) integral of phi dG = (Phi(phi_H) - Phi(phi_0)) / k`,
+/// `Phi' = phi G'`, `Phi(phi) = -ln(1 - phi) + ln(1 + eps (1 - phi))` (in the
+/// logit, without cancellation near 0 and 1). Newton in `G(phi(0))`, the
+/// mean's slope being `(phi_H - phi_0) / (k H)`. `kh = k H` not small (the
+/// difference of the two `Phi` would lose digits).
+fn constant_pressure_g0(eps: f64, kh: f64, phibar: f64) -> f64 {
+    let big_phi = |s: f64| softplus(s) + (eps * logistic(-s)).ln_1p();
+    let starts = std::cell::Cell::new((f64::NAN, f64::NAN));
+    let mean = |g0: f64| {
+        let (a, b) = starts.get();
+        let s0 = g_inverse_logit(g0, eps, if a.is_finite() { a } else { g0 });
+        let sh = g_inverse_logit(g0 + kh, eps, if b.is_finite() { b } else { g0 + kh });
+        starts.set((s0, sh));
+        ((big_phi(sh) - big_phi(s0)) / kh - phibar, (logistic(sh) - logistic(s0)) / kh)
+    };
+    let (mut lo, mut hi): (f64, f64) = (-1.0, 1.0);
+    while mean(lo).0 > 0.0 {
+        lo *= 2.0;
+    }
+    while mean(hi).0 < 0.0 {
+        hi *= 2.0;
+    }
+    crate::physics::roots::newton_bracketed(mean, lo, hi, 0.5 * (lo + hi), 1e-15)
 }
 
 /// The paper's logistic (3.3), `E = 0`, constant pressure:
@@ -190,33 +249,73 @@ pub fn steady_velocity(
                 .collect(),
         );
     }
-    let piece = |mu_c: f64, c: &[Node]| c.iter().map(|nd| nd.w * p.rheology.inverse(mu_c * nd.scale) * nd.conv).sum::<f64>();
-    let total = |mu_c: f64| cells.iter().map(|c| piece(mu_c, c)).sum::<f64>();
+    // Each node's I at the last mu_c tried: the next inversion starts there
+    // (Rheology::inverse_near), so the root search costs an iteration or
+    // two per node and step instead of a search from scratch.
+    let guesses: Vec<RefCell<Vec<f64>>> = cells.iter().map(|c| RefCell::new(vec![f64::NAN; c.len()])).collect();
+    // A cell's part of u and of du/dmu_c (dI/dmu = 1/mu'(I)).
+    let piece = |mu_c: f64, k: usize| {
+        let mut g = guesses[k].borrow_mut();
+        let (mut u, mut du) = (0.0, 0.0);
+        // Neighbouring nodes often ask for the same mu (a uniform mubar p /
+        // p_w: constant pressure with chi_mu = 0 or a uniform phi): one
+        // inversion serves a run of them.
+        let (mut last, mut i, mut slope) = (f64::NAN, 0.0, 0.0);
+        for (nd, gi) in cells[k].iter().zip(g.iter_mut()) {
+            let target = mu_c * nd.scale;
+            if target != last {
+                i = if gi.is_finite() { p.rheology.inverse_near(target, *gi) } else { p.rheology.inverse(target) };
+                slope = p.rheology.dmu(i);
+                last = target;
+            }
+            *gi = i;
+            u += nd.w * i * nd.conv;
+            du += nd.w * nd.conv * nd.scale / slope;
+        }
+        (u, du)
+    };
+    // The cells' parts of u at the last mu_c tried: where the root is that
+    // mu_c to its tolerance, they are u's without another pass.
+    let last: RefCell<(f64, Vec<f64>)> = RefCell::new((f64::NAN, vec![0.0; cells.len()]));
+    let total = |mu_c: f64| {
+        let parts: Vec<(f64, f64)> = (0..cells.len()).map(|k| piece(mu_c, k)).collect();
+        {
+            let mut l = last.borrow_mut();
+            l.0 = mu_c;
+            l.1.iter_mut().zip(&parts).for_each(|(a, b)| *a = b.0);
+        }
+        let (u, du) = parts.iter().fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        // In logarithms: u grows about exponentially as mu_c falls to the
+        // yield (mu_1), where Newton on u itself creeps. An infinite slope
+        // (a law flat at rest) leaves the step to bisection.
+        if u <= 0.0 {
+            return (f64::NEG_INFINITY, 0.0);
+        }
+        ((u / p.u_w).ln(), if du.is_finite() { du / u } else { 0.0 })
+    };
     let mu_c = match p.wall {
         WallCondition::Stress => p.mu_w,
         WallCondition::Velocity => {
-            let (mut lo, mut hi) = (0.0, p.rheology.mu2.max(p.mu_w));
-            while total(hi) < p.u_w && hi < 1e3 {
-                hi *= 1.5;
-            }
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if total(mid) < p.u_w {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-                if hi - lo < 1e-15 * hi {
-                    break;
-                }
-            }
-            0.5 * (lo + hi)
+            // u(mu_c) grows from 0 at mu_c = 0 without bound (mu_inf > 0;
+            // Jop's law: to infinity at mu2), so [0, 1e3] brackets the root;
+            // Newton from the start below rarely leaves it.
+            let (lo, hi) = (0.0, 1e3);
+            // Start from the friction of uniform shear (u_w/H) at the wall's
+            // pressure and the mean grain size: within a few per cent.
+            let phi_mean = integrate(phi, 0.0, h, 50) / h;
+            let uniform = p.rheology.mu(p.inertial_number(p.u_w / h, phi_mean, p.p_w)) / m(phi_mean);
+            crate::physics::roots::newton_bracketed(total, lo, hi, uniform.clamp(lo, hi), 1e-15)
         }
     };
     // u at edge k = sum of the pieces below it.
+    let kept = {
+        let l = last.borrow();
+        ((l.0 - mu_c).abs() <= 1e-14 * mu_c).then(|| l.1.clone())
+    };
+    let parts = kept.unwrap_or_else(|| (0..cells.len()).map(|k| piece(mu_c, k).0).collect());
     let mut below = vec![0.0; edges.len()];
     for k in (0..edges.len() - 1).rev() {
-        below[k] = below[k + 1] + piece(mu_c, &cells[k]);
+        below[k] = below[k + 1] + parts[k];
     }
     let u = zs
         .iter()
@@ -246,4 +345,90 @@ fn gauss_nodes(edges: &[f64], max_width: f64) -> Vec<(f64, f64)> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::params::{PressureProfile, WallCondition};
+
+    /// The velocity of §4.2 as it was first computed, the oracle's
+    /// reference: every node inverted from scratch (`Rheology::inverse`)
+    /// and the wall's friction by bisection, on the same nodes.
+    fn reference_velocity(p: &Params, phi: &dyn Fn(f64) -> f64, zs: &[f64]) -> (f64, Vec<f64>) {
+        let h = p.depth;
+        let mut edges: Vec<f64> = vec![0.0, h];
+        edges.extend(zs.iter().copied());
+        edges.sort_by(f64::total_cmp);
+        edges.dedup();
+        let cells: Vec<Vec<(f64, f64, f64)>> = edges
+            .windows(2)
+            .map(|w| gauss_nodes(w, h / 2000.0).into_iter().map(|(z, wt)| (wt, p.p_w / (1.0 - p.chi_mu * phi(z)) / p.pressure(z), (p.pressure(z) / p.rho).sqrt() / p.dbar(phi(z)).0)).collect())
+            .collect();
+        let piece = |mu_c: f64, c: &[(f64, f64, f64)]| c.iter().map(|&(w, s, v)| w * p.rheology.inverse(mu_c * s) * v).sum::<f64>();
+        let total = |mu_c: f64| cells.iter().map(|c| piece(mu_c, c)).sum::<f64>();
+        let mu_c = if p.wall == WallCondition::Stress {
+            p.mu_w
+        } else {
+            let (mut lo, mut hi) = (0.0, p.rheology.mu2.max(p.mu_w));
+            while total(hi) < p.u_w {
+                hi *= 1.5;
+            }
+            while hi - lo >= 1e-15 * hi {
+                let mid = 0.5 * (lo + hi);
+                if total(mid) < p.u_w {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let mut below = vec![0.0; edges.len()];
+        for k in (0..edges.len() - 1).rev() {
+            below[k] = below[k + 1] + piece(mu_c, &cells[k]);
+        }
+        (mu_c, zs.iter().map(|&z| below[edges.partition_point(|&e| e < z)]).collect())
+    }
+
+    /// The warm-started inversions and the Newton iteration for the wall's
+    /// friction give the reference's steady state to 1e-10 (u / u_w and
+    /// phi), on the paper's default case, lithostatic pressure, a friction
+    /// asymmetry, a stress wall and figure 8's deep layer near the yield.
+    #[test]
+    fn the_fast_steady_state_is_the_reference_one() {
+        let base = Params::paper_defaults();
+        let mut cases = vec![base.clone()];
+        let mut l = base.clone();
+        l.profile = PressureProfile::Lithostatic;
+        cases.push(l);
+        let mut c = base.clone();
+        c.chi_mu = -0.03;
+        cases.push(c);
+        let mut s = base.clone();
+        s.wall = WallCondition::Stress;
+        cases.push(s);
+        let mut f8 = base.clone();
+        (f8.p_w, f8.u_w, f8.mu_w) = (1000.0, 1.0, 0.8);
+        f8.h = (f8.mu_w / 0.342 - 1.0) * f8.p_w / (f8.rho * f8.g * f8.phi_solid);
+        f8.depth = f8.h;
+        cases.push(f8);
+        for (k, p) in cases.iter().enumerate() {
+            let sc = SteadyConcentration::new(p, 0.5);
+            let zs: Vec<f64> = (0..200).map(|i| (i as f64 + 0.5) * p.depth / 200.0).collect();
+            let phi = |z: f64| sc.phi(z);
+            let fast = steady_velocity(p, &phi, FrictionForm::Exact, &zs, &[]);
+            let (mu_c, u) = reference_velocity(p, &phi, &zs);
+            let du = fast.u.iter().zip(&u).map(|(a, b)| (a - b).abs() / p.u_w).fold(0.0, f64::max);
+            assert!((fast.mu_c - mu_c).abs() < 1e-12 && du < 1e-10, "case {k}: mu_c {} against {mu_c}, u_hat {du:e}", fast.mu_c);
+            // The closed-form mean (constant pressure) and the quadrature's
+            // (lithostatic) give phibar by a quadrature of their own.
+            let mean = integrate(&|z| sc.phi(z), 0.0, p.depth, 4000) / p.depth;
+            assert!((mean - 0.5).abs() < 1e-12, "case {k}: mean phi {mean}");
+            // phi: warm-started along the depths against from scratch.
+            let near = std::cell::Cell::new(f64::NAN);
+            let dphi = zs.iter().map(|&z| (sc.phi_near(z, &near) - g_inverse(sc.g0.unwrap() + sc.k_integral(z), sc.eps)).abs()).fold(0.0, f64::max);
+            assert!(dphi < 1e-12, "case {k}: phi {dphi:e}");
+        }
+    }
 }

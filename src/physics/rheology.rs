@@ -522,6 +522,69 @@ impl Rheology {
         x.exp()
     }
 
+    /// [`Rheology::inverse`] from a nearby `I` (the root for a nearby
+    /// `mu`): the same safeguarded Newton iteration in `ln I`, bracketed by
+    /// steps out from `guess` instead of from the chord's inverse, so that a
+    /// sequence of close `mu` costs an iteration or two each. The root is
+    /// [`Rheology::inverse`]'s to the iteration's tolerance.
+    pub fn inverse_near(&self, mu: f64, guess: f64) -> f64 {
+        if (self.joint == Joint::Chord && self.blend == 0.0) || mu <= 0.0 || !(guess > 0.0 && guess.is_finite()) {
+            return self.inverse(mu);
+        }
+        let f = |x: f64| {
+            let i = x.exp();
+            let (m, dm) = self.mu_dmu(i);
+            (m - mu, dm * i)
+        };
+        // Plain Newton from the guess while |f| falls (from a close guess it
+        // converges in two or three steps); else a bracket out from the last
+        // point, and the bracketed iteration.
+        let (mut x0, (mut f0, mut d0)) = (guess.ln(), f(guess.ln()));
+        for _ in 0..8 {
+            if f0 == 0.0 {
+                return x0.exp();
+            }
+            if !(d0 > 0.0 && d0.is_finite()) {
+                break;
+            }
+            let step = f0 / d0;
+            if step.abs() < 1e-16 * (1.0 + x0.abs()) || step.abs() <= 2.0 * f64::EPSILON * x0.abs() {
+                return (x0 - step).exp();
+            }
+            let x1 = x0 - step;
+            let (f1, d1) = f(x1);
+            if !(f1.abs() < f0.abs()) {
+                break;
+            }
+            (x0, f0, d0) = (x1, f1, d1);
+        }
+        let (mut lo, mut hi, mut step) = (x0, x0, 1e-3);
+        if f0 < 0.0 {
+            loop {
+                hi = lo + step;
+                if f(hi).0 >= 0.0 {
+                    break;
+                }
+                (lo, step) = (hi, 4.0 * step);
+                if hi > 700.0 {
+                    return self.inverse(mu);
+                }
+            }
+        } else {
+            loop {
+                lo = hi - step;
+                if f(lo).0 <= 0.0 {
+                    break;
+                }
+                (hi, step) = (lo, 4.0 * step);
+                if lo < -700.0 {
+                    return self.inverse(mu);
+                }
+            }
+        }
+        crate::physics::roots::newton_bracketed(f, lo, hi, x0.clamp(lo, hi), 1e-16).exp()
+    }
+
     /// [`Rheology::inverse`] of the law with the chord (paper 3.1 above `mu(I1)`).
     fn inverse_chord(&self, mu: f64) -> f64 {
         if mu <= 0.0 {

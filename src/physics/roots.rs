@@ -5,7 +5,9 @@
 /// Finds `x` in `[lo, hi]` with `f(x) = 0`, for `f` increasing with
 /// `f(lo) <= 0 <= f(hi)`; `f` returns the value and the derivative. Newton
 /// steps are taken when they stay inside the shrinking bracket, bisection
-/// otherwise; stops when a step is below `tol * (1 + |x|)`.
+/// otherwise; stops when a step is below `tol * (1 + |x|)` or at the
+/// rounding of `x` (two ulps: a tolerance finer than that would otherwise
+/// let the iteration circle the root in rounding until its cap).
 pub fn newton_bracketed(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64, x0: f64, tol: f64) -> f64 {
     let mut x = x0.clamp(lo, hi);
     for _ in 0..200 {
@@ -18,9 +20,15 @@ pub fn newton_bracketed(f: impl Fn(f64) -> (f64, f64), mut lo: f64, mut hi: f64,
         } else {
             hi = x;
         }
+        let small = |step: f64| step < tol * (1.0 + x.abs()) || step <= 2.0 * f64::EPSILON * x.abs();
         let newton = x - fx / dfx;
+        // A Newton correction below the tolerance is convergence, even where
+        // it cannot move x off the end of the bracket it just set.
+        if dfx > 0.0 && small((newton - x).abs()) {
+            return newton;
+        }
         let next = if dfx > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        if (next - x).abs() < tol * (1.0 + x.abs()) {
+        if small((next - x).abs()) {
             return next;
         }
         x = next;
