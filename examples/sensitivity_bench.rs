@@ -8,7 +8,8 @@
 //! (`mixture.chi_mu`, `segregation.diffusion`, `wall.pressure`) with the
 //! sensitivities in the error test and without, and of the 2p plain runs
 //! that central differences would need, each as a multiple of the plain
-//! run; then a two-parameter fit (chi_mu and `segregation.diffusion`) of
+//! run (each the median ratio of pairs run back to back, so that a shared
+//! machine's load weighs on both alike); then a two-parameter fit (chi_mu and `segregation.diffusion`) of
 //! phi profiles at t_hat = 10, 100, 1000 made at chi_mu = 0.02, A = 0.09,
 //! from the case's values, in runs and as a multiple of a plain run to the
 //! same times.
@@ -28,11 +29,27 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn timed(reps: usize, mut f: impl FnMut()) -> f64 {
-    median((0..reps).map(|_| {
-        let t = Instant::now();
-        f();
-        t.elapsed().as_secs_f64()
-    }).collect())
+    median((0..reps).map(|_| once(&mut f)).collect())
+}
+
+fn once(f: &mut impl FnMut()) -> f64 {
+    let t = Instant::now();
+    f();
+    t.elapsed().as_secs_f64()
+}
+
+/// `b`'s time as a multiple of `a`'s: the median of the ratios of `reps`
+/// pairs run back to back (a shared machine's load then weighs on both
+/// alike), and `b`'s median time.
+fn paired(reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> (f64, f64) {
+    let (mut ratios, mut times) = (Vec::new(), Vec::new());
+    for _ in 0..reps {
+        let ta = once(&mut a);
+        let tb = once(&mut b);
+        ratios.push(tb / ta);
+        times.push(tb);
+    }
+    (median(ratios), median(times))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -54,9 +71,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             sp.error_control = error_control;
             let sp = Rc::new(sp);
             let mut st = 0;
-            let t = timed(reps, || st = simulate_sensitive(&sp, Arc::new(Unwatched), &mut |_| Ok(())).expect("sensitivity run").stats.steps);
+            let (ratio, t) = paired(reps, || drop(simulate_quiet(&plain_problem)), || st = simulate_sensitive(&sp, Arc::new(Unwatched), &mut |_| Ok(())).expect("sensitivity run").stats.steps);
             let label = format!("p = {p}, error control {}", if error_control { "on" } else { "off" });
-            println!("{label:<44} {t:>9.4} s {:>7.2}x  {st:>7} steps   (budget 1 + p = {})", t / plain, 1 + p);
+            println!("{label:<44} {t:>9.4} s {ratio:>7.2}x  {st:>7} steps   (budget 1 + p = {})", 1 + p);
         }
         println!("{:<44} {:>9.4} s {:>7.2}x", format!("p = {p}, central differences: {} plain runs", 2 * p), 2.0 * p as f64 * plain, 2.0 * p as f64);
     }
@@ -77,14 +94,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let data = Data::from_columns("data", vec![("t_hat".into(), t), ("z_hat".into(), z), ("phi_s".into(), phi)])?;
     let short_problem = Problem::new(&short.scene()?);
-    let plain_short = timed(reps, || drop(simulate_quiet(&short_problem).expect("plain run")));
     let keys = vec!["mixture.chi_mu".to_string(), "segregation.diffusion".to_string()];
     let mut r = None;
-    let tf = timed(reps.min(3), || r = Some(fit(&short, &keys, &data, 30, Arc::new(Unwatched)).expect("fit")));
+    let (ratio, tf) = paired(reps.min(3), || drop(simulate_quiet(&short_problem)), || r = Some(fit(&short, &keys, &data, 30, Arc::new(Unwatched)).expect("fit")));
     let r = r.expect("a fit ran");
     println!(
-        "fit of chi_mu, A to phi at t_hat 10, 100, 1000: {tf:.4} s = {:.1} plain runs to t_hat 1000 ({plain_short:.4} s); {} iterations, {} runs, {}; chi_mu {:.9} (0.02), A {:.9} (0.09)",
-        tf / plain_short, r.iterations, r.runs, r.status, r.values[0], r.values[1]
+        "fit of chi_mu, A to phi at t_hat 10, 100, 1000: {tf:.4} s = {ratio:.1} plain runs to t_hat 1000; {} iterations, {} runs, {}; chi_mu {:.9} (0.02), A {:.9} (0.09)",
+        r.iterations, r.runs, r.status, r.values[0], r.values[1]
     );
     Ok(())
 }
