@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use granstokes::commands::{cases, convergence, fit, plot, run, scales, sensitivity, stability, steady, sweep};
+use granstokes::commands::{cases, convergence, fit, merge, plot, run, scales, sensitivity, stability, steady, sweep};
 use granstokes::integration::RunError;
 
 #[derive(Parser)]
@@ -48,6 +48,10 @@ enum Command {
     /// Where methods fail: outcome of each method over a grid of one or two
     /// case keys; writes stability.csv and a chart per method.
     Stability(stability::Args),
+    /// Check and join the parts of a map run with --shard (stability,
+    /// sweep): one map, every part once; writes the merged CSV, its record
+    /// and the charts, as an unsharded run would.
+    Merge(merge::Args),
     /// Draw the charts (SVG and PNG) of a directory written by run, steady,
     /// convergence, sweep, stability or scales --grid.
     Plot(plot::Args),
@@ -70,6 +74,7 @@ fn main() -> ExitCode {
         Command::Stability(a) => stability::execute(a),
         Command::Sensitivity(a) => sensitivity::execute(a),
         Command::Fit(a) => fit::execute(a),
+        Command::Merge(a) => merge::execute(a),
         Command::Plot(a) => plot::execute(a),
         Command::Convergence(a) => convergence::execute(a),
         Command::Cases(a) => cases::execute(a),

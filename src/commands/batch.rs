@@ -150,6 +150,9 @@ impl Shard {
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
     pub fn parse(spec: &str) -> Result<Shard, InputError> {
+        if spec == "slurm" {
+            return Shard::from_slurm(|k| std::env::var(k).ok());
+        }
         let bad = |why: &str| InputError::new("--shard", format!("`{}`: {why}", crate::io::clip(spec, 40)));
         let (i, n) = spec.split_once('/').ok_or_else(|| bad("expected i/n with 1 <= i <= n"))?;
         let whole = |s: &str| s.trim().parse::<u128>().map_err(|_| bad("expected i/n with whole numbers 1 <= i <= n"));
@@ -161,6 +164,41 @@ impl Shard {
             return Err(bad("expected i/n with 1 <= i <= n"));
         }
         Ok(Shard { index: index as usize, count: count as usize })
+    }
+
+    /// `--shard slurm`: the part a Slurm job array's task is, from the
+    /// environment `var` reads: `i = SLURM_ARRAY_TASK_ID -
+    /// SLURM_ARRAY_TASK_MIN + 1` of `n = SLURM_ARRAY_TASK_COUNT`. An array
+    /// with a step other than 1 (`SLURM_ARRAY_TASK_STEP`, or `MAX - MIN + 1`
+    /// other than the count) would leave parts out, and is refused, as are
+    /// missing variables, naming them.
+    pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard, InputError> {
+        let bad = |why: String| InputError::new("--shard", format!("slurm: {why}"));
+        let names = ["SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT"];
+        let missing: Vec<&str> = names.iter().copied().filter(|k| var(k).is_none()).collect();
+        if !missing.is_empty() {
+            return Err(bad(format!("{} not set: run inside a job array (sbatch --array=1-N), or give --shard i/n", missing.join(", "))));
+        }
+        let whole = |k: &str| -> Result<u128, InputError> {
+            let v = var(k).unwrap_or_default();
+            v.trim().parse::<u128>().map_err(|_| bad(format!("{k} = `{}` is not a whole number", crate::io::clip(&v, 20))))
+        };
+        let (id, min, count) = (whole(names[0])?, whole(names[1])?, whole(names[2])?);
+        if let Some(step) = var("SLURM_ARRAY_TASK_STEP") {
+            if step.trim() != "1" {
+                return Err(bad(format!("SLURM_ARRAY_TASK_STEP = {step}: an array with a step other than 1 leaves parts out (use --array=MIN-MAX)")));
+            }
+        }
+        if var("SLURM_ARRAY_TASK_MAX").is_some() {
+            let max = whole("SLURM_ARRAY_TASK_MAX")?;
+            if max < min || max - min + 1 != count {
+                return Err(bad(format!("tasks {min} to {max} are not {count} consecutive ones (a stepped or sparse array leaves parts out: use --array=MIN-MAX)")));
+            }
+        }
+        if id < min || id - min + 1 > count || count == 0 || count > MAX_SHARDS as u128 {
+            return Err(bad(format!("task {id} is not one of {count} from {min}")));
+        }
+        Ok(Shard { index: (id - min + 1) as usize, count: count as usize })
     }
 
     /// The items of this shard out of `total`: shard i of n takes
@@ -255,6 +293,10 @@ pub struct MapRecord {
     pub digest: String,
     /// `i/n`: which part of the map the directory holds.
     pub shard: String,
+    /// The points of the whole map (so that `merge` can tell a part that
+    /// stopped short); absent in a record that does not say.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<usize>,
 }
 
 impl MapRecord {
@@ -268,11 +310,23 @@ impl MapRecord {
             "options": options,
         });
         let digest = format!("{:016x}", fnv1a(serde_json::to_string(&fingerprint)?.as_bytes()));
-        Ok(MapRecord { command: command.to_string(), fingerprint, digest, shard: shard.label() })
+        Ok(MapRecord { command: command.to_string(), fingerprint, digest, shard: shard.label(), points: None })
+    }
+
+    /// This record, saying that the whole map has `n` points.
+    pub fn with_points(mut self, n: usize) -> MapRecord {
+        self.points = Some(n);
+        self
     }
 
     /// Why `self` (what is asked now) is not the map `old` records, or `None`.
-    fn differences(&self, old: &MapRecord) -> Option<String> {
+    pub(crate) fn differences(&self, old: &MapRecord) -> Option<String> {
+        self.differences_as(old, ("there", "now"))
+    }
+
+    /// [`MapRecord::differences`], each value labelled by where it is
+    /// (`old`'s, then `self`'s).
+    pub(crate) fn differences_as(&self, old: &MapRecord, labels: (&str, &str)) -> Option<String> {
         if self.command != old.command {
             return Some(format!("it holds a map of `{}`, not of `{}`", old.command, self.command));
         }
@@ -291,7 +345,7 @@ impl MapRecord {
             .filter_map(|k| {
                 let (was, now) = (find(&a, k), find(&b, k));
                 let shown = |v: Option<String>| v.unwrap_or_else(|| "unset".into());
-                (was != now).then(|| format!("{} {} there, {} now", k.strip_prefix("case.").or(k.strip_prefix("options.")).unwrap_or(k), clip(&shown(was)), clip(&shown(now))))
+                (was != now).then(|| format!("{} {} {}, {} {}", k.strip_prefix("case.").or(k.strip_prefix("options.")).unwrap_or(k), clip(&shown(was)), labels.0, clip(&shown(now)), labels.1))
             })
             .collect();
         match diffs.len() {

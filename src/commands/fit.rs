@@ -502,5 +502,5 @@ fn chart(dir: &Path, name: &str, r: &FitResult) -> Result<Vec<PathBuf>, RunError
         let depth = Axis::lin("depth ẑ = z/H (plate at 0)").range(0.0, 1.0).inverted();
         panels.push(Panel::Line(LineChart::new(&format!("{name}: data and fit ({})", r.parameters.join(", ")), Axis::lin(label), depth, series).legend(Corner::MiddleRight)));
     }
-    Ok(save(&dir.join("fit"), &panels, W * panels.len() as u32, H)?)
+    Ok(save(&dir.join("fit"), &panels, W, H)?)
 }

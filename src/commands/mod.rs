@@ -20,6 +20,7 @@ pub mod cases;
 pub mod convergence;
 pub mod fit;
 pub mod interrupt;
+pub mod merge;
 pub mod plot;
 pub mod progress;
 pub mod run;
@@ -60,9 +61,11 @@ pub struct BatchArgs {
     /// Parallel runs (default: all cores). Timings are cleanest with 1.
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Run only part i of n (e.g. 2/8) of the list of runs; the parts' CSV
-    /// files, concatenated in order, are the whole (only part 1 has the header).
-    #[arg(long, value_name = "i/n")]
+    /// Run only part i of n (e.g. 2/8) of the list of runs, or `slurm`: the
+    /// part a Slurm job array's task is (SLURM_ARRAY_TASK_ID - MIN + 1 of
+    /// SLURM_ARRAY_TASK_COUNT). `granstokes merge` checks the parts and
+    /// joins them (docs/cluster.md).
+    #[arg(long, value_name = "i/n|slurm")]
     pub shard: Option<String>,
     /// Keep the rows already in the output CSV (of an interrupted run of
     /// the same command) and run only the points missing from it.

@@ -242,7 +242,7 @@ fn history_chart(dir: &Path, sp: &SensProblem, history: &[HistoryRow]) -> Result
     if panels.is_empty() {
         return Ok(Vec::new());
     }
-    Ok(save(&dir.join("sensitivity-history"), &panels, W * panels.len() as u32, H)?)
+    Ok(save(&dir.join("sensitivity-history"), &panels, W, H)?)
 }
 
 /// A key as a file name's word (`mixture.chi_mu`: `mixture-chi_mu`).

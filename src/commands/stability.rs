@@ -289,7 +289,7 @@ pub fn stability(case: &Case, opts: &StabilityOptions, out_dir: &Path) -> Result
         "--methods": opts.methods.iter().map(MethodChoice::name).collect::<Vec<_>>(),
         "--max-steps": opts.max_steps,
     });
-    let record = MapRecord::new("stability", case, options, opts.shard)?;
+    let record = MapRecord::new("stability", case, options, opts.shard)?.with_points(all.len());
     let out = RowsOut {
         what: "stability",
         dir: out_dir,
@@ -370,6 +370,11 @@ pub fn charts(dir: &Path, rows: &[StabilityRow]) -> Result<Vec<PathBuf>, RunErro
         }
         let mut y = Axis::lin(&format!("method (0 = {})", methods.join(", ")));
         y.range = None;
+        let (mut steps, mut dist) = (vec![f64::NAN; xs.len() * ys.len()], vec![f64::NAN; xs.len() * ys.len()]);
+        for r in rows {
+            let j = methods.iter().position(|m| m == &r.method).expect("every method is listed");
+            (steps[j * xs.len() + find(r.x)], dist[j * xs.len() + find(r.x)]) = cost_and_distance(r);
+        }
         let g = GridChart {
             title: format!("outcome over {}", first.key_x),
             x: axis_for(&first.key_x, &xs),
@@ -379,15 +384,19 @@ pub fn charts(dir: &Path, rows: &[StabilityRow]) -> Result<Vec<PathBuf>, RunErro
             ys,
             fill: Fill::Categories { names, index },
         };
-        out.extend(save(&dir.join("stability"), &[Panel::Grid(g)], W + 200, H)?);
+        let panels = with_cost_and_distance(g, steps, dist);
+        out.extend(save(&dir.join("stability"), &panels, W + 200, H)?);
         return Ok(out);
     }
     let ys = uniq(rows.iter().map(|r| r.y));
     let findy = |y: f64| ys.iter().position(|v| same(*v, y)).expect("every y is in ys");
     for m in &methods {
         let mut index = vec![cat("invalid input"); xs.len() * ys.len()];
+        let (mut steps, mut dist) = (vec![f64::NAN; xs.len() * ys.len()], vec![f64::NAN; xs.len() * ys.len()]);
         for r in rows.iter().filter(|r| &r.method == m) {
-            index[findy(r.y) * xs.len() + find(r.x)] = cat(&r.outcome);
+            let k = findy(r.y) * xs.len() + find(r.x);
+            index[k] = cat(&r.outcome);
+            (steps[k], dist[k]) = cost_and_distance(r);
         }
         let g = GridChart {
             title: format!("{m}: outcome over {} × {}", first.key_x, first.key_y),
@@ -398,9 +407,32 @@ pub fn charts(dir: &Path, rows: &[StabilityRow]) -> Result<Vec<PathBuf>, RunErro
             ys: ys.clone(),
             fill: Fill::Categories { names: names.clone(), index },
         };
-        out.extend(save(&dir.join(format!("stability-{m}")), &[Panel::Grid(g)], W + 200, H)?);
+        let panels = with_cost_and_distance(g, steps, dist);
+        out.extend(save(&dir.join(format!("stability-{m}")), &panels, W + 200, H)?);
     }
     Ok(out)
+}
+
+/// A point's cost (its steps) and its final state's distance from the
+/// exact steady state (the larger of phi's and u_hat's), NaN where the
+/// point did not run or has no steady error.
+fn cost_and_distance(r: &StabilityRow) -> (f64, f64) {
+    let d = r.steady_error_phi.max(r.steady_error_u_hat);
+    (if r.steps > 0 { r.steps as f64 } else { f64::NAN }, if d.is_finite() && d > 0.0 { d } else { f64::NAN })
+}
+
+/// The outcome map `g` with, beside it, the same grid coloured by the
+/// steps each point took and by its distance from the exact steady state,
+/// on log scales: where every point finishes, where the problem is hard
+/// and where a run ends short of the steady state.
+fn with_cost_and_distance(g: GridChart, steps: Vec<f64>, dist: Vec<f64>) -> Vec<Panel> {
+    let panel = |title: &str, values: Vec<f64>, label: &str| GridChart {
+        title: format!("{}: {title}", g.title.split(':').next().unwrap_or("")),
+        fill: Fill::Values { values, log: true, label: label.into() },
+        ..g.clone()
+    };
+    let (a, b) = (panel("steps", steps, "steps"), panel("distance from the exact steady state", dist, "max |Δφ|, |Δû|"));
+    vec![Panel::Grid(g), Panel::Grid(a), Panel::Grid(b)]
 }
 
 #[cfg(test)]

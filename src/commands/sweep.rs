@@ -369,7 +369,7 @@ pub fn sweep(case: &Case, opts: &SweepOptions, out_dir: &Path) -> Result<(Vec<Sw
         "--repeat": opts.repeats,
         "--max-steps": opts.max_steps,
     });
-    let record = MapRecord::new("sweep", case, options, opts.shard)?;
+    let record = MapRecord::new("sweep", case, options, opts.shard)?.with_points(points.len());
     let json = if opts.shard.is_whole() { "sweep.json".to_string() } else { format!("sweep-shard-{}-of-{}.json", opts.shard.index, opts.shard.count) };
     let derived = [json.as_str(), "work-precision.svg", "work-precision.png"];
     let out = RowsOut {
