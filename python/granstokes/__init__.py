@@ -17,7 +17,9 @@ Overrides are a dict of dotted keys, as the command line's ``--set``::
     r.phi.shape          # (output times, cells)
     g.steady("fig3-rd2", {"grid.cells": 100}).phi
 
-:func:`sensitivity` gives the derivatives of the profiles with respect to
+:func:`map` runs a parameter map, in-process or on a Dask cluster or any
+``concurrent.futures`` executor, into an ``xarray.Dataset`` (the optional
+extra ``dask``). :func:`sensitivity` gives the derivatives of the profiles with respect to
 case keys (forward sensitivities, as ``granstokes sensitivity``) and
 :func:`fit` finds case keys from measured profiles (as ``granstokes fit``)::
 
@@ -36,6 +38,7 @@ import os
 
 from . import _native
 from ._native import InputError, Run, SolverError, Steady, cases, run, run_many, scales, sensitivity, steady
+from ._map import map
 
 __all__ = [
     "cases",
@@ -46,6 +49,7 @@ __all__ = [
     "scales",
     "sensitivity",
     "fit",
+    "map",
     "Run",
     "Steady",
     "InputError",

@@ -176,6 +176,21 @@ fn resolved(case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, time
     Ok((c, s))
 }
 
+/// The scene with the solver of a method word (`bdf-band`,
+/// `dirk-klu:ARKODE_TRBDF2_3_3_2`, …, as `--methods` reads it), if given.
+fn with_method(scene: Scene, method: Option<&str>) -> Result<Scene, CoreInputError> {
+    match method {
+        None => Ok(scene),
+        Some(m) => {
+            let choices = granstokes::commands::parse_methods(m).map_err(|e| CoreInputError::new("method", e.reason))?;
+            match choices.as_slice() {
+                [one] => scene.with_method(one).map_err(|e| CoreInputError::new("method", e.reason)),
+                _ => Err(CoreInputError::new("method", format!("`{m}` names {} methods: give one", choices.len()))),
+            }
+        }
+    }
+}
+
 /// A time integration: the profiles at the initial state and at each
 /// output time reached. `u_hat` and `phi` have the shape
 /// `(len(t_hat), cells)`; `t` (s) and `z` (m) are `t_hat` and `z_hat` in SI
@@ -281,6 +296,7 @@ fn run_of(py: Python<'_>, s: Solved) -> PyResult<(Py<Run>, Option<PyErr>)> {
         "integrate_seconds": outcome.integrate_seconds,
         "t_hat_reached": outcome.t_hat_reached,
         "warnings": s.report.warnings,
+        "history": snaps.iter().map(|x| granstokes::io::Summary::of(disc, x)).collect::<Vec<_>>(),
     });
     let mut resolved = s.case.clone();
     resolved.model = s.problem.scene.model.into();
@@ -334,9 +350,10 @@ fn case(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, Py
 /// `output.times`. A failure raises `SolverError` (with the run up to it
 /// in `.partial`); Ctrl-C stops the solve and raises `KeyboardInterrupt`.
 #[pyfunction]
-#[pyo3(signature = (case, overrides=None, *, times=None))]
-fn run(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, times: Option<Vec<f64>>) -> PyResult<Py<Run>> {
+#[pyo3(signature = (case, overrides=None, *, times=None, method=None))]
+fn run(py: Python<'_>, case: &Bound<'_, PyAny>, overrides: Option<&Bound<'_, PyDict>>, times: Option<Vec<f64>>, method: Option<&str>) -> PyResult<Py<Run>> {
     let (c, scene) = resolved(case, overrides, times).map_err(|e| input_error(py, &e))?;
+    let scene = with_method(scene, method).map_err(|e| input_error(py, &e))?;
     let guard = sigint::Guard::new();
     let solved = py.allow_threads(|| solve(c, &scene));
     drop(guard);
