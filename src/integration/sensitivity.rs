@@ -104,12 +104,12 @@ impl SensProblem {
             sheared[k] = if d.is_velocity(k) { 1.0 - z } else { 0.2 + 0.6 * z };
         }
         let s0 = self.s0();
-        let mut out = vec![vec![0.0; d.len()]; self.params.len()];
+        let (mut out, mut scratch) = (vec![vec![0.0; d.len()]; self.params.len()], vec![0.0; d.len()]);
         for (i, p) in self.params.iter().enumerate() {
             let mut enters = s0[i].iter().any(|v| *v != 0.0);
             for y in [&self.problem.y0, &sheared] {
                 // A state out of the model's domain says nothing either way.
-                if self.df_dp_one(i, y, &mut out[i]).is_ok() {
+                if self.df_dp_one(i, y, &mut out[i], &mut scratch).is_ok() {
                     enters |= out[i].iter().any(|v| *v != 0.0);
                 }
             }
@@ -132,13 +132,12 @@ impl SensProblem {
             .collect()
     }
 
-    fn df_dp_one(&self, i: usize, y: &[f64], out: &mut [f64]) -> CallbackResult {
-        let n = y.len();
-        let mut f_lo = vec![0.0; n];
-        rhs_checked(&self.lo[i].disc, y, &mut f_lo)?;
+    /// `out = df/dp_i` at `y`, with `f_lo` a scratch vector of `y`'s length.
+    fn df_dp_one(&self, i: usize, y: &[f64], out: &mut [f64], f_lo: &mut [f64]) -> CallbackResult {
+        rhs_checked(&self.lo[i].disc, y, f_lo)?;
         rhs_checked(&self.hi[i].disc, y, out)?;
         let w = self.params[i].hi - self.params[i].lo;
-        for (o, l) in out.iter_mut().zip(&f_lo) {
+        for (o, l) in out.iter_mut().zip(f_lo.iter()) {
             *o = (*o - l) / w;
         }
         Ok(())
@@ -199,6 +198,8 @@ fn model_word(d: &Discretisation) -> &'static str {
 struct ParametricModel {
     base: Rc<ModelSystem>,
     sp: Rc<SensProblem>,
+    /// The scratch vector of the differences (the callbacks allocate nothing).
+    scratch: std::cell::RefCell<Vec<f64>>,
 }
 
 impl System for ParametricModel {
@@ -233,8 +234,9 @@ impl Parametric for ParametricModel {
         self.sp.params.len()
     }
     fn df_dp(&self, _t: f64, y: &[f64], out: &mut [Vec<f64>]) -> CallbackResult {
+        let mut scratch = self.scratch.borrow_mut();
         for (i, o) in out.iter_mut().enumerate() {
-            self.sp.df_dp_one(i, y, o)?;
+            self.sp.df_dp_one(i, y, o, &mut scratch)?;
         }
         Ok(())
     }
@@ -245,7 +247,7 @@ impl Parametric for ParametricModel {
 /// parameter's scale, error control on.
 fn sensitive_integrator(sp: &Rc<SensProblem>, watch: Arc<dyn Watch>) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
     let problem = &sp.problem;
-    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone() });
+    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone(), scratch: std::cell::RefCell::new(vec![0.0; problem.y0.len()]) });
     let mut settings = SensSettings::new(sp.params.iter().map(|p| p.scale).collect());
     settings.error_control = sp.error_control;
     let sens = Sensitive { s0: sp.s0(), settings };

@@ -97,25 +97,29 @@ struct SensRhs {
     /// `J` by diagonals, for the products (contiguous, vectorised loops).
     diagonals: Vec<(isize, Vec<f64>)>,
     dfdp: Vec<Vec<f64>>,
-    at: Option<(f64, Vec<f64>)>,
+    /// The `(t, y)` that `J` and `df/dp` were formed at (`valid` false
+    /// before the first and after a failed one).
+    at: (f64, Vec<f64>, bool),
 }
 
 impl SensRhs {
     fn new(system: Rc<dyn Parametric>) -> Self {
         let (n, p) = (system.len(), system.parameters());
-        SensRhs { band: BandJacobian::new(&*system), diagonals: Vec::new(), dfdp: vec![vec![0.0; n]; p], at: None, system }
+        SensRhs { band: BandJacobian::new(&*system), diagonals: Vec::new(), dfdp: vec![vec![0.0; n]; p], at: (0.0, vec![0.0; n], false), system }
     }
 
     /// `J` and `df/dp` at `(t, y)`, unless they are kept from the last call.
     fn prepare(&mut self, t: f64, y: &[f64]) -> CallbackResult {
-        if self.at.as_ref().is_some_and(|(ta, ya)| *ta == t && ya.as_slice() == y) {
+        if self.at.2 && self.at.0 == t && self.at.1.as_slice() == y {
             return Ok(());
         }
-        self.at = None;
+        self.at.2 = false;
         self.band.fill(&*self.system, t, y)?;
         self.band.diagonals_into(&mut self.diagonals);
         self.system.df_dp(t, y, &mut self.dfdp)?;
-        self.at = Some((t, y.to_vec()));
+        self.at.0 = t;
+        self.at.1.copy_from_slice(y);
+        self.at.2 = true;
         Ok(())
     }
 

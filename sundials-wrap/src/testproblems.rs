@@ -34,33 +34,42 @@ impl Heat {
     }
     /// `f(u)`, the discrete Laplacian.
     pub fn rhs(&self) -> impl FnMut(f64, &[f64], &mut [f64]) -> CallbackResult + 'static {
-        let n = self.n;
         let c = 1.0 / (self.h() * self.h());
         move |_t, u, du| {
-            for i in 0..n {
-                let l = if i > 0 { u[i - 1] } else { 0.0 };
-                let r = if i + 1 < n { u[i + 1] } else { 0.0 };
-                du[i] = c * (l - 2.0 * u[i] + r);
-            }
+            laplacian(c, u, du);
             Ok(())
         }
     }
     /// The tridiagonal Jacobian, written through [`JacMatrix`] so that it
     /// serves dense, band and KLU alike.
     pub fn jac(&self) -> impl FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult + 'static {
-        let n = self.n;
-        let c = 1.0 / (self.h() * self.h());
+        let (n, c) = (self.n, 1.0 / (self.h() * self.h()));
         move |_t, _u, _fu, j| {
-            for i in 0..n {
-                j.set(i, i, -2.0 * c);
-                if i > 0 {
-                    j.set(i, i - 1, c);
-                }
-                if i + 1 < n {
-                    j.set(i, i + 1, c);
-                }
-            }
+            laplacian_jacobian(n, c, j);
             Ok(())
+        }
+    }
+}
+
+/// `out = c (u_{i-1} - 2 u_i + u_{i+1})`, zero beyond both ends.
+fn laplacian(c: f64, u: &[f64], out: &mut [f64]) {
+    let n = u.len();
+    for i in 0..n {
+        let l = if i > 0 { u[i - 1] } else { 0.0 };
+        let r = if i + 1 < n { u[i + 1] } else { 0.0 };
+        out[i] = c * (l - 2.0 * u[i] + r);
+    }
+}
+
+/// [`laplacian`]'s Jacobian added into a zeroed matrix of any kind.
+fn laplacian_jacobian(n: usize, c: f64, j: &mut JacMatrix) {
+    for i in 0..n {
+        j.add(i, i, -2.0 * c);
+        if i > 0 {
+            j.add(i, i - 1, c);
+        }
+        if i + 1 < n {
+            j.add(i, i + 1, c);
         }
     }
 }
@@ -180,13 +189,7 @@ impl ParamHeat {
         vec![vec![0.0; self.heat.n], self.heat.initial()]
     }
     fn laplacian(&self, u: &[f64], out: &mut [f64]) {
-        let n = self.heat.n;
-        let c = 1.0 / (self.heat.h() * self.heat.h());
-        for i in 0..n {
-            let l = if i > 0 { u[i - 1] } else { 0.0 };
-            let r = if i + 1 < n { u[i + 1] } else { 0.0 };
-            out[i] = c * (l - 2.0 * u[i] + r);
-        }
+        laplacian(1.0 / (self.heat.h() * self.heat.h()), u, out);
     }
 }
 
@@ -200,17 +203,7 @@ impl crate::System for ParamHeat {
         Ok(())
     }
     fn jacobian(&self, _t: f64, _y: &[f64], j: &mut JacMatrix) -> CallbackResult {
-        let n = self.heat.n;
-        let c = self.kappa / (self.heat.h() * self.heat.h());
-        for i in 0..n {
-            j.add(i, i, -2.0 * c);
-            if i > 0 {
-                j.add(i, i - 1, c);
-            }
-            if i + 1 < n {
-                j.add(i, i + 1, c);
-            }
-        }
+        laplacian_jacobian(self.heat.n, self.kappa / (self.heat.h() * self.heat.h()), j);
         Ok(())
     }
     fn bandwidths(&self) -> (usize, usize) {
