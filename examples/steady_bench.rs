@@ -8,7 +8,7 @@
 //! exact steady state on its grid (`steady_state`: concentration and both
 //! friction forms), and of a map point (the integration plus its distance
 //! from the exact steady state, as `stability` computes it), with the
-//! ratios.
+//! ratios (medians of each repetition's own: the three timed back to back).
 
 use std::time::Instant;
 
@@ -46,20 +46,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for name in &cases {
         let scene = Case::load(name, &[])?.scene()?;
         let problem = Problem::new(&scene);
-        let mut last = None;
-        let run = timed(reps, || last = Some(simulate_quiet(&problem).expect("run")));
-        let y = last.expect("a run").last().y.clone();
-        let steady = timed(reps, || drop(steady_state(&scene)));
-        let point = timed(reps, || {
+        // Each rep times a run, the steady state, and a map point back to
+        // back: the ratios are medians of each rep's own (a shared
+        // machine's load weighs on all three alike).
+        let (mut runs, mut steadies, mut points, mut r_steady, mut r_point) = (vec![], vec![], vec![], vec![], vec![]);
+        let mut y = Vec::new();
+        for _ in 0..reps {
+            let t = Instant::now();
             let o = simulate_quiet(&problem).expect("run");
-            let _ = steady_distance(&problem, &o.last().y);
-        });
+            let run = t.elapsed().as_secs_f64();
+            y = o.last().y.clone();
+            let steady = timed(1, || drop(steady_state(&scene)));
+            let point = timed(1, || {
+                let o = simulate_quiet(&problem).expect("run");
+                let _ = steady_distance(&problem, &o.last().y);
+            });
+            (r_steady.push(steady / run), r_point.push(point / run));
+            (runs.push(run), steadies.push(steady), points.push(point));
+        }
         let (ep, eu) = steady_distance(&problem, &y);
         println!(
-            "{name:<20} {:>6} {run:>12.5} {steady:>12.5} {:>9.3} {point:>12.5} {:>9.3}   (final state from the exact: phi {ep:.1e}, u_hat {eu:.1e})",
+            "{name:<20} {:>6} {:>12.5} {:>12.5} {:>9.3} {:>12.5} {:>9.3}   (final state from the exact: phi {ep:.1e}, u_hat {eu:.1e})",
             scene.cells,
-            steady / run,
-            point / run
+            median(runs),
+            median(steadies),
+            median(r_steady),
+            median(points),
+            median(r_point)
         );
     }
     Ok(())

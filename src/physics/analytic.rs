@@ -118,14 +118,19 @@ impl SteadyConcentration {
                 }
                 (m / h - phibar, dm / h)
             };
-            let (mut lo, mut hi): (f64, f64) = (-1.0, 1.0);
+            // Newton from the constant-pressure root with the same K(H) (a
+            // close start), in a bracket wide enough for any mean: the mean
+            // rises from 0 to 1 with G(phi(0)), within a few units of
+            // [-K(H), 0] for phibar away from 0 and 1.
+            let start = if kh > 1e-3 { constant_pressure_g0(eps, kh, phibar) } else { 0.0 };
+            let (mut lo, mut hi): (f64, f64) = (start - 1.0, start + 1.0);
             while mean(lo).0 > 0.0 {
-                lo *= 2.0;
+                lo = start - 2.0 * (start - lo);
             }
             while mean(hi).0 < 0.0 {
-                hi *= 2.0;
+                hi = start + 2.0 * (hi - start);
             }
-            let g = crate::physics::roots::newton_bracketed(mean, lo, hi, 0.5 * (lo + hi), 1e-15);
+            let g = crate::physics::roots::newton_bracketed(mean, lo, hi, start, 1e-15);
             sc.g0 = Some(g);
         }
         sc

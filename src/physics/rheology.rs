@@ -537,8 +537,8 @@ impl Rheology {
             (m - mu, dm * i)
         };
         // Plain Newton from the guess while |f| falls (from a close guess it
-        // converges in two or three steps); else a bracket out from the last
-        // point, and the bracketed iteration.
+        // converges in one to three evaluations); else a bracket out from the
+        // last point, and the bracketed iteration.
         let (mut x0, (mut f0, mut d0)) = (guess.ln(), f(guess.ln()));
         for _ in 0..8 {
             if f0 == 0.0 {
@@ -547,8 +547,12 @@ impl Rheology {
             if !(d0 > 0.0 && d0.is_finite()) {
                 break;
             }
+            // A step below 1e-8 leaves an error of order its square (Newton's
+            // quadratic convergence; across the law's joint at I_1, of the
+            // step times the jump in slope, still below 1e-8 at one node):
+            // taken without another evaluation.
             let step = f0 / d0;
-            if step.abs() < 1e-16 * (1.0 + x0.abs()) || step.abs() <= 2.0 * f64::EPSILON * x0.abs() {
+            if step.abs() < 1e-8 * (1.0 + x0.abs()) {
                 return (x0 - step).exp();
             }
             let x1 = x0 - step;
