@@ -149,7 +149,9 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     sp.error_control = !args.no_error_control;
     let sp = Rc::new(sp);
     let dir = args.out.clone().unwrap_or_else(|| default_out_dir(&case).join("sensitivity"));
-    let _claimed = OutputDir::claim(&dir, &[FILES, &chart_files(&keys)].concat())?;
+    let chart_names = chart_files(&keys);
+    let files: Vec<&str> = FILES.iter().copied().chain(chart_names.iter().map(String::as_str)).collect();
+    let _claimed = OutputDir::claim(&dir, &files)?;
     crate::say!(
         "granstokes sensitivity {}: {} cells, model {:?}, method {}, rtol {:e}; parameters {}",
         case.name,
@@ -210,11 +212,9 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
 
 /// The chart files: the history's derivatives, and one space–time map
 /// per parameter.
-fn chart_files(keys: &[String]) -> Vec<&'static str> {
-    // OutputDir::claim takes static names; the chart names are leaked once
-    // per run (a handful of short strings).
-    let mut files = vec!["sensitivity-history.svg", "sensitivity-history.png"];
-    files.extend(keys.iter().flat_map(|k| ["svg", "png"].map(|e| &*Box::leak(format!("sensitivity-{}.{e}", file_word(k)).into_boxed_str()))));
+fn chart_files(keys: &[String]) -> Vec<String> {
+    let mut files = vec!["sensitivity-history.svg".to_string(), "sensitivity-history.png".to_string()];
+    files.extend(keys.iter().flat_map(|k| ["svg", "png"].map(|e| format!("sensitivity-{}.{e}", file_word(k)))));
     files
 }
 
