@@ -22,7 +22,7 @@ use sundials_wrap::{CallbackResult, JacMatrix, Parametric, SensSettings, Sensiti
 use crate::integration::error::{InputError, RunError};
 use crate::integration::scene::Scene;
 use crate::integration::solve::{rhs_checked, start_of, simulate_on, ModelSystem, Outcome, Problem, Snapshot, Watch};
-use crate::physics::{ClosedForm, Discretisation};
+use crate::physics::{all_finite, ClosedForm, Discretisation, Linearisation};
 
 /// The relative step of the central differences in a parameter: about
 /// the cube root of the double precision, where truncation (`delta^2`) and
@@ -149,6 +149,24 @@ impl SensProblem {
                 return Err(sundials_wrap::CallbackError::Recoverable);
             }
         }
+        self.df_dp_differences(y, out, scratch)
+    }
+
+    /// [`SensProblem::df_dp`] and, in the same pass over the faces as the
+    /// closed forms, `J` at `y` into `lin` (the two-field models,
+    /// [`Discretisation::linearises`]).
+    pub fn linearise(&self, y: &[f64], out: &mut [Vec<f64>], lin: &mut Linearisation, scratch: &mut [f64]) -> CallbackResult {
+        self.problem.disc.linearise(y, &self.closed, out, lin);
+        // A state out of the model's domain: as the right-hand side, a retry.
+        if !lin.is_finite() || self.closed.iter().any(|(j, _)| !all_finite(&out[*j])) {
+            return Err(sundials_wrap::CallbackError::Recoverable);
+        }
+        self.df_dp_differences(y, out, scratch)
+    }
+
+    /// The parameters' `df/dp` that are not in closed form, by central
+    /// differences.
+    fn df_dp_differences(&self, y: &[f64], out: &mut [Vec<f64>], scratch: &mut [f64]) -> CallbackResult {
         for i in 0..self.params.len() {
             if !self.closed.iter().any(|(j, _)| *j == i) {
                 self.df_dp_one(i, y, &mut out[i], scratch)?;
@@ -226,6 +244,8 @@ struct ParametricModel {
     sp: Rc<SensProblem>,
     /// The scratch vector of the differences (the callbacks allocate nothing).
     scratch: std::cell::RefCell<Vec<f64>>,
+    /// `J` at the last state of [`SensProblem::linearise`].
+    lin: std::cell::RefCell<Linearisation>,
 }
 
 impl System for ParametricModel {
@@ -262,6 +282,16 @@ impl Parametric for ParametricModel {
     fn df_dp(&self, _t: f64, y: &[f64], out: &mut [Vec<f64>]) -> CallbackResult {
         self.sp.df_dp(y, out, &mut self.scratch.borrow_mut())
     }
+    fn linearise(&self, _t: f64, y: &[f64], out: &mut [Vec<f64>]) -> Result<bool, sundials_wrap::CallbackError> {
+        if !self.sp.problem.disc.linearises() {
+            return Ok(false);
+        }
+        self.sp.linearise(y, out, &mut self.lin.borrow_mut(), &mut self.scratch.borrow_mut())?;
+        Ok(true)
+    }
+    fn linearised_times_add(&self, v: &[f64], out: &mut [f64]) {
+        self.sp.problem.disc.linearised_times_add(&self.lin.borrow(), v, out)
+    }
 }
 
 /// The integrator of a sensitivity run: the scene's (CVODES or IDAS) with
@@ -269,7 +299,7 @@ impl Parametric for ParametricModel {
 /// parameter's scale, error control on.
 fn sensitive_integrator(sp: &Rc<SensProblem>, watch: Arc<dyn Watch>) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
     let problem = &sp.problem;
-    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone(), scratch: std::cell::RefCell::new(vec![0.0; problem.y0.len()]) });
+    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone(), scratch: std::cell::RefCell::new(vec![0.0; problem.y0.len()]), lin: Default::default() });
     let mut settings = SensSettings::new(sp.params.iter().map(|p| p.scale).collect());
     settings.error_control = sp.error_control;
     let sens = Sensitive { s0: sp.s0(), settings };

@@ -12,7 +12,7 @@ use sundials_wrap::{BandAdder, CallbackError, CallbackResult, JacMatrix, Start, 
 
 use crate::integration::diagnosis::Locus;
 use crate::integration::error::RunError;
-use crate::physics::{Discretisation, JacobianSink, Model};
+use crate::physics::{all_finite, Discretisation, JacobianSink, Model};
 use crate::integration::scene::Scene;
 
 /// A scene made ready to integrate.
@@ -149,12 +149,6 @@ fn retry_unless(finite: bool) -> sundials_wrap::CallbackResult {
     } else {
         Err(CallbackError::Recoverable)
     }
-}
-
-fn all_finite(v: &[f64]) -> bool {
-    // A count without an early exit, which the compiler vectorises (the
-    // check runs after every right-hand side).
-    v.iter().filter(|x| !x.is_finite()).count() == 0
 }
 
 /// Where a large two-field system's cells split for two threads (where

@@ -29,10 +29,12 @@
 //! `fv/jacobian.rs`.
 
 mod jacobian;
+mod linearised;
 mod param_derivatives;
 mod simd;
 
 pub use jacobian::JacobianSink;
+pub use linearised::Linearisation;
 pub use param_derivatives::ClosedForm;
 
 use serde::{Deserialize, Serialize};

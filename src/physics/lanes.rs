@@ -102,6 +102,12 @@ impl Real for f64 {
 #[cfg(target_arch = "x86_64")]
 pub use avx2::F4;
 
+/// Whether every value is finite: a count without an early exit, which
+/// the compiler vectorises (the check runs after every right-hand side).
+pub fn all_finite(v: &[f64]) -> bool {
+    v.iter().filter(|x| !x.is_finite()).count() == 0
+}
+
 /// Whether this CPU has AVX2 and FMA, which [`F4`] and the face loops
 /// compiled with `#[target_feature(enable = "avx2,fma")]` need (cached by
 /// the standard library after the first call).

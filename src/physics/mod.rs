@@ -15,9 +15,9 @@ mod roots;
 mod scales;
 
 pub use analytic::{g_inverse, g_of_phi, integrate, paper_logistic, steady_velocity, FrictionForm, SteadyConcentration};
-pub use fv::{CellState, ClosedForm, Discretisation, JacobianSink, Model};
+pub use fv::{CellState, ClosedForm, Discretisation, JacobianSink, Linearisation, Model};
 pub use initial::{InitialKind, InitialProfile};
-pub use lanes::avx2_fma;
+pub use lanes::{all_finite, avx2_fma};
 pub use params::{Domain, Material, Mixture, Params, Physical, Pressure, Segregation, Wall, WallCondition};
 pub use rheology::{Law, Rheology, RheologyConstants};
 pub use scales::Scales;

@@ -151,7 +151,8 @@ impl SensViews {
 }
 
 /// The sensitivity equations' right-hand side `J s_i + df/dp_i` for all
-/// parameters: `J` (the system's analytic one, in a band array) and every
+/// parameters: `J` (the system's analytic one, kept by the system where it
+/// can [`Parametric::linearise`], else in a band array) and every
 /// `df/dp_i` are formed once per `(t, y)` and kept, since the staggered
 /// corrector evaluates it at the accepted state for each of its iterations.
 pub(crate) struct SensRhs {
@@ -163,13 +164,16 @@ pub(crate) struct SensRhs {
     /// The `(t, y)` that `J` and `df/dp` were formed at (`valid` false
     /// before the first and after a failed one).
     at: (f64, Vec<f64>, bool),
+    /// Whether the system keeps `J` itself ([`Parametric::linearise`]);
+    /// else `J` is in `diagonals`.
+    linearised: bool,
 }
 
 impl SensRhs {
     pub(crate) fn new(system: Rc<dyn Parametric>) -> Self {
         let (n, p) = (system.len(), system.parameters());
         let band = BandJacobian::new(&*system);
-        SensRhs { diagonals: Diagonals::new(&band), band, dfdp: vec![vec![0.0; n]; p], at: (0.0, vec![0.0; n], false), system }
+        SensRhs { diagonals: Diagonals::new(&band), band, dfdp: vec![vec![0.0; n]; p], at: (0.0, vec![0.0; n], false), linearised: false, system }
     }
 
     /// `J` and `df/dp` at `(t, y)`, unless they are kept from the last call.
@@ -178,9 +182,12 @@ impl SensRhs {
             return Ok(());
         }
         self.at.2 = false;
-        self.band.fill(&*self.system, t, y)?;
-        self.diagonals.load(&self.band);
-        self.system.df_dp(t, y, &mut self.dfdp)?;
+        self.linearised = self.system.linearise(t, y, &mut self.dfdp)?;
+        if !self.linearised {
+            self.band.fill(&*self.system, t, y)?;
+            self.diagonals.load(&self.band);
+            self.system.df_dp(t, y, &mut self.dfdp)?;
+        }
         self.at.0 = t;
         self.at.1.copy_from_slice(y);
         self.at.2 = true;
@@ -192,7 +199,11 @@ impl SensRhs {
         self.prepare(t, y)?;
         for ((si, oi), di) in s.iter().zip(out.iter_mut()).zip(&self.dfdp) {
             oi.copy_from_slice(di);
-            self.diagonals.times_add(si, oi);
+            if self.linearised {
+                self.system.linearised_times_add(si, oi);
+            } else {
+                self.diagonals.times_add(si, oi);
+            }
         }
         Ok(())
     }

@@ -83,7 +83,7 @@ impl Discretisation {
     /// mean), one face or four. The face's 4x4 block follows from them
     /// ([`Discretisation::interior_block`]).
     #[inline(always)]
-    fn interior_derivatives<T: Real>(&self, x: FaceInputs<T>) -> [T; 5] {
+    pub(super) fn interior_derivatives<T: Real>(&self, x: FaceInputs<T>) -> [T; 5] {
         let (cu, cphi, gs) = (T::splat(self.cu), T::splat(self.cphi), T::splat(self.gs));
         let g = gs * (x.ur - x.ul);
         let (_, dsg, dsp) = self.stress::<T, true>(g, T::splat(0.5) * (x.pl + x.pr), x.p, x.isq);

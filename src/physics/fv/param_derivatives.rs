@@ -298,7 +298,10 @@ impl Discretisation {
     /// [`Discretisation::df_dp_closed`]; with `V` (x86-64 with AVX2 only)
     /// the two-field models' interior faces four at a time.
     #[inline(always)]
-    pub(super) fn df_dp_closed_any<const V: bool>(&self, y: &[f64], which: &[(usize, ClosedForm)], out: &mut [Vec<f64>]) {
+    ///
+    /// With `faces` (the two-field models only) the same pass keeps each
+    /// interior face's Jacobian derivatives ([`Linearisation`]).
+    pub(super) fn df_dp_closed_any<const V: bool>(&self, y: &[f64], which: &[(usize, ClosedForm)], out: &mut [Vec<f64>], mut faces: Option<&mut [Vec<f64>; 5]>) {
         assert!(which.len() <= MAX_CLOSED, "at most one of each closed form");
         let mut kinds = [ClosedForm::ChiMu; MAX_CLOSED];
         for (k, w) in which.iter().enumerate() {
@@ -309,6 +312,7 @@ impl Discretisation {
         let dlnh = self.depth_log_derivatives(params);
         let n = self.n;
         if self.len() != 2 * n {
+            assert!(faces.is_none(), "a linearisation of the two-field models only");
             // The one-field models face by face, added into zeros.
             for (j, _) in which {
                 out[*j].fill(0.0);
@@ -333,6 +337,12 @@ impl Discretisation {
             #[cfg(target_arch = "x86_64")]
             while V && j + 4 <= m {
                 let x = self.face_inputs4(y, f0 + j);
+                if let Some(d) = faces.as_deref_mut() {
+                    let v = self.interior_derivatives(x);
+                    for k in 0..5 {
+                        v[k].store(&mut d[k][f0 + j..]);
+                    }
+                }
                 let common = self.face_common::<F4>(x, needs);
                 for (k, w) in params.iter().enumerate() {
                     let (a, b) = self.param_face::<F4>(x, &common, *w, dlnh[k]);
@@ -343,6 +353,12 @@ impl Discretisation {
             }
             for j in j..m {
                 let x = self.face_inputs(y, f0 + j);
+                if let Some(d) = faces.as_deref_mut() {
+                    let v = self.interior_derivatives(x);
+                    for k in 0..5 {
+                        d[k][f0 + j] = v[k];
+                    }
+                }
                 let common = self.face_common::<f64>(x, needs);
                 for (k, w) in params.iter().enumerate() {
                     (ds[k][j + 1], dfl[k][j + 1]) = self.param_face::<f64>(x, &common, *w, dlnh[k]);
@@ -521,10 +537,39 @@ mod tests {
                 }
                 // Four faces at a time (where the CPU has AVX2) and one at a time agree.
                 let mut one = vec![vec![0.0; d.len()]; all.len()];
-                d.df_dp_closed_any::<false>(&y, &which, &mut one);
+                d.df_dp_closed_any::<false>(&y, &which, &mut one, None);
                 for (a, b) in out.iter().flatten().zip(one.iter().flatten()) {
                     assert!((a - b).abs() <= 1e-13 * a.abs().max(b.abs()).max(1e-300), "{model:?}: {a} against {b}");
                 }
+                if d.linearises() {
+                    linearisation_agrees(&d, &y, &which, &out, what);
+                }
+            }
+        }
+    }
+
+    /// The linearisation's `df/dp` is `df_dp_closed`'s, and its `J v` the
+    /// product with the entries of the analytic Jacobian, for vectors of
+    /// both signs in every unknown, to rounding (1e-13 of the largest term).
+    fn linearisation_agrees(d: &Discretisation, y: &[f64], which: &[(usize, ClosedForm)], dfdp: &[Vec<f64>], what: &str) {
+        let mut lin = crate::physics::Linearisation::default();
+        let mut out = vec![vec![f64::NAN; d.len()]; which.len()];
+        d.linearise(y, which, &mut out, &mut lin);
+        assert_eq!(out, dfdp, "{what}: the linearisation's df/dp");
+        for seed in 0..3 {
+            let v: Vec<f64> = (0..d.len()).map(|k| ((k * 7 + seed * 13) % 11) as f64 / 5.0 - 1.0).collect();
+            let mut jv = vec![0.0; d.len()];
+            d.jacobian_times(y, &v, &mut jv);
+            let mut terms = 0.0f64;
+            d.jacobian_entries(y, &mut |_, c, x| terms = terms.max((x * v[c]).abs()));
+            let mut got = vec![0.5; d.len()];
+            d.linearised_times_add(&lin, &v, &mut got);
+            // And one face at a time, as where the CPU has no AVX2.
+            let mut scalar = vec![0.5; d.len()];
+            d.linearised_times_add_scalar(&lin, &v, &mut scalar);
+            for (k, ((a, s), b)) in got.iter().zip(&scalar).zip(&jv).enumerate() {
+                assert!((a - 0.5 - b).abs() <= 1e-13 * terms, "{what}: (J v)[{k}] = {} against {b}", a - 0.5);
+                assert!((s - a).abs() <= 1e-14 * terms, "{what}: (J v)[{k}] one face at a time {s} against {a}");
             }
         }
     }

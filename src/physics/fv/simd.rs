@@ -22,16 +22,32 @@ impl Discretisation {
         #[cfg(target_arch = "x86_64")]
         if lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.df_dp_closed_avx2(y, which, out) };
+            return unsafe { self.df_dp_closed_avx2(y, which, out, None) };
         }
-        self.df_dp_closed_any::<false>(y, which, out)
+        self.df_dp_closed_any::<false>(y, which, out, None)
+    }
+
+    /// [`Discretisation::df_dp_closed`] and, in the same pass over the
+    /// faces, the linearisation `J` at `y` (`fv/linearised.rs`): the
+    /// two-field models only ([`Discretisation::linearises`]).
+    pub fn linearise(&self, y: &[f64], which: &[(usize, super::ClosedForm)], out: &mut [Vec<f64>], lin: &mut super::Linearisation) {
+        assert!(self.linearises(), "linearise: the two-field models");
+        lin.prepare(self.n);
+        #[cfg(target_arch = "x86_64")]
+        if lanes::avx2_fma() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            unsafe { self.df_dp_closed_avx2(y, which, out, Some(&mut lin.faces)) };
+            return self.linearise_walls(y, lin);
+        }
+        self.df_dp_closed_any::<false>(y, which, out, Some(&mut lin.faces));
+        self.linearise_walls(y, lin)
     }
 
     /// [`Discretisation::df_dp_closed`] compiled for AVX2 (as `rhs_avx2`).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn df_dp_closed_avx2(&self, y: &[f64], which: &[(usize, super::ClosedForm)], out: &mut [Vec<f64>]) {
-        self.df_dp_closed_any::<true>(y, which, out)
+    unsafe fn df_dp_closed_avx2(&self, y: &[f64], which: &[(usize, super::ClosedForm)], out: &mut [Vec<f64>], faces: Option<&mut [Vec<f64>; 5]>) {
+        self.df_dp_closed_any::<true>(y, which, out, faces)
     }
 
     /// The right-hand side `ydot = f(y)`.
