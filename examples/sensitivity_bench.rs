@@ -77,6 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         println!("{:<44} {:>9.4} s {:>7.2}x", format!("p = {p}, central differences: {} plain runs", 2 * p), 2.0 * p as f64 * plain, 2.0 * p as f64);
     }
+    accuracy(&case, &plain_problem, reps)?;
     // The fit: data made at other values, from the case's own.
     let mut short = case.clone();
     short.output.times = vec![10.0, 100.0, 1000.0];
@@ -104,3 +105,65 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     Ok(())
 }
+
+/// The largest difference between two derivative histories (one vector
+/// per output time), relative to the largest entry of `reference`.
+fn relative_error(got: &[Vec<f64>], reference: &[Vec<f64>]) -> f64 {
+    let big = reference.iter().flatten().fold(0f64, |m, v| m.max(v.abs()));
+    got.iter().flatten().zip(reference.iter().flatten()).fold(0f64, |m, (a, b)| m.max((a - b).abs())) / big
+}
+
+/// What `d/d mixture.chi_mu` costs and how accurate it is, each way: the
+/// sensitivities with and without error control, and differences of
+/// plain runs (forward: 1 + p runs, central: 2p + 1, each with the run
+/// itself) at the case's tolerance
+/// and at tighter ones, against the sensitivities at rtol 1e-11 with error
+/// control (themselves checked against central differences of runs at
+/// rtol 1e-11). Times as multiples of the plain run at the case's rtol.
+fn accuracy(case: &Case, plain_problem: &Problem, reps: usize) -> Result<(), Box<dyn std::error::Error>> {
+    let key = "mixture.chi_mu";
+    let history = |o: &granstokes::integration::Outcome| -> Vec<Vec<f64>> { o.snapshots.iter().map(|s| s.sens.as_ref().map_or_else(|| s.y.clone(), |v| v[0].clone())).collect() };
+    let sens_run = |c: &Case, error_control: bool| -> Result<granstokes::integration::Outcome, Box<dyn std::error::Error>> {
+        let mut sp = problem(c, &[key.to_string()])?;
+        sp.error_control = error_control;
+        Ok(simulate_sensitive(&Rc::new(sp), Arc::new(Unwatched), &mut |_| Ok(()))?)
+    };
+    let at_rtol = |rtol: f64| {
+        let mut c = case.clone();
+        c.solver.options.rtol = rtol;
+        c
+    };
+    let reference = history(&sens_run(&at_rtol(1e-11), true)?);
+    // The reference against central differences of two runs at rtol 1e-11
+    // (step 3e-4, where their truncation, as the step squared, and their
+    // noise, as its inverse, are both near 4e-7).
+    let tight = at_rtol(1e-11);
+    let value = case.perturbation(key)?.value;
+    let run_at = |c: &Case, v: f64| -> Result<Vec<Vec<f64>>, Box<dyn std::error::Error>> {
+        Ok(simulate_quiet(&Problem::new(&c.with_numbers(&[(key, v)])?.scene()?))?.snapshots.into_iter().map(|s| s.y).collect())
+    };
+    let difference = |hi: &[Vec<f64>], lo: &[Vec<f64>], w: f64| -> Vec<Vec<f64>> { hi.iter().zip(lo).map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y) / w).collect()).collect() };
+    let check = difference(&run_at(&tight, value + 3e-4)?, &run_at(&tight, value - 3e-4)?, 6e-4);
+    println!();
+    println!("d/d {key}, errors relative to the largest derivative, against the sensitivities at rtol 1e-11 with error control");
+    println!("(which central differences of runs at rtol 1e-11, step 3e-4, meet to {:.1e}); times as multiples of the plain run at rtol {:e}:", relative_error(&check, &reference), case.solver.options.rtol);
+    for error_control in [true, false] {
+        let mut err = 0.0;
+        let (ratio, _) = paired(reps, || drop(simulate_quiet(plain_problem)), || err = relative_error(&history(&sens_run(case, error_control).expect("sensitivity run")), &reference));
+        println!("  {:<58} {ratio:>7.2}x  error {err:.1e}", format!("sensitivities, error control {}", if error_control { "on" } else { "off" }));
+    }
+    for rtol in [case.solver.options.rtol, 1e-10, 1e-11] {
+        let c = at_rtol(rtol);
+        let base = run_at(&c, value)?;
+        let (ratio, _) = paired(reps.min(3), || drop(simulate_quiet(plain_problem)), || drop(simulate_quiet(&Problem::new(&c.scene().expect("scene")))));
+        println!("  runs at rtol {rtol:e} ({ratio:.2}x each): forward differences (the run and one more) {:.2}x, central (the run and two more) {:.2}x", 2.0 * ratio, 3.0 * ratio);
+        for step in [1e-3, 1e-4, 1e-5] {
+            let hi = run_at(&c, value + step)?;
+            let forward = relative_error(&difference(&hi, &base, step), &reference);
+            let central = relative_error(&difference(&hi, &run_at(&c, value - step)?, 2.0 * step), &reference);
+            println!("    step {step:e}: error {forward:.1e} forward, {central:.1e} central");
+        }
+    }
+    Ok(())
+}
+

@@ -4,17 +4,19 @@
 //!
 //!     cargo run --release --example sensitivity_kernels -- [CASE] [CALLS]
 //!
-//! A right-hand side, the analytic Jacobian into the band array, and the
+//! A right-hand side, the analytic Jacobian into the band array, the
 //! closed-form `df/dp` for `mixture.chi_mu` alone and with
-//! `segregation.diffusion` and `wall.pressure`: each the median over three
-//! passes of the mean time per call.
+//! `segregation.diffusion` and `wall.pressure`, the same with `J` kept by
+//! faces in the same pass (what a sensitivity run forms once per step),
+//! and `J v` from the faces: each the median over three passes of the
+//! mean time per call.
 
 use std::sync::Arc;
 use std::time::Instant;
 
 use granstokes::integration::{ModelSystem, Problem, Unwatched};
 use granstokes::io::Case;
-use granstokes::physics::ClosedForm;
+use granstokes::physics::{ClosedForm, Linearisation};
 
 fn per_call(calls: usize, mut f: impl FnMut()) -> f64 {
     let mut passes: Vec<f64> = (0..3)
@@ -54,5 +56,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{:<48} {:>8.2} us", "Jacobian into the band array", per_call(calls, || band.fill(&*system, 0.0, &y).expect("Jacobian")));
     println!("{:<48} {:>8.2} us", "df/dp, mixture.chi_mu", per_call(calls, || d.df_dp_closed(&y, &one, &mut out1)));
     println!("{:<48} {:>8.2} us", "df/dp, chi_mu, diffusion, wall.pressure", per_call(calls, || d.df_dp_closed(&y, &three, &mut out3)));
+    let mut lin = Linearisation::default();
+    println!("{:<48} {:>8.2} us", "J by faces and df/dp, mixture.chi_mu", per_call(calls, || d.linearise(&y, &one, &mut out1, &mut lin)));
+    println!("{:<48} {:>8.2} us", "J by faces and df/dp, the three", per_call(calls, || d.linearise(&y, &three, &mut out3, &mut lin)));
+    let v: Vec<f64> = (0..d.len()).map(|k| (k % 7) as f64 - 3.0).collect();
+    let base = f.clone();
+    println!("{:<48} {:>8.2} us", "J v + df/dp from the faces", per_call(calls, || d.linearised_times_plus(&lin, &v, &base, &mut f)));
     Ok(())
 }

@@ -52,3 +52,67 @@ fn fast_newton_takes_sundials_newtons_steps() {
         }
     }
 }
+
+/// The staggered sensitivities' optimised Newton (`gs_fast_newton_sens`,
+/// attached by `Cvode::set_sensitivities` beside the state's) takes the
+/// iterates of CVODES' own (SUNNonlinSol_NewtonSens through cvLsSolve) to
+/// the bit, and with it the state's: both Newton solvers scale their
+/// solves by gamma over gamma at the last setup, which either of them may
+/// ask for (a sensitivity convergence failure sets the iteration matrix up
+/// again), so they keep it in one place. fig3-rd2 with `d/d chi_mu`,
+/// with and without the sensitivities in the error test; SUNDIALS'
+/// solvers put back before the sensitivities are set, or after.
+#[test]
+fn fast_sensitivity_newton_takes_cvodes_steps() {
+    let c = common::case("fig3-rd2", &["grid.cells=200"]);
+    let sp = std::rc::Rc::new(granstokes::commands::sensitivity::problem(&c, &["mixture.chi_mu".to_string()]).unwrap());
+    let p = &sp.problem;
+    let d = &p.disc;
+    for error_control in [false, true] {
+        let run = |sundials: Option<bool>| {
+            let system = granstokes::integration::ModelSystem::new(d, std::sync::Arc::new(granstokes::integration::Unwatched));
+            let mut cv = sundials_wrap::build_cvode(system, &granstokes::integration::start_of(p), &p.scene.solver).unwrap();
+            if sundials == Some(true) {
+                cv.use_sundials_newton().unwrap();
+            }
+            let mut settings = sundials_wrap::SensSettings::new(sp.params.iter().map(|q| q.scale).collect());
+            settings.error_control = error_control;
+            let (model, mut scratch) = (sp.clone(), vec![0.0; d.len()]);
+            let mut dfdp = vec![vec![0.0; d.len()]; 1];
+            cv.set_sensitivities(&sp.s0(), &settings, move |_t, y, _yd, s, out| {
+                model.df_dp(y, &mut dfdp, &mut scratch)?;
+                model.problem.disc.jacobian_times(y, s[0], out[0]);
+                for (o, f) in out[0].iter_mut().zip(&dfdp[0]) {
+                    *o += f;
+                }
+                Ok(())
+            })
+            .unwrap();
+            if sundials == Some(false) {
+                cv.use_sundials_newton().unwrap();
+            }
+            let mut states = Vec::new();
+            for &t in &[1e-3, 1e-1, 1.0, 10.0] {
+                cv.solve(t).unwrap();
+                states.push((cv.y().to_vec(), cv.sensitivities().unwrap().unwrap()));
+            }
+            (states, cv.stats())
+        };
+        let (fast, before, after) = (run(None), run(Some(true)), run(Some(false)));
+        let s = &fast.1;
+        eprintln!("error control {error_control}: {} steps, {} sensitivity iterations, {} sensitivity convergence failures, {} setups", s.steps, s.sens_nonlin_iters, s.sens_nonlin_conv_fails, s.lin_setups);
+        assert!(s.sens_nonlin_conv_fails > 0 || error_control, "the run exercises the sensitivities' setups: {s:?}");
+        for (what, other) in [("SUNDIALS' solvers from the start", &before), ("SUNDIALS' solvers put back after", &after)] {
+            let o = &other.1;
+            assert_eq!(
+                (s.steps, s.rhs_evals, s.nonlin_iters, s.lin_setups, s.jac_evals, s.err_test_fails, s.sens_rhs_evals, s.sens_nonlin_iters, s.sens_nonlin_conv_fails, s.sens_err_test_fails),
+                (o.steps, o.rhs_evals, o.nonlin_iters, o.lin_setups, o.jac_evals, o.err_test_fails, o.sens_rhs_evals, o.sens_nonlin_iters, o.sens_nonlin_conv_fails, o.sens_err_test_fails),
+                "error control {error_control}, {what}"
+            );
+            for ((ya, sa), (yb, sb)) in fast.0.iter().zip(&other.0) {
+                assert!(ya.iter().zip(yb).all(|(x, y)| x.to_bits() == y.to_bits()), "error control {error_control}, {what}: the states differ");
+                assert!(sa[0].iter().zip(&sb[0]).all(|(x, y)| x.to_bits() == y.to_bits()), "error control {error_control}, {what}: the sensitivities differ");
+            }
+        }
+    }
+}

@@ -289,8 +289,8 @@ impl Parametric for ParametricModel {
         self.sp.linearise(y, out, &mut self.lin.borrow_mut(), &mut self.scratch.borrow_mut())?;
         Ok(true)
     }
-    fn linearised_times_add(&self, v: &[f64], out: &mut [f64]) {
-        self.sp.problem.disc.linearised_times_add(&self.lin.borrow(), v, out)
+    fn linearised_times_plus(&self, v: &[f64], base: &[f64], out: &mut [f64]) {
+        self.sp.problem.disc.linearised_times_plus(&self.lin.borrow(), v, base, out)
     }
 }
 

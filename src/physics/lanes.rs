@@ -164,6 +164,23 @@ mod avx2 {
         }
     }
 
+    impl F4 {
+        /// `out[0..8] = base[0..8] + (a0, b0, a1, b1, a2, b2, a3, b3)`: the
+        /// inverse of [`F4::deinterleave`], added (four cells' rates into
+        /// the interleaved state).
+        #[inline(always)]
+        pub fn interleave_add(a: F4, b: F4, base: &[f64], out: &mut [f64]) {
+            // SAFETY: register operations only (AVX2: the caller's contract).
+            let (lo, hi) = unsafe {
+                // (a0, a2, a1, a3) and (b0, b2, b1, b3), then pairs.
+                let (pa, pb) = (_mm256_permute4x64_pd(a.0, 0b11_01_10_00), _mm256_permute4x64_pd(b.0, 0b11_01_10_00));
+                (F4(_mm256_unpacklo_pd(pa, pb)), F4(_mm256_unpackhi_pd(pa, pb)))
+            };
+            (F4::load(&base[0..4]) + lo).store(&mut out[0..4]);
+            (F4::load(&base[4..8]) + hi).store(&mut out[4..8]);
+        }
+    }
+
     macro_rules! binop {
         ($tr:ident, $f:ident, $intr:ident) => {
             impl $tr for F4 {

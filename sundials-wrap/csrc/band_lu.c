@@ -282,6 +282,7 @@ typedef struct {
   realtype wt[SPLIT_W][6], wr[SPLIT_W][6]; /* W_T rows s-6 .. s-1, W_R rows nb-6 .. nb-1 */
   realtype sc[SPLIT_W][SPLIT_W];      /* the Schur complement's LU, sc[row][col] */
   int scp[SPLIT_W];
+  realtype gammap; /* gamma at CVODE's last setup of these factors (0: none yet; gs_band_gammap) */
 } GsBand;
 
 /* The last len rows of U'^-1 y, in t[0 .. len) (t holds y's last len rows). */
@@ -784,3 +785,5 @@ SUNLinearSolver gs_band_solver(N_Vector y, SUNMatrix A, SUNContext ctx) {
 }
 
 int gs_is_fast_band_solver(SUNLinearSolver S) { return S != NULL && S->ops->solve == fast_band_solve; }
+
+realtype *gs_band_gammap(SUNLinearSolver S) { return &((GsBand *)S->content)->gammap; }

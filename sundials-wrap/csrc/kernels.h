@@ -117,5 +117,10 @@ int gs_band_linsys(SUNMatrix A, SUNMatrix J, double gamma);
  * the same iterates and steps as SUNDIALS' Newton, bit for bit (tested).
  * NULL if ls is not such a solver or on failure. */
 SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a);
+/* The same Newton iteration for CVODES' staggered sensitivities (attached
+ * with CVodeSetNonlinearSolverSensStg): each parameter's correction solved
+ * in place with the state's factors, as CVODES' cvLsSolve would (the same
+ * iterates), without its copies. NULL if ls is not such a solver. */
+SUNNonlinearSolver gs_fast_newton_sens(N_Vector y, SUNLinearSolver ls, SUNMatrix a);
 
 #endif

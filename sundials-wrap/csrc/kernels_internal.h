@@ -22,5 +22,9 @@
 int gs_is_fast_band_solver(SUNLinearSolver S);
 /* x <- scale A^-1 b with the factors of S's last setup (x may be b). */
 void gs_band_solve_into(SUNLinearSolver S, SUNMatrix A, N_Vector b, N_Vector x, realtype scale);
+/* Where gamma at CVODE's last setup of S's factors is kept: CVODE's gamma_p,
+ * which each Newton solver using S (the state's, the sensitivities') sets
+ * after a setup it asks for and reads for the scaling of its solves. */
+realtype *gs_band_gammap(SUNLinearSolver S);
 
 #endif

@@ -10,8 +10,14 @@
  * solution scaled as it is stored (band_solve_into) and subtracted from
  * the correction: A^-1 (-r) = -(A^-1 r) to the bit, so the iterates, and
  * every step CVODE takes, are those of SUNDIALS' own Newton (tested in
- * sundials-wrap/tests/robertson.rs). gamma_p is gamma at this solver's
- * last call of CVODE's setup, which is where CVODE sets its own.
+ * sundials-wrap/tests/robertson.rs). gamma_p is gamma at the last call
+ * of CVODE's setup by either Newton solver, which is where CVODE sets its
+ * own; it is kept with the factors (gs_band_gammap).
+ *
+ * The same solver serves CVODES' staggered sensitivities
+ * (gs_fast_newton_sens): its vectors are then SUNDIALS' sensitivity
+ * wrappers, one vector per parameter, each solved in place with the same
+ * factors and scaling as CVODES' own loop of cvLsSolve calls would.
  * ---------------------------------------------------------------------- */
 #include <stdlib.h>
 #include <cvodes/cvodes.h>
@@ -21,6 +27,15 @@
 #include "kernels.h"
 #include "kernels_internal.h"
 
+/* The content of SUNDIALS' sensitivity wrapper vector (the layout of
+ * sundials_nvector_senswrapper.h in 6.4, a header Debian's package does
+ * not install): the wrapped vectors and their number. */
+typedef struct {
+  N_Vector *vecs;
+  int nvecs;
+  booleantype own_vecs;
+} GsSensWrapper;
+
 typedef struct {
   SUNNonlinSolSysFn sys;
   SUNNonlinSolLSetupFn lsetup;
@@ -29,7 +44,7 @@ typedef struct {
   N_Vector delta;
   SUNLinearSolver ls; /* a band solver made by gs_band_solver */
   SUNMatrix a;        /* its matrix */
-  realtype gammap;    /* gamma at the last setup (0: none yet) */
+  int sens;           /* whether the vectors are sensitivity wrappers */
   int maxiters, curiter;
   long niters, nconvfails;
   booleantype jcur;
@@ -52,7 +67,10 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
                     booleantype call_lsetup, void *mem) {
   (void)y0;
   GsNewton *g = GN(S);
+  /* The sensitivities' delta: a wrapper like ycor, made at the first solve. */
+  if (g->delta == NULL && (g->delta = N_VClone(ycor)) == NULL) return SUN_NLS_MEM_FAIL;
   N_Vector delta = g->delta;
+  realtype *gammap = gs_band_gammap(g->ls);
   booleantype jbad = SUNFALSE;
   int r;
   if (call_lsetup && g->lsetup == NULL) return SUN_NLS_MEM_NULL;
@@ -64,15 +82,15 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
     if (call_lsetup) {
       r = g->lsetup(jbad, &g->jcur, mem);
       /* CVODE sets its gamma_p in the setup, whether or not it succeeded. */
-      if (CVodeGetCurrentGamma(mem, &g->gammap) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
+      if (CVodeGetCurrentGamma(mem, gammap) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
       if (r != SUN_NLS_SUCCESS) break;
     }
     /* CVODE's scaling of the correction after a change of gamma (its
      * gamrat; gamma is fixed during a solve, gamma_p changes at a setup). */
     realtype gamma, scale = 1.0;
     if (CVodeGetCurrentGamma(mem, &gamma) != CV_SUCCESS) return SUN_NLS_MEM_NULL;
-    if (g->gammap != 0.0) {
-      realtype gamrat = gamma / g->gammap;
+    if (*gammap != 0.0) {
+      realtype gamrat = gamma / *gammap;
       if (gamrat != 1.0) scale = 2.0 / (1.0 + gamrat);
     }
     g->curiter = 0;
@@ -82,7 +100,12 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
         r = SUN_NLS_CONV_RECVR;
         break;
       }
-      gs_band_solve_into(g->ls, g->a, delta, delta, scale);
+      if (g->sens) {
+        GsSensWrapper *w = (GsSensWrapper *)delta->content;
+        for (int i = 0; i < w->nvecs; i++) gs_band_solve_into(g->ls, g->a, w->vecs[i], w->vecs[i], scale);
+      } else {
+        gs_band_solve_into(g->ls, g->a, delta, delta, scale);
+      }
       /* delta holds -(Newton's update): ycor + update = ycor - delta. */
       N_VLinearSum(1.0, ycor, -1.0, delta, ycor);
       r = g->ctest(S, ycor, delta, tol, w, g->ctest_data); /* a norm of delta: its sign does not matter */
@@ -163,10 +186,11 @@ static int gn_getnumconvfails(SUNNonlinearSolver S, long *n) {
   return SUN_NLS_SUCCESS;
 }
 
-/* The Newton solver above for CVODE, solving with ls (a band solver that
- * gs_band_solver made) and its matrix a; y a template
- * vector. NULL if ls is not such a solver or on failure. */
-SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a) {
+/* The Newton solver above, solving with ls (a band solver that
+ * gs_band_solver made) and its matrix a, for vectors like y (sens: for
+ * sensitivity wrappers, whose delta is made at the first solve); y gives
+ * the context. NULL if ls is not such a solver or on failure. */
+static SUNNonlinearSolver gn_make(N_Vector y, SUNLinearSolver ls, SUNMatrix a, int sens) {
   if (y == NULL || ls == NULL || a == NULL || !gs_is_fast_band_solver(ls) || SUNMatGetID(a) != SUNMATRIX_BAND)
     return NULL;
   SUNNonlinearSolver S = SUNNonlinSolNewEmpty(y->sunctx);
@@ -189,13 +213,21 @@ SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a) {
   S->ops->getnumiters = gn_getnumiters;
   S->ops->getcuriter = gn_getcuriter;
   S->ops->getnumconvfails = gn_getnumconvfails;
-  g->delta = N_VClone(y);
   g->ls = ls;
   g->a = a;
+  g->sens = sens;
   g->maxiters = 3;
-  if (g->delta == NULL) {
+  if (!sens && (g->delta = N_VClone(y)) == NULL) {
     gn_free(S);
     return NULL;
   }
   return S;
 }
+
+/* The Newton solver above for CVODE's state; y a template vector. */
+SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a) { return gn_make(y, ls, a, 0); }
+
+/* The Newton solver above for CVODES' staggered sensitivities (to attach
+ * with CVodeSetNonlinearSolverSensStg), with the state's ls and a; y the
+ * state's template vector (for its context). */
+SUNNonlinearSolver gs_fast_newton_sens(N_Vector y, SUNLinearSolver ls, SUNMatrix a) { return gn_make(y, ls, a, 1); }

@@ -41,6 +41,9 @@ pub struct Cvode {
     mem: CvMem,
     ls: Option<LinSol>,
     nls: Option<NonlinSol>,
+    /// The staggered sensitivities' Newton solver, where it is the
+    /// optimised one (`gs_fast_newton_sens`; else CVODES' own).
+    sens_nls: Option<NonlinSol>,
     mat: Option<Matrix>,
     /// The saved Jacobian of the band path through `cv_linsys`.
     saved_jac: Option<Matrix>,
@@ -276,6 +279,7 @@ impl Cvode {
             mem,
             ls: None,
             nls: None,
+            sens_nls: None,
             mat: None,
             saved_jac: None,
             y,
@@ -460,6 +464,18 @@ impl Cvode {
         check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
         self.nls = Some(nls);
         self.fast_newton = false;
+        if self.sens_nls.is_some() {
+            // The sensitivities' optimised Newton shares the state's gamma
+            // at the last setup, which SUNDIALS' Newton does not keep: its own.
+            let count = self.sens.as_ref().map_or(0, VectorArray::count);
+            // SAFETY: y and ctx are live.
+            let raw = unsafe { ffi::SUNNonlinSol_NewtonSens(count as c_int, self.y.raw, self.ctx.raw) };
+            let nls = NonlinSol(non_null(raw, "SUNNonlinSol_NewtonSens")?);
+            // SAFETY: mem and nls are live; the optimised solver is dropped
+            // only after CVODES has let go of it.
+            check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolverSensStg(self.mem.0, nls.0) }, "CVodeSetNonlinearSolverSensStg")?;
+            self.sens_nls = Some(nls);
+        }
         Ok(())
     }
 
@@ -555,6 +571,20 @@ impl Cvode {
             check(Package::Cvode, ffi::CVodeSetSensErrCon(m, settings.error_control as c_int), "CVodeSetSensErrCon")?;
         }
         self.sens = Some(start);
+        if self.fast_newton {
+            if let (Some(l), Some(a)) = (&self.ls, &self.mat) {
+                // SAFETY: y, the solver and its matrix are live (self keeps
+                // them as long as mem); the solver is dropped after mem.
+                let raw = unsafe { crate::fast::newton_sens(self.y.raw, l.0, a.raw) };
+                if !raw.is_null() {
+                    let nls = NonlinSol(raw);
+                    // SAFETY: mem and nls are live; CVODES frees its own
+                    // staggered solver and uses nls, which outlives its use.
+                    check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolverSensStg(self.mem.0, nls.0) }, "CVodeSetNonlinearSolverSensStg")?;
+                    self.sens_nls = Some(nls);
+                }
+            }
+        }
         Ok(())
     }
 

@@ -89,6 +89,11 @@ impl VectorArray {
         unsafe { slice_mut(*self.raw.add(k), self.len) }
     }
 
+    /// The number of vectors.
+    pub(crate) fn count(&self) -> usize {
+        self.count
+    }
+
     /// Every vector's values.
     pub(crate) fn to_vecs(&self) -> Vec<Vec<f64>> {
         (0..self.count).map(|k| self.slice(k).to_vec()).collect()
@@ -198,10 +203,10 @@ impl SensRhs {
     pub(crate) fn rhs(&mut self, t: f64, y: &[f64], s: &[&[f64]], out: &mut [&mut [f64]]) -> CallbackResult {
         self.prepare(t, y)?;
         for ((si, oi), di) in s.iter().zip(out.iter_mut()).zip(&self.dfdp) {
-            oi.copy_from_slice(di);
             if self.linearised {
-                self.system.linearised_times_add(si, oi);
+                self.system.linearised_times_plus(si, di, oi);
             } else {
+                oi.copy_from_slice(di);
                 self.diagonals.times_add(si, oi);
             }
         }

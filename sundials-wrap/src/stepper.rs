@@ -79,16 +79,16 @@ pub trait Parametric: System {
     fn df_dp(&self, t: f64, y: &[f64], out: &mut [Vec<f64>]) -> CallbackResult;
     /// `df/dp` at `(t, y)` into `out`, as [`Parametric::df_dp`], and the
     /// Jacobian there kept in a form of the system's own for
-    /// [`Parametric::linearised_times_add`], where the system has one
+    /// [`Parametric::linearised_times_plus`], where the system has one
     /// (`Ok(true)`); `Ok(false)` (the default): the sensitivities' `J` is
     /// the system's [`System::jacobian`] in a band array.
     fn linearise(&self, _t: f64, _y: &[f64], _out: &mut [Vec<f64>]) -> std::result::Result<bool, CallbackError> {
         Ok(false)
     }
-    /// `out += J v` with the `J` of the last [`Parametric::linearise`] that
-    /// returned `Ok(true)`.
-    fn linearised_times_add(&self, _v: &[f64], _out: &mut [f64]) {
-        unreachable!("linearised_times_add() of a system that keeps no linearisation")
+    /// `out = base + J v` with the `J` of the last [`Parametric::linearise`]
+    /// that returned `Ok(true)`.
+    fn linearised_times_plus(&self, _v: &[f64], _base: &[f64], _out: &mut [f64]) {
+        unreachable!("linearised_times_plus() of a system that keeps no linearisation")
     }
 }
 

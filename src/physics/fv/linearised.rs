@@ -55,29 +55,30 @@ impl Discretisation {
         }
     }
 
-    /// `out += J v` with the `J` of `lin`: the same entries as
+    /// `out = base + J v` with the `J` of `lin`: the same entries as
     /// [`Discretisation::jacobian`], summed face by face (four faces at a
     /// time where the CPU has AVX2 and FMA).
-    pub fn linearised_times_add(&self, lin: &Linearisation, v: &[f64], out: &mut [f64]) {
-        assert!(v.len() == 2 * self.n && out.len() == 2 * self.n && lin.faces[0].len() == self.n + 1, "linearised_times_add: the two-field models' vectors");
+    pub fn linearised_times_plus(&self, lin: &Linearisation, v: &[f64], base: &[f64], out: &mut [f64]) {
+        let len = 2 * self.n;
+        assert!(v.len() == len && base.len() == len && out.len() == len && lin.faces[0].len() == self.n + 1, "linearised_times_plus: the two-field models' vectors");
         #[cfg(target_arch = "x86_64")]
         if lanes::avx2_fma() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            unsafe { self.linearised_times_add_avx2(lin, v, out) };
+            unsafe { self.linearised_times_plus_avx2(lin, v, base, out) };
         } else {
-            self.linearised_times_add_any::<false>(lin, v, out);
+            self.linearised_times_plus_any::<false>(lin, v, base, out);
         }
         #[cfg(not(target_arch = "x86_64"))]
-        self.linearised_times_add_any::<false>(lin, v, out);
+        self.linearised_times_plus_any::<false>(lin, v, base, out);
         for &(r, c, x) in &lin.walls {
             out[r] += x * v[c];
         }
     }
 
-    /// [`Discretisation::linearised_times_add`] one face at a time.
+    /// [`Discretisation::linearised_times_plus`] one face at a time.
     #[cfg(test)]
-    pub(super) fn linearised_times_add_scalar(&self, lin: &Linearisation, v: &[f64], out: &mut [f64]) {
-        self.linearised_times_add_any::<false>(lin, v, out);
+    pub(super) fn linearised_times_plus_scalar(&self, lin: &Linearisation, v: &[f64], base: &[f64], out: &mut [f64]) {
+        self.linearised_times_plus_any::<false>(lin, v, base, out);
         for &(r, c, x) in &lin.walls {
             out[r] += x * v[c];
         }
@@ -85,15 +86,16 @@ impl Discretisation {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn linearised_times_add_avx2(&self, lin: &Linearisation, v: &[f64], out: &mut [f64]) {
-        self.linearised_times_add_any::<true>(lin, v, out)
+    unsafe fn linearised_times_plus_avx2(&self, lin: &Linearisation, v: &[f64], base: &[f64], out: &mut [f64]) {
+        self.linearised_times_plus_any::<true>(lin, v, base, out)
     }
 
-    /// The interior faces' part of [`Discretisation::linearised_times_add`]
+    /// The interior faces' part of [`Discretisation::linearised_times_plus`]
     /// by chunks of faces, as the right-hand side (slot 0 of a chunk's
-    /// arrays the face above it, a wall's zero to start with).
+    /// arrays the face above it, a wall's zero to start with): every
+    /// cell's two rows written once.
     #[inline(always)]
-    fn linearised_times_add_any<const V: bool>(&self, lin: &Linearisation, v: &[f64], out: &mut [f64]) {
+    fn linearised_times_plus_any<const V: bool>(&self, lin: &Linearisation, v: &[f64], base: &[f64], out: &mut [f64]) {
         let n = self.n;
         let [p, q, u, fl, fr] = &lin.faces;
         let (mut ds, mut dflux) = ([0.0; FACE_CHUNK + 1], [0.0; FACE_CHUNK + 1]);
@@ -111,24 +113,33 @@ impl Discretisation {
                 let (a, b) = F4::deinterleave(&v[2 * f - 2..2 * f + 6]);
                 let (c, e) = F4::deinterleave(&v[2 * f..2 * f + 8]);
                 let du = c - a;
-                let at = |d: &[f64]| F4::load(&d[f..]);
-                (at(p) * du + at(q) * (b + e)).store(&mut ds[j + 1..]);
-                (at(u) * du + at(fl) * b + at(fr) * e).store(&mut dflux[j + 1..]);
+                // (No closure around the loads: it would be compiled without AVX2.)
+                (F4::load(&p[f..]) * du + F4::load(&q[f..]) * (b + e)).store(&mut ds[j + 1..]);
+                (F4::load(&u[f..]) * du + F4::load(&fl[f..]) * b + F4::load(&fr[f..]) * e).store(&mut dflux[j + 1..]);
                 j += 4;
             }
             for j in j..m {
                 (ds[j + 1], dflux[j + 1]) = face(f0 + j);
             }
             // Cells f0 - 1 .. f0 + m - 2, each between slots j and j + 1.
-            for j in 0..m {
+            let mut j = 0;
+            #[cfg(target_arch = "x86_64")]
+            while V && j + 4 <= m {
+                let (s0, s1) = (F4::load(&ds[j..]), F4::load(&ds[j + 1..]));
+                let (g0, g1) = (F4::load(&dflux[j..]), F4::load(&dflux[j + 1..]));
                 let k = 2 * (f0 - 1 + j);
-                out[k] += ds[j + 1] - ds[j];
-                out[k + 1] += dflux[j] - dflux[j + 1];
+                F4::interleave_add(s1 - s0, g0 - g1, &base[k..], &mut out[k..]);
+                j += 4;
+            }
+            for j in j..m {
+                let k = 2 * (f0 - 1 + j);
+                out[k] = base[k] + (ds[j + 1] - ds[j]);
+                out[k + 1] = base[k + 1] + (dflux[j] - dflux[j + 1]);
             }
             (ds[0], dflux[0]) = (ds[m], dflux[m]);
         }
         // The last cell, above the bottom wall (whose terms are in `walls`).
-        out[2 * n - 2] -= ds[0];
-        out[2 * n - 1] += dflux[0];
+        out[2 * n - 2] = base[2 * n - 2] - ds[0];
+        out[2 * n - 1] = base[2 * n - 1] + dflux[0];
     }
 }

@@ -562,11 +562,12 @@ mod tests {
             d.jacobian_times(y, &v, &mut jv);
             let mut terms = 0.0f64;
             d.jacobian_entries(y, &mut |_, c, x| terms = terms.max((x * v[c]).abs()));
-            let mut got = vec![0.5; d.len()];
-            d.linearised_times_add(&lin, &v, &mut got);
+            let base = vec![0.5; d.len()];
+            let mut got = vec![f64::NAN; d.len()];
+            d.linearised_times_plus(&lin, &v, &base, &mut got);
             // And one face at a time, as where the CPU has no AVX2.
-            let mut scalar = vec![0.5; d.len()];
-            d.linearised_times_add_scalar(&lin, &v, &mut scalar);
+            let mut scalar = vec![f64::NAN; d.len()];
+            d.linearised_times_plus_scalar(&lin, &v, &base, &mut scalar);
             for (k, ((a, s), b)) in got.iter().zip(&scalar).zip(&jv).enumerate() {
                 assert!((a - 0.5 - b).abs() <= 1e-13 * terms, "{what}: (J v)[{k}] = {} against {b}", a - 0.5);
                 assert!((s - a).abs() <= 1e-14 * terms, "{what}: (J v)[{k}] one face at a time {s} against {a}");
