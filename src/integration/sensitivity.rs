@@ -3,13 +3,16 @@
 //! `dy/dt_hat = f(y; p)`, gains for each parameter `p_i` the linear system
 //! `ds_i/dt_hat = J s_i + df/dp_i`, `s_i(0) = dy0/dp_i`, which CVODES or
 //! IDAS integrates beside the state (sundials-wrap's `build_sensitive`).
-//! `J` is the analytic Jacobian (`fv/jacobian.rs`); `df/dp_i` and
-//! `dy0/dp_i` are central differences between two discretisations built
+//! `J` is the analytic Jacobian (`fv/jacobian.rs`; in the two-field
+//! models kept by faces, `fv/linearised.rs`, formed in one pass with the
+//! closed forms); `df/dp_i` is in closed form where `fv/param_derivatives.rs`
+//! gives it (the law, the mixture, the segregation and the plate), else, as
+//! `dy0/dp_i` always, central differences between two discretisations built
 //! from the case with `p_i` moved by `±delta_i` (`delta_i = 6e-6 scale_i`,
 //! one-sided at the end of a key's range), at the same `(t_hat, y)`: the
 //! perturbed discretisation is the whole model at the other value, so the
 //! parameter's effect through the depth H and the time map `t_hat = u_w t /
-//! H` is in it. Derivatives are per unit of the parameter at fixed `t_hat`
+//! H` is in it (and in the closed forms, docs/sensitivity.md). Derivatives are per unit of the parameter at fixed `t_hat`
 //! and `z_hat`; those of outputs (a profile's value, the centre of mass,
 //! the wall friction) are directional differences along `(s_i, 1)` in the
 //! same pair of discretisations ([`SensProblem::derivative`]).

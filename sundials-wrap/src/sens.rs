@@ -7,7 +7,11 @@
 //! estimated tolerances: the state's, scaled by `1 / pbar_i`). Every
 //! array of vectors handed to SUNDIALS is a [`VectorArray`], freed here.
 //! [`SensRhs`] forms that right-hand side from a [`Parametric`] system:
-//! its analytic Jacobian, by diagonals, and its `df/dp`.
+//! its analytic Jacobian (kept by the system in a form of its own where it
+//! can, [`Parametric::linearise`], else in a band array applied by
+//! diagonals) and its `df/dp`. With BDF and the band solver, the staggered
+//! corrector's Newton iterations are sundials-wrap's (`gs_fast_newton_sens`,
+//! attached by `Cvode::set_sensitivities`).
 
 use crate::callback::CallbackResult;
 use crate::error::{non_null, Error, Result};
