@@ -13,7 +13,7 @@ use crate::matrix::{JacMatrix, Matrix};
 use crate::nvector::{slice, slice_mut, NVector};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, Kernels, LinearSolverKind, NonlinearKind, PreconditionerKind};
-use crate::sens::{SensSettings, VectorArray};
+use crate::sens::VectorArray;
 use crate::stats::{read_counters, read_step_info, Stats};
 
 /// Right-hand side `f(t, y) -> ydot`.
@@ -22,6 +22,8 @@ pub type RhsFn = dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult;
 pub type JacFn = dyn FnMut(f64, &[f64], &[f64], &mut JacMatrix) -> CallbackResult;
 
 pub(crate) type CvData = CallbackData<RhsFn, JacFn>;
+
+mod sens;
 
 struct CvMem(*mut c_void);
 impl Drop for CvMem {
@@ -110,26 +112,6 @@ pub(crate) unsafe extern "C" fn cv_jt_times(
     let n = d.n;
     let Some(times) = d.jt_times.as_mut() else { return -1 };
     guarded(&mut d.panic, t, || times(t, slice(y, n), slice(fy, n), slice(v, n), slice_mut(jv, n)))
-}
-
-pub(crate) unsafe extern "C" fn cv_sens_rhs(
-    ns: c_int,
-    t: f64,
-    y: ffi::N_Vector,
-    ydot: ffi::N_Vector,
-    ys: *mut ffi::N_Vector,
-    ysdot: *mut ffi::N_Vector,
-    ud: *mut c_void,
-    _t1: ffi::N_Vector,
-    _t2: ffi::N_Vector,
-) -> c_int {
-    // SAFETY: as cv_rhs; ys and ysdot hold ns serial vectors of length n,
-    // distinct from each other and from y and ydot.
-    let d = &mut *(ud as *mut CvData);
-    let (n, ns) = (d.n, ns as usize);
-    let Some(f) = d.cv_sens.as_mut() else { return -1 };
-    let views = &mut d.sens_views;
-    guarded(&mut d.panic, t, || views.with(ys, std::ptr::null_mut(), ysdot, (ns, n), |s, _, sdot| f(t, slice(y, n), slice(ydot, n), s, sdot)))
 }
 
 /// Runs the Jacobian closure into `m` under the guard (0, 1 or -1).
@@ -423,21 +405,36 @@ impl Cvode {
         if let (Integrator::Bdf, NonlinearKind::Newton, None, LinearSolverKind::Band, true) =
             (self.method, self.nonlinear, &self.nls, kind, self.ctx.optimised())
         {
-            if let (Some(l), Some(m)) = (&self.ls, &self.mat) {
-                // SAFETY: y, the solver and its matrix are live; the optimised
-                // Newton keeps pointers to the latter two, which self keeps
-                // as long as mem (and drops after it).
-                let raw = unsafe { crate::fast::newton(self.y.raw, l.0, m.raw) };
-                if !raw.is_null() {
-                    let nls = NonlinSol(raw);
-                    // SAFETY: mem and nls are live; nls outlives mem's use of it.
-                    check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
-                    self.nls = Some(nls);
-                    self.fast_newton = true;
-                }
+            if let Some(nls) = self.attach_fast_newton(crate::fast::newton, ffi::CVodeSetNonlinearSolver, "CVodeSetNonlinearSolver")? {
+                self.nls = Some(nls);
+                self.fast_newton = true;
             }
         }
         Ok(())
+    }
+
+    /// An optimised Newton solver made by `make` from y, the band solver
+    /// and its matrix, attached to CVODE(S) by `attach`; `None` where the
+    /// solver is not the optimised band solver (or there is none).
+    fn attach_fast_newton(
+        &self,
+        make: unsafe fn(ffi::N_Vector, ffi::SUNLinearSolver, ffi::SUNMatrix) -> ffi::SUNNonlinearSolver,
+        attach: unsafe extern "C" fn(*mut c_void, ffi::SUNNonlinearSolver) -> c_int,
+        name: &'static str,
+    ) -> Result<Option<NonlinSol>> {
+        let (Some(l), Some(m)) = (&self.ls, &self.mat) else { return Ok(None) };
+        // SAFETY: y, the solver and its matrix are live; the optimised
+        // Newton keeps pointers to the latter two, which self keeps as long
+        // as mem (and drops after it).
+        let raw = unsafe { make(self.y.raw, l.0, m.raw) };
+        if raw.is_null() {
+            return Ok(None);
+        }
+        let nls = NonlinSol(raw);
+        // SAFETY: mem and nls are live; nls outlives mem's use of it (the
+        // caller keeps it in self, which drops it after mem).
+        check(Package::Cvode, unsafe { attach(self.mem.0, nls.0) }, name)?;
+        Ok(Some(nls))
     }
 
     /// Whether BDF's Newton iteration is the optimised one (`gs_fast_newton`: with
@@ -464,19 +461,7 @@ impl Cvode {
         check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0) }, "CVodeSetNonlinearSolver")?;
         self.nls = Some(nls);
         self.fast_newton = false;
-        if self.sens_nls.is_some() {
-            // The sensitivities' optimised Newton shares the state's gamma
-            // at the last setup, which SUNDIALS' Newton does not keep: its own.
-            let count = self.sens.as_ref().map_or(0, VectorArray::count);
-            // SAFETY: y and ctx are live.
-            let raw = unsafe { ffi::SUNNonlinSol_NewtonSens(count as c_int, self.y.raw, self.ctx.raw) };
-            let nls = NonlinSol(non_null(raw, "SUNNonlinSol_NewtonSens")?);
-            // SAFETY: mem and nls are live; the optimised solver is dropped
-            // only after CVODES has let go of it.
-            check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolverSensStg(self.mem.0, nls.0) }, "CVodeSetNonlinearSolverSensStg")?;
-            self.sens_nls = Some(nls);
-        }
-        Ok(())
+        self.use_sundials_sens_newton()
     }
 
     /// Gives the Jacobian `df/dy` for the matrix of the linear solver (dense,
@@ -536,73 +521,6 @@ impl Cvode {
     /// (their matrices arrive zeroed).
     pub fn set_jacobian_fills_band(&mut self, fills: bool) {
         self.data.jac_fills_band = fills;
-    }
-
-    /// Integrates the forward sensitivities `s_i = dy/dp_i` beside the
-    /// state from `s0` (one vector per parameter), with `rhs` their
-    /// equations' right-hand side `s_i' = J s_i + df/dp_i` for all `i` at
-    /// once; the staggered corrector (the state's step is accepted first,
-    /// then the sensitivities' linear systems are solved with the same
-    /// iteration matrix), SUNDIALS' estimated tolerances scaled by
-    /// `settings.pbar`, and the sensitivities in the error test unless
-    /// `settings.error_control` is off. Once per integrator.
-    pub fn set_sensitivities(
-        &mut self,
-        s0: &[Vec<f64>],
-        settings: &SensSettings,
-        rhs: impl FnMut(f64, &[f64], &[f64], &[&[f64]], &mut [&mut [f64]]) -> CallbackResult + 'static,
-    ) -> Result<()> {
-        settings.check(s0.len())?;
-        if self.sens.is_some() {
-            return Err(Error::Invalid("the sensitivities are set once".into()));
-        }
-        let start = VectorArray::new(&self.y, self.n, s0)?;
-        self.data.cv_sens = Some(Box::new(rhs));
-        let mut pbar = settings.pbar.clone();
-        // SAFETY: mem and start are live; CVODES copies the initial
-        // sensitivities and the scales (pbar); p and plist are null (no
-        // difference quotients of its own); the closure lives in the
-        // callback box as long as mem.
-        unsafe {
-            let m = self.mem.0;
-            check(Package::Cvode, ffi::CVodeSensInit(m, s0.len() as c_int, ffi::CV_STAGGERED as c_int, Some(cv_sens_rhs), start.raw), "CVodeSensInit")?;
-            check(Package::Cvode, ffi::CVodeSensEEtolerances(m), "CVodeSensEEtolerances")?;
-            check(Package::Cvode, ffi::CVodeSetSensParams(m, std::ptr::null_mut(), pbar.as_mut_ptr(), std::ptr::null_mut()), "CVodeSetSensParams")?;
-            check(Package::Cvode, ffi::CVodeSetSensErrCon(m, settings.error_control as c_int), "CVodeSetSensErrCon")?;
-        }
-        self.sens = Some(start);
-        if self.fast_newton {
-            if let (Some(l), Some(a)) = (&self.ls, &self.mat) {
-                // SAFETY: y, the solver and its matrix are live (self keeps
-                // them as long as mem); the solver is dropped after mem.
-                let raw = unsafe { crate::fast::newton_sens(self.y.raw, l.0, a.raw) };
-                if !raw.is_null() {
-                    let nls = NonlinSol(raw);
-                    // SAFETY: mem and nls are live; CVODES frees its own
-                    // staggered solver and uses nls, which outlives its use.
-                    check(Package::Cvode, unsafe { ffi::CVodeSetNonlinearSolverSensStg(self.mem.0, nls.0) }, "CVodeSetNonlinearSolverSensStg")?;
-                    self.sens_nls = Some(nls);
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The sensitivities at the time last returned, one vector per
-    /// parameter; `None` without [`Cvode::set_sensitivities`].
-    pub fn sensitivities(&mut self) -> Result<Option<Vec<Vec<f64>>>> {
-        let Some(arr) = self.sens.as_ref() else { return Ok(None) };
-        if self.data.cv_sens.is_none() {
-            return Ok(None);
-        }
-        // Before the first step CVODES has no interpolant (its values at t0
-        // are NaN): the array still holds the initial sensitivities.
-        if self.stats().steps > 0 {
-            let mut t = self.t;
-            // SAFETY: mem and arr are live, arr holds Ns vectors of length n.
-            check(Package::Cvode, unsafe { ffi::CVodeGetSens(self.mem.0, &mut t, arr.raw) }, "CVodeGetSens")?;
-        }
-        Ok(Some(arr.to_vecs()))
     }
 
     setters! { Package::Cvode;
