@@ -12,10 +12,11 @@
 //! one-sided at the end of a key's range), at the same `(t_hat, y)`: the
 //! perturbed discretisation is the whole model at the other value, so the
 //! parameter's effect through the depth H and the time map `t_hat = u_w t /
-//! H` is in it (and in the closed forms, docs/sensitivity.md). Derivatives are per unit of the parameter at fixed `t_hat`
-//! and `z_hat`; those of outputs (a profile's value, the centre of mass,
-//! the wall friction) are directional differences along `(s_i, 1)` in the
-//! same pair of discretisations ([`SensProblem::derivative`]).
+//! H` is in it (and in the closed forms, docs/sensitivity.md). Derivatives
+//! are per unit of the parameter at fixed `t_hat` and `z_hat`; those of
+//! outputs (a profile's value, the centre of mass, the wall friction) are
+//! directional differences along `(s_i, 1)` in the same pair of
+//! discretisations ([`SensProblem::derivative`]).
 
 use std::rc::Rc;
 use std::sync::Arc;

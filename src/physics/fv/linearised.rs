@@ -1,6 +1,6 @@
 //! The scheme linearised at a state, for the sensitivity equations
-//! `ds_i/dt_hat = J s_i + df/dp_i` (docs/sensitivity.md, "How the
-//! sensitivity equations are formed"): the two-field models' Jacobian `J`
+//! `ds_i/dt_hat = J s_i + df/dp_i` (docs/sensitivity.md, "What is
+//! computed"): the two-field models' Jacobian `J`
 //! kept as each interior face's five derivatives `[P, Q, U, F_L, F_R]`
 //! (`fv/jacobian.rs`, the analytic Jacobian of docs/model.md §3) and the
 //! two wall faces' entries, computed in the same pass over the faces as the
