@@ -56,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{:<48} {:>8.2} us", "Jacobian into the band array", per_call(calls, || band.fill(&*system, 0.0, &y).expect("Jacobian")));
     println!("{:<48} {:>8.2} us", "df/dp, mixture.chi_mu", per_call(calls, || d.df_dp_closed(&y, &one, &mut out1)));
     println!("{:<48} {:>8.2} us", "df/dp, chi_mu, diffusion, wall.pressure", per_call(calls, || d.df_dp_closed(&y, &three, &mut out3)));
-    let mut lin = Linearisation::default();
+    let mut lin = Linearisation::for_cells(d.n);
     println!("{:<48} {:>8.2} us", "J by faces and df/dp, mixture.chi_mu", per_call(calls, || d.linearise(&y, &one, &mut out1, &mut lin)));
     println!("{:<48} {:>8.2} us", "J by faces and df/dp, the three", per_call(calls, || d.linearise(&y, &three, &mut out3, &mut lin)));
     let v: Vec<f64> = (0..d.len()).map(|k| (k % 7) as f64 - 3.0).collect();

@@ -303,7 +303,7 @@ impl Parametric for ParametricModel {
 /// parameter's scale, error control on.
 fn sensitive_integrator(sp: &Rc<SensProblem>, watch: Arc<dyn Watch>) -> Result<Box<dyn TimeStepper>, sundials_wrap::Error> {
     let problem = &sp.problem;
-    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone(), scratch: std::cell::RefCell::new(vec![0.0; problem.y0.len()]), lin: Default::default() });
+    let system = Rc::new(ParametricModel { base: ModelSystem::new(&problem.disc, watch), sp: sp.clone(), scratch: std::cell::RefCell::new(vec![0.0; problem.y0.len()]), lin: std::cell::RefCell::new(Linearisation::for_cells(problem.disc.n)) });
     let mut settings = SensSettings::new(sp.params.iter().map(|p| p.scale).collect());
     settings.error_control = sp.error_control;
     let sens = Sensitive { s0: sp.s0(), settings };

@@ -120,7 +120,8 @@ SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a);
 /* The same Newton iteration for CVODES' staggered sensitivities (attached
  * with CVodeSetNonlinearSolverSensStg): each parameter's correction solved
  * in place with the state's factors, as CVODES' cvLsSolve would (the same
- * iterates), without its copies. NULL if ls is not such a solver. */
-SUNNonlinearSolver gs_fast_newton_sens(N_Vector y, SUNLinearSolver ls, SUNMatrix a);
+ * iterates), without its copies; count parameters. NULL if ls is not
+ * such a solver. */
+SUNNonlinearSolver gs_fast_newton_sens(int count, N_Vector y, SUNLinearSolver ls, SUNMatrix a);
 
 #endif

@@ -27,14 +27,16 @@
 #include "kernels.h"
 #include "kernels_internal.h"
 
-/* The content of SUNDIALS' sensitivity wrapper vector (the layout of
- * sundials_nvector_senswrapper.h in 6.4, a header Debian's package does
- * not install): the wrapped vectors and their number. */
+/* SUNDIALS' sensitivity wrapper vector (sundials_nvector_senswrapper.h of
+ * 6.4, a header Debian's package does not install; the library exports
+ * the function): its content's layout, the wrapped vectors and their
+ * number, and its constructor, count clones of w. */
 typedef struct {
   N_Vector *vecs;
   int nvecs;
   booleantype own_vecs;
 } GsSensWrapper;
+N_Vector N_VNew_SensWrapper(int count, N_Vector w);
 
 typedef struct {
   SUNNonlinSolSysFn sys;
@@ -67,8 +69,6 @@ static int gn_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w
                     booleantype call_lsetup, void *mem) {
   (void)y0;
   GsNewton *g = GN(S);
-  /* The sensitivities' delta: a wrapper like ycor, made at the first solve. */
-  if (g->delta == NULL && (g->delta = N_VClone(ycor)) == NULL) return SUN_NLS_MEM_FAIL;
   N_Vector delta = g->delta;
   realtype *gammap = gs_band_gammap(g->ls);
   booleantype jbad = SUNFALSE;
@@ -187,10 +187,10 @@ static int gn_getnumconvfails(SUNNonlinearSolver S, long *n) {
 }
 
 /* The Newton solver above, solving with ls (a band solver that
- * gs_band_solver made) and its matrix a, for vectors like y (sens: for
- * sensitivity wrappers, whose delta is made at the first solve); y gives
- * the context. NULL if ls is not such a solver or on failure. */
-static SUNNonlinearSolver gn_make(N_Vector y, SUNLinearSolver ls, SUNMatrix a, int sens) {
+ * gs_band_solver made) and its matrix a, for vectors like y, or (count >
+ * 0) for sensitivity wrappers of count vectors like y. NULL if ls is not
+ * such a solver or on failure. */
+static SUNNonlinearSolver gn_make(N_Vector y, SUNLinearSolver ls, SUNMatrix a, int count) {
   if (y == NULL || ls == NULL || a == NULL || !gs_is_fast_band_solver(ls) || SUNMatGetID(a) != SUNMATRIX_BAND)
     return NULL;
   SUNNonlinearSolver S = SUNNonlinSolNewEmpty(y->sunctx);
@@ -215,9 +215,10 @@ static SUNNonlinearSolver gn_make(N_Vector y, SUNLinearSolver ls, SUNMatrix a, i
   S->ops->getnumconvfails = gn_getnumconvfails;
   g->ls = ls;
   g->a = a;
-  g->sens = sens;
+  g->sens = count > 0;
   g->maxiters = 3;
-  if (!sens && (g->delta = N_VClone(y)) == NULL) {
+  g->delta = count > 0 ? N_VNew_SensWrapper(count, y) : N_VClone(y);
+  if (g->delta == NULL) {
     gn_free(S);
     return NULL;
   }
@@ -227,7 +228,9 @@ static SUNNonlinearSolver gn_make(N_Vector y, SUNLinearSolver ls, SUNMatrix a, i
 /* The Newton solver above for CVODE's state; y a template vector. */
 SUNNonlinearSolver gs_fast_newton(N_Vector y, SUNLinearSolver ls, SUNMatrix a) { return gn_make(y, ls, a, 0); }
 
-/* The Newton solver above for CVODES' staggered sensitivities (to attach
- * with CVodeSetNonlinearSolverSensStg), with the state's ls and a; y the
- * state's template vector (for its context). */
-SUNNonlinearSolver gs_fast_newton_sens(N_Vector y, SUNLinearSolver ls, SUNMatrix a) { return gn_make(y, ls, a, 1); }
+/* The Newton solver above for CVODES' staggered sensitivities of count
+ * parameters (to attach with CVodeSetNonlinearSolverSensStg), with the
+ * state's ls and a; y the state's template vector. */
+SUNNonlinearSolver gs_fast_newton_sens(int count, N_Vector y, SUNLinearSolver ls, SUNMatrix a) {
+  return count > 0 ? gn_make(y, ls, a, count) : NULL;
+}

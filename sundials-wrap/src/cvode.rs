@@ -405,7 +405,7 @@ impl Cvode {
         if let (Integrator::Bdf, NonlinearKind::Newton, None, LinearSolverKind::Band, true) =
             (self.method, self.nonlinear, &self.nls, kind, self.ctx.optimised())
         {
-            if let Some(nls) = self.attach_fast_newton(crate::fast::newton, ffi::CVodeSetNonlinearSolver, "CVodeSetNonlinearSolver")? {
+            if let Some(nls) = self.attach_fast_newton(None)? {
                 self.nls = Some(nls);
                 self.fast_newton = true;
             }
@@ -413,27 +413,35 @@ impl Cvode {
         Ok(())
     }
 
-    /// An optimised Newton solver made by `make` from y, the band solver
-    /// and its matrix, attached to CVODE(S) by `attach`; `None` where the
-    /// solver is not the optimised band solver (or there is none).
-    fn attach_fast_newton(
-        &self,
-        make: unsafe fn(ffi::N_Vector, ffi::SUNLinearSolver, ffi::SUNMatrix) -> ffi::SUNNonlinearSolver,
-        attach: unsafe extern "C" fn(*mut c_void, ffi::SUNNonlinearSolver) -> c_int,
-        name: &'static str,
-    ) -> Result<Option<NonlinSol>> {
+    /// The optimised Newton solver from y, the band solver and its matrix,
+    /// for the state (`None`) or for the staggered sensitivities of `count`
+    /// parameters (`Some(count)`), attached to CVODE(S); `None` where the
+    /// linear solver is not the optimised band solver (or there is none).
+    fn attach_fast_newton(&self, sensitivities: Option<usize>) -> Result<Option<NonlinSol>> {
         let (Some(l), Some(m)) = (&self.ls, &self.mat) else { return Ok(None) };
         // SAFETY: y, the solver and its matrix are live; the optimised
         // Newton keeps pointers to the latter two, which self keeps as long
         // as mem (and drops after it).
-        let raw = unsafe { make(self.y.raw, l.0, m.raw) };
+        let raw = unsafe {
+            match sensitivities {
+                None => crate::fast::newton(self.y.raw, l.0, m.raw),
+                Some(count) => crate::fast::newton_sens(count, self.y.raw, l.0, m.raw),
+            }
+        };
         if raw.is_null() {
             return Ok(None);
         }
         let nls = NonlinSol(raw);
         // SAFETY: mem and nls are live; nls outlives mem's use of it (the
-        // caller keeps it in self, which drops it after mem).
-        check(Package::Cvode, unsafe { attach(self.mem.0, nls.0) }, name)?;
+        // caller keeps it in self, which drops it after mem). CVODES frees
+        // its own staggered solver when given this one.
+        let (flag, name) = unsafe {
+            match sensitivities {
+                None => (ffi::CVodeSetNonlinearSolver(self.mem.0, nls.0), "CVodeSetNonlinearSolver"),
+                Some(_) => (ffi::CVodeSetNonlinearSolverSensStg(self.mem.0, nls.0), "CVodeSetNonlinearSolverSensStg"),
+            }
+        };
+        check(Package::Cvode, flag, name)?;
         Ok(Some(nls))
     }
 

@@ -46,14 +46,14 @@ mod on {
     pub(crate) unsafe fn newton(y: ffi::N_Vector, ls: ffi::SUNLinearSolver, a: ffi::SUNMatrix) -> ffi::SUNNonlinearSolver {
         ffi::gs_fast_newton(y, ls, a)
     }
-    /// The same Newton iteration for CVODES' staggered sensitivities, with
-    /// the state's `ls` and `a` (null when `ls` is not one of
-    /// [`band_solver`]'s).
+    /// The same Newton iteration for CVODES' staggered sensitivities of
+    /// `count` parameters, with the state's `ls` and `a` (null when `ls` is
+    /// not one of [`band_solver`]'s).
     ///
     /// # Safety
     /// `y`, `ls` and `a` are live.
-    pub(crate) unsafe fn newton_sens(y: ffi::N_Vector, ls: ffi::SUNLinearSolver, a: ffi::SUNMatrix) -> ffi::SUNNonlinearSolver {
-        ffi::gs_fast_newton_sens(y, ls, a)
+    pub(crate) unsafe fn newton_sens(count: usize, y: ffi::N_Vector, ls: ffi::SUNLinearSolver, a: ffi::SUNMatrix) -> ffi::SUNNonlinearSolver {
+        ffi::gs_fast_newton_sens(count as _, y, ls, a)
     }
 }
 
@@ -73,7 +73,7 @@ mod on {
     pub(crate) unsafe fn newton(_: ffi::N_Vector, _: ffi::SUNLinearSolver, _: ffi::SUNMatrix) -> ffi::SUNNonlinearSolver {
         std::ptr::null_mut()
     }
-    pub(crate) unsafe fn newton_sens(_: ffi::N_Vector, _: ffi::SUNLinearSolver, _: ffi::SUNMatrix) -> ffi::SUNNonlinearSolver {
+    pub(crate) unsafe fn newton_sens(_: usize, _: ffi::N_Vector, _: ffi::SUNLinearSolver, _: ffi::SUNMatrix) -> ffi::SUNNonlinearSolver {
         std::ptr::null_mut()
     }
 }

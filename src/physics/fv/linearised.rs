@@ -17,7 +17,8 @@ use crate::physics::lanes::F4;
 use super::{Discretisation, FACE_CHUNK};
 
 /// `J` at a state, by faces ([`Discretisation::linearise`]); made once per
-/// run, refilled at each state (no allocation after the first).
+/// run ([`Linearisation::for_cells`]), refilled at each state without
+/// allocating.
 #[derive(Clone, Debug, Default)]
 pub struct Linearisation {
     /// `[P, Q, U, F_L, F_R]` of interior face `f` at index `f` (1 ..= n - 1).
@@ -27,7 +28,14 @@ pub struct Linearisation {
 }
 
 impl Linearisation {
-    /// Sized for `n` cells, the wall entries emptied.
+    /// Room for a discretisation of `n` cells: `n + 1` faces, and the wall
+    /// faces' entries (at most 16: four columns of each field per face).
+    pub fn for_cells(n: usize) -> Self {
+        Linearisation { faces: std::array::from_fn(|_| vec![0.0; n + 1]), walls: Vec::with_capacity(16) }
+    }
+
+    /// Sized for `n` cells (already, where made by `for_cells(n)`), the
+    /// wall entries emptied.
     pub(super) fn prepare(&mut self, n: usize) {
         for d in self.faces.iter_mut() {
             d.resize(n + 1, 0.0);

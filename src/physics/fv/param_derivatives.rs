@@ -552,7 +552,7 @@ mod tests {
     /// product with the entries of the analytic Jacobian, for vectors of
     /// both signs in every unknown, to rounding (1e-13 of the largest term).
     fn linearisation_agrees(d: &Discretisation, y: &[f64], which: &[(usize, ClosedForm)], dfdp: &[Vec<f64>], what: &str) {
-        let mut lin = crate::physics::Linearisation::default();
+        let mut lin = crate::physics::Linearisation::for_cells(d.n);
         let mut out = vec![vec![f64::NAN; d.len()]; which.len()];
         d.linearise(y, which, &mut out, &mut lin);
         assert_eq!(out, dfdp, "{what}: the linearisation's df/dp");

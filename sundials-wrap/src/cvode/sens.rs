@@ -68,8 +68,7 @@ impl Cvode {
         }
         self.sens = Some(start);
         if self.fast_newton {
-            // CVODES frees its own staggered solver and uses this one.
-            self.sens_nls = self.attach_fast_newton(crate::fast::newton_sens, ffi::CVodeSetNonlinearSolverSensStg, "CVodeSetNonlinearSolverSensStg")?;
+            self.sens_nls = self.attach_fast_newton(Some(s0.len()))?;
         }
         Ok(())
     }
