@@ -32,19 +32,35 @@ const REPEATS: usize = 5;
 /// multistep ones, and ARKODE's one-step ones with the peers' tables —
 /// TR-BDF2 (diffsol's, ARKODE's own table), Jørgensen et al.'s ESDIRK34 and
 /// Tsitouras' 5(4) (diffsol's, as user tables), Dormand–Prince 5(4)
-/// (SciPy's RK45) — and ARKODE's default ESDIRK4(3)6 and ESDIRK5(4)7 and
-/// MRI. `imex` is left out: its explicit segregation rows hold it to the
-/// diffusion limit (600 000 steps at N = 200, docs/numerics.md).
+/// (SciPy's RK45) — ARKODE's L2SA family of ESDIRKs (against SciPy's
+/// Radau) and MRI, each DIRK under the filtered step control and ARKODE's
+/// own (`-arkode`). `imex` is left out: its explicit segregation rows hold
+/// it to the diffusion limit (600 000 steps at N = 200, docs/numerics.md).
 const METHODS: &[&str] = &[
     "bdf-band",
     "bdf-klu",
     "ida-band",
     "bdf-band-dq",
-    "dirk-band",
-    "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5",
     "dirk-band:ARKODE_TRBDF2_3_3_2",
+    "dirk-band-arkode:ARKODE_TRBDF2_3_3_2",
     "dirk-band:JKT_ESDIRK_4_4_3",
+    "dirk-band-arkode:JKT_ESDIRK_4_4_3",
+    "dirk-band:ARKODE_ESDIRK324L2SA_4_2_3",
+    "dirk-band-arkode:ARKODE_ESDIRK324L2SA_4_2_3",
+    "dirk-band:ARKODE_ESDIRK325L2SA_5_2_3",
+    "dirk-band-arkode:ARKODE_ESDIRK325L2SA_5_2_3",
+    "dirk-band:ARKODE_ESDIRK436L2SA_6_3_4",
+    "dirk-band-arkode:ARKODE_ESDIRK436L2SA_6_3_4",
+    "dirk-band:ARKODE_ESDIRK43I6L2SA_6_3_4",
+    "dirk-band-arkode:ARKODE_ESDIRK43I6L2SA_6_3_4",
+    "dirk-band:ARKODE_QESDIRK436L2SA_6_3_4",
+    "dirk-band-arkode:ARKODE_QESDIRK436L2SA_6_3_4",
+    "dirk-band:ARKODE_ESDIRK437L2SA_7_3_4",
+    "dirk-band-arkode:ARKODE_ESDIRK437L2SA_7_3_4",
+    "dirk-band:ARKODE_ESDIRK547L2SA_7_4_5",
+    "dirk-band-arkode:ARKODE_ESDIRK547L2SA_7_4_5",
     "mri-band",
+    "mri-band-arkode",
     "erk:TSITOURAS_7_4_5",
     "erk",
 ];

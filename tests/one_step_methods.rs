@@ -1,6 +1,7 @@
 //! ARKODE's one-step methods on the model (fig3-rd2, N = 50): each
 //! implicit method at rtol 1e-7 (atol 1e-9) agrees, at every output time,
-//! with CVODE BDF + band at rtol 1e-12 to within ten times its tolerance,
+//! with CVODE BDF + band at rtol 1e-12 to within twenty times its tolerance
+//! (a second-order table's global error is about ten times it),
 //! reaches the exact steady state to the scheme's discretisation error, and
 //! conserves the mean of phi to 1e-12 (its stages are sums of the
 //! conservative right-hand side); the explicit method on this stiff
@@ -55,7 +56,7 @@ fn implicit_runge_kutta_agrees_with_the_reference_and_conserves_phi() {
             }
         }
         eprintln!("{method}: {} steps, max difference from the reference {worst:.2e}", o.stats.steps);
-        assert!(worst < 10.0 * 1e-7, "{method}: {worst:e} from the reference");
+        assert!(worst < 20.0 * 1e-7, "{method}: {worst:e} from the reference");
         let (ep, eu) = steady_distance(&p, &o.last().y);
         assert!(ep < 2e-3 && eu < 2e-3, "{method}: the steady state to {ep:e} (phi), {eu:e} (u_hat)");
         for s in &o.snapshots {
@@ -104,4 +105,10 @@ fn a_table_of_the_wrong_kind_is_refused() {
     let (code, err) = granstokes(&["sweep", "fig3-rd2", "--methods", "erk:ARKODE_SDIRK_2_1_2", "--out", "/nonexistent/never"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("`--methods`") && err.contains("ARKODE_DORMAND_PRINCE_7_4_5"), "{err}");
+}
+
+#[test]
+fn docs_numerics_md_holds_the_stiff_limit_table() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/numerics.md")).unwrap();
+    assert!(doc.contains(&granstokes::io::stiff_limits_markdown()), "docs/numerics.md's stiff-limit table is not `granstokes cases --tables`: regenerate it");
 }

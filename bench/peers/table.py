@@ -139,22 +139,29 @@ def main():
     one_step(rows, target)
 
 
-# granstokes' ARKODE methods and their counterparts: (granstokes variant, peer, peer variant, how alike).
+# granstokes' ARKODE methods and their counterparts: (granstokes method word and table, peer, peer variant,
+# how alike). Each DIRK runs under both step controls: `dirk-band:T` (the filtered control) and
+# `dirk-band-arkode:T` (ARKODE's own).
 ONE_STEP = [
-    ("dirk-band:ARKODE_TRBDF2_3_3_2", "diffsol", "tr_bdf2-sparse-analytic-jv", "same table (ARKODE's TRBDF2_3_3_2)"),
-    ("dirk-band:JKT_ESDIRK_4_4_3", "diffsol", "esdirk34-sparse-analytic-jv", "same table (diffsol's, a user table in ARKODE)"),
-    ("erk:TSITOURAS_7_4_5", "diffsol", "tsit45", "same table (diffsol's, a user table in ARKODE)"),
-    ("erk", "scipy", "RK45", "same table (Dormand-Prince 5(4))"),
-    ("erk", "scipy", "DOP853", "nearest: DOP853 is order 8, erk's DOPRI order 5"),
-    ("dirk-band", "scipy", "Radau-analytic", "nearest: Radau IIA order 5 (fully implicit), ESDIRK4(3)6 order 4"),
-    ("dirk-band:ARKODE_ESDIRK547L2SA_7_4_5", "scipy", "Radau-analytic", "nearest: Radau IIA order 5, ESDIRK5(4)7 order 5"),
-    ("mri-band", "granstokes", "bdf-band", "granstokes' default"),
-    ("dirk-band", "granstokes", "bdf-band", "granstokes' default"),
+    ("dirk-band", "ARKODE_TRBDF2_3_3_2", "diffsol", "tr_bdf2-sparse-analytic-jv", "same table (ARKODE's TRBDF2_3_3_2)"),
+    ("dirk-band", "JKT_ESDIRK_4_4_3", "diffsol", "esdirk34-sparse-analytic-jv", "same table (diffsol's, a user table in ARKODE)"),
+    ("dirk-band", "ARKODE_ESDIRK324L2SA_4_2_3", "scipy", "Radau-analytic", "nearest: Radau IIA order 5"),
+    ("dirk-band", "ARKODE_ESDIRK325L2SA_5_2_3", "scipy", "Radau-analytic", "nearest: Radau IIA order 5"),
+    ("dirk-band", "ARKODE_ESDIRK436L2SA_6_3_4", "scipy", "Radau-analytic", "nearest: Radau IIA order 5 (dirk's default table)"),
+    ("dirk-band", "ARKODE_ESDIRK43I6L2SA_6_3_4", "scipy", "Radau-analytic", "nearest: Radau IIA order 5"),
+    ("dirk-band", "ARKODE_QESDIRK436L2SA_6_3_4", "scipy", "Radau-analytic", "nearest: Radau IIA order 5"),
+    ("dirk-band", "ARKODE_ESDIRK437L2SA_7_3_4", "scipy", "Radau-analytic", "nearest: Radau IIA order 5"),
+    ("dirk-band", "ARKODE_ESDIRK547L2SA_7_4_5", "scipy", "Radau-analytic", "nearest: Radau IIA order 5, both order 5"),
+    ("mri-band", None, "granstokes", "bdf-band", "granstokes' default"),
+    ("erk", "TSITOURAS_7_4_5", "diffsol", "tsit45", "same table (diffsol's, a user table in ARKODE)"),
+    ("erk", None, "scipy", "RK45", "same table (Dormand-Prince 5(4))"),
+    ("erk", None, "scipy", "DOP853", "nearest: DOP853 is order 8, erk's DOPRI order 5"),
 ]
 
 
 def one_step(rows, target):
-    """Each ARKODE method of granstokes against its counterparts at the target error (median wall times)."""
+    """Each ARKODE method of granstokes, under both step controls, against its counterpart and
+    against bdf-band at the target error (median wall times, steps)."""
     def timed(peer, variant):
         return next((r for r in rows if r["peer"] == peer and r["variant"] == variant and r.get("timed")), None)
 
@@ -164,19 +171,32 @@ def one_step(rows, target):
             return "not run"
         t = timed(peer, variant)
         if t:
-            return "%.4f s" % t["wall_seconds"]
+            return "%.4f s %d st" % (t["wall_seconds"], t["steps"]) if t.get("steps") is not None else "%.4f s" % t["wall_seconds"]
         last = mine[-1]
-        return "never reached the target" if last["ok"] else "failed (%s)" % (last["flag"] or "?")[:40]
+        return "no target" if last["ok"] else "failed %s" % (last["flag"] or "?")[:22]
 
+    def name(word, table, arkode):
+        w = word + ("-arkode" if arkode and word != "erk" else "")
+        return w + (":" + table if table else "")
+
+    bdf = timed("granstokes", "bdf-band")
     print()
-    print("one-step methods at error %.0e: granstokes' ARKODE method, its counterpart, and the counterpart's time as a multiple" % target)
-    head = "%-38s %-10s %-28s %-24s %-24s %8s  %s" % ("granstokes", "peer", "variant", "granstokes", "peer", "x", "how alike")
+    print("one-step methods at error %.0e, under the filtered control and ARKODE's own (arkode), against their counterpart:" % target)
+    print("median time and steps; x peer: the counterpart's time over granstokes'; x bdf: granstokes' time over bdf-band's")
+    head = "%-46s %-22s %-22s %-10s %-26s %-22s %8s %8s %8s  %s" % (
+        "granstokes", "filtered", "arkode", "peer", "variant", "peer", "x peer", "x bdf", "steps/", "how alike")
     print(head)
     print("-" * len(head))
-    for mine, peer, variant, alike in ONE_STEP:
-        a, b = timed("granstokes", mine), timed(peer, variant)
-        ratio = "%8.3g" % (b["wall_seconds"] / a["wall_seconds"]) if a and b else "%8s" % "-"
-        print("%-38s %-10s %-28s %-24s %-24s %s  %s" % (mine, peer, variant, status("granstokes", mine), status(peer, variant), ratio, alike))
+    for word, table, peer, variant, alike in ONE_STEP:
+        f, a = name(word, table, False), name(word, table, True)
+        tf, tp = timed("granstokes", f), timed(peer, variant)
+        ratio = "%8.3g" % (tp["wall_seconds"] / tf["wall_seconds"]) if tf and tp else "%8s" % "-"
+        xbdf = "%8.3g" % (tf["wall_seconds"] / bdf["wall_seconds"]) if tf and bdf else "%8s" % "-"
+        steps = "%8.2f" % (tf["steps"] / tp["steps"]) if tf and tp and tp.get("steps") else "%8s" % "-"
+        arkode = status("granstokes", a) if a != f else "-"
+        print("%-46s %-22s %-22s %-10s %-26s %-22s %s %s %s  %s" % (
+            f, status("granstokes", f), arkode, peer, variant, status(peer, variant), ratio, xbdf, steps, alike))
+    print("steps/: granstokes' steps (filtered) over the counterpart's.")
 
 
 def fastest(rows):

@@ -1,25 +1,36 @@
 //! `granstokes cases`: the built-in cases (compiled into the binary from
 //! `data/cases/`), one line each with its description, on stdout; with
 //! `--keys`, every key a case may set (the table of docs/cases.md, from
-//! the one table of keys).
+//! the one table of keys); with `--tables`, the DIRK tables' stiff limits
+//! (the table of docs/numerics.md).
 
 use super::emit;
 use crate::integration::RunError;
-use crate::io::{builtin_cases, markdown_table, Case};
+use crate::io::{builtin_cases, markdown_table, stiff_limits_markdown, Case};
 
 /// `granstokes cases`' options.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Print every case key, its default, its admissible values and its
     /// meaning (a Markdown table: the one of docs/cases.md) instead.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "tables")]
     pub keys: bool,
+    /// Print every implicit Runge–Kutta table the `dirk` integrator takes,
+    /// with its stability function and its embedded error estimate, raw and
+    /// filtered, at z = hλ = −1e2, −1e4 and −1e6 (a Markdown table: the one
+    /// of docs/numerics.md) instead.
+    #[arg(long)]
+    pub tables: bool,
 }
 
 /// Runs the command.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     if args.keys {
         emit(&markdown_table());
+        return Ok(());
+    }
+    if args.tables {
+        emit(&stiff_limits_markdown());
         return Ok(());
     }
     for name in builtin_cases() {

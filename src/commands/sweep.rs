@@ -32,7 +32,8 @@ pub struct Args {
     #[command(flatten)]
     pub case: CaseArgs,
     /// Comma-separated methods: words bdf|adams|ida|erk|dirk|imex|mri, band|dense|klu|gmres|fixedpoint,
-    /// dq, analytic (GMRES's exact J v), noprec, and `:TABLE` (`:COUPLING` for mri) by SUNDIALS'
+    /// dq, analytic (GMRES's exact J v), noprec, arkode (ARKODE's own step control of dirk, imex, mri),
+    /// and `:TABLE` (`:COUPLING` for mri) by SUNDIALS'
     /// name (e.g. bdf-band,ida-klu,bdf-gmres-noprec,dirk-band:ARKODE_TRBDF2_3_3_2,imex-band,mri-band,erk),
     /// or `default` (bdf-band,bdf-klu,bdf-dense,bdf-gmres,ida-band,adams-band).
     #[arg(long, default_value = "default")]

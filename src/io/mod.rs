@@ -9,9 +9,11 @@ mod chart;
 mod keys;
 mod output;
 mod schema;
+mod tables;
 
 pub use case::{builtin_cases, parse_set, read_input_file};
 pub use keys::{is_integer_key, key, markdown_table, Key, KEYS, MAX_CELLS};
+pub use tables::{stiff_limits_markdown, STIFF_Z};
 pub use schema::{clip, Case, ModelKind, Number, Range};
 pub use chart::{axis_for, save, uniq, Axis, Corner, Fill, GridChart, LineChart, Panel, Series, Style, H, W};
 pub use output::{

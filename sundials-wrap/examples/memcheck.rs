@@ -133,7 +133,7 @@ fn main() {
     for name in [
         "bdf-band", "bdf-dense", "bdf-klu", "bdf-gmres-analytic", "bdf-gmres", "adams-band", "adams-fixedpoint", "ida-band", "ida-klu", "ida-gmres-analytic",
         "erk", "dirk-band", "dirk-dense", "dirk-klu", "dirk-gmres", "dirk-gmres-analytic", "dirk-band:ARKODE_TRBDF2_3_3_2", "imex-band", "imex-gmres-analytic",
-        "mri-band", "mri-klu",
+        "mri-band", "mri-klu", "dirk-band-arkode:JKT_ESDIRK_4_4_3", "imex-band-arkode", "mri-band-arkode",
     ] {
         let options = SolverOptions::default().with_method(&MethodChoice::parse(name).unwrap());
         let y0 = Heat { n: 20 }.initial();
@@ -143,6 +143,21 @@ fn main() {
         s.restart_here().unwrap();
         s.advance(0.02).unwrap();
         println!("{name} through build ok, steps {}", s.stats().steps);
+    }
+    // The filtered control's rejected steps (undone by ARKStepReset) and a
+    // run it stops (one rejection allowed): the controller's vectors and
+    // the stage record on both paths.
+    for max_rejects in [20, 1] {
+        let mut options = SolverOptions::default().with_method(&MethodChoice::parse("dirk-band:JKT_ESDIRK_4_4_3").unwrap());
+        options.init_step = Some(0.01);
+        options.step_max_rejects = Some(max_rejects);
+        let y0 = Heat { n: 20 }.initial();
+        let start = Start { t0: 0.0, y0: &y0, atol: Tolerance::Scalar(1e-10), threads: 1, first_output: 0.01 };
+        let mut s = build(heat.clone(), &start, &options).unwrap();
+        match s.advance(0.02) {
+            Ok(_) => println!("filtered with rejections ok, {} rejected", s.stats().err_test_fails),
+            Err(e) => println!("filtered, one rejection allowed, stopped: {e}"),
+        }
     }
     let dae: Rc<dyn System> = Rc::new(Dae);
     let options = SolverOptions::default().with_method(&MethodChoice::parse("ida-dense").unwrap());

@@ -17,6 +17,13 @@ use crate::callback::{error_handler, CallbackResult};
 use crate::context::Context;
 use crate::callback::guarded;
 use crate::cvode::{cv_jac, cv_jt_setup, cv_jt_times, cv_rhs, CvData, RhsFn};
+use crate::step_control::{ControlSettings, StepControl};
+use crate::tableau::Tableau;
+
+mod filtered;
+pub use filtered::FILTER_DELTA_GAMMA;
+pub(crate) use filtered::StageRecord;
+use filtered::{Filtered, OwnFilter};
 use crate::nvector::{slice, slice_mut};
 use crate::error::{check, flag_name, non_null, setters, Error, Package, Result};
 use crate::ffi;
@@ -54,7 +61,23 @@ unsafe extern "C" fn ark_f2(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *
     let d = &mut *(ud as *mut CvData);
     let n = d.n;
     let Some(f) = d.f2.as_mut() else { return -1 };
-    guarded(&mut d.panic, t, || f(t, slice(y, n), slice_mut(ydot, n)))
+    let rc = guarded(&mut d.panic, t, || f(t, slice(y, n), slice_mut(ydot, n)));
+    if let Some(rec) = d.stages.as_mut() {
+        rec.explicit_rhs(rc, slice(ydot, n));
+    }
+    rc
+}
+
+/// ARKStep's implicit function: `cv_rhs`, and the filtered control's
+/// record of the evaluation that follows a stage ([`StageRecord`]).
+unsafe extern "C" fn ark_fi(t: f64, y: ffi::N_Vector, ydot: ffi::N_Vector, ud: *mut c_void) -> c_int {
+    let rc = cv_rhs(t, y, ydot, ud);
+    // SAFETY: as cv_rhs (whose borrow of the box has ended).
+    let d = &mut *(ud as *mut CvData);
+    if let Some(rec) = d.stages.as_mut() {
+        rec.implicit_rhs(rc, slice(ydot, d.n));
+    }
+    rc
 }
 
 /// A C string of a table's name (names are ASCII identifiers).
@@ -104,7 +127,9 @@ macro_rules! one_step_common {
                 rtol,
                 |r, a| check($pkg, unsafe { ffi::$ss(m, r, a) }, stringify!($ss)).map(drop),
                 |r, v| check($pkg, unsafe { ffi::$sv(m, r, v.raw) }, stringify!($sv)).map(drop),
-            )
+            )?;
+            self.remember_tolerances(rtol, atol);
+            Ok(())
         }
         /// The last step's local error estimates times the error weights.
         pub fn weighted_local_errors(&self) -> Result<Vec<f64>> {
@@ -142,6 +167,13 @@ pub struct Dirk {
     order: i32,
     /// Steps per call of `solve` ([`land`] counts them: one-step mode).
     max_steps: i64,
+    /// The step control: `None` for ARKODE's own, else the program's
+    /// filtered controller (`filtered.rs`).
+    control: Option<Box<Filtered>>,
+    /// The first step and the tolerances, as last set (the filtered
+    /// controller's first step needs them).
+    init_step: Option<f64>,
+    tolerances: (f64, Tolerance),
     pub(crate) ctx: Context,
 }
 
@@ -178,8 +210,8 @@ impl Dirk {
         let ctx = Context::new(kernels.effective())?;
         let y = NVector::from_slice(&ctx, y0)?;
         let fe_c = fe.is_some().then_some(ark_f2 as ArkFn);
-        // SAFETY: y and ctx are live; the implicit function is cv_rhs, the explicit ark_f2.
-        let mem = ArkMem(non_null(unsafe { ffi::ARKStepCreate(fe_c, Some(cv_rhs), t0, y.raw, ctx.raw) }, "ARKStepCreate")?);
+        // SAFETY: y and ctx are live; the implicit function is ark_fi, the explicit ark_f2.
+        let mem = ArkMem(non_null(unsafe { ffi::ARKStepCreate(fe_c, Some(ark_fi), t0, y.raw, ctx.raw) }, "ARKStepCreate")?);
         let mut data = CvData::new(y0.len(), fi);
         data.f2 = fe;
         let dp = &mut *data as *mut CvData as *mut c_void;
@@ -203,10 +235,33 @@ impl Dirk {
                 order = (*bi).q;
             }
         }
-        Ok(Dirk { mem, ls: None, mat: None, y, data, n: y0.len(), t: t0, linear: None, order, max_steps: DEFAULT_MAX_STEPS, ctx })
+        Ok(Dirk {
+            mem,
+            ls: None,
+            mat: None,
+            y,
+            data,
+            n: y0.len(),
+            t: t0,
+            linear: None,
+            order,
+            max_steps: DEFAULT_MAX_STEPS,
+            control: None,
+            init_step: None,
+            tolerances: (1e-6, Tolerance::Scalar(1e-10)),
+            ctx,
+        })
     }
 
     one_step_common!(Package::Ark, ARKStepSStolerances, ARKStepSVtolerances, ARKStepGetEstLocalErrors, ARKStepGetErrWeights);
+
+    /// The filtered controller's first step is estimated in these tolerances' norm.
+    fn remember_tolerances(&mut self, rtol: f64, atol: &Tolerance) {
+        self.tolerances = (rtol, atol.clone());
+        if let Some(c) = self.control.as_mut() {
+            c.tolerances = self.tolerances.clone();
+        }
+    }
 
     /// Attaches the Newton iteration's linear solver (once), for a system
     /// of `shape` (GMRES with ARKODE's band preconditioner or none).
@@ -258,8 +313,17 @@ impl Dirk {
         check(Package::Ark, unsafe { ffi::ARKStepSetMaxNumSteps(self.mem.0, n as c_long) }, "ARKStepSetMaxNumSteps").map(drop)
     }
 
+    /// The first step (the filtered control's too).
+    pub fn set_init_step(&mut self, h: f64) -> Result<()> {
+        self.init_step = Some(h);
+        if let Some(c) = self.control.as_mut() {
+            c.init = Some(h);
+        }
+        // SAFETY: mem is live.
+        check(Package::Ark, unsafe { ffi::ARKStepSetInitStep(self.mem.0, h) }, "ARKStepSetInitStep").map(drop)
+    }
+
     setters! { Package::Ark;
-        set_init_step(h: f64) => ARKStepSetInitStep;
         /// Safety factor of the nonlinear convergence test (ARKODE's default 0.1).
         set_nonlin_conv_coef(c: f64) => ARKStepSetNonlinConvCoef;
         /// Steps between linear-solver setups (ARKODE's default 20).
@@ -285,8 +349,11 @@ impl Dirk {
         self.y.as_mut_slice().copy_from_slice(y0);
         // SAFETY: mem and y are live.
         let fe = self.data.f2.is_some().then_some(ark_f2 as ArkFn);
-        check(Package::Ark, unsafe { ffi::ARKStepReInit(self.mem.0, fe, Some(cv_rhs), t0, self.y.raw) }, "ARKStepReInit")?;
+        check(Package::Ark, unsafe { ffi::ARKStepReInit(self.mem.0, fe, Some(ark_fi), t0, self.y.raw) }, "ARKStepReInit")?;
         self.t = t0;
+        if let Some(c) = self.control.as_mut() {
+            c.restart();
+        }
         Ok(())
     }
 
@@ -299,16 +366,25 @@ impl Dirk {
         // SAFETY: mem and y are live.
         check(Package::Ark, unsafe { ffi::ARKStepReset(self.mem.0, t, self.y.raw) }, "ARKStepReset")?;
         self.t = t;
+        if let Some(c) = self.control.as_mut() {
+            c.moved();
+        }
         Ok(())
     }
 
-    /// Integrates to `tout`, landing on it ([`land`]); returns the time reached.
+    /// Integrates to `tout`, landing on it; returns the time reached.
     pub fn solve(&mut self, tout: f64) -> Result<f64> {
         if self.ls.is_none() {
             return Err(Error::Invalid("a DIRK method's Newton iteration needs a linear solver".into()));
         }
         if self.linear == Some(LinearSolverKind::Klu) && self.data.jac.is_none() {
             return Err(Error::Invalid("KLU needs a user Jacobian (set_jacobian)".into()));
+        }
+        if let Some(c) = self.control.as_ref() {
+            if self.linear == Some(LinearSolverKind::Gmres) && c.own.is_none() {
+                return Err(Error::Invalid("the filtered control with GMRES needs the filter's Jacobian (set_filter_jacobian)".into()));
+            }
+            return self.solve_filtered(tout);
         }
         self.data.message = None;
         let _scope = self.ctx.enter();
@@ -367,7 +443,110 @@ impl Dirk {
             }
         }
         s.last_order = self.order;
+        if let Some(c) = self.control.as_ref() {
+            // The controller's own counts: accepted steps, rejected ones,
+            // steps cut after a Newton failure (ARKODE's count every attempt).
+            s.steps = c.counts.steps;
+            s.err_test_fails = c.counts.rejects;
+            s.nonlin_conv_fails = c.counts.conv_fails;
+            s.last_step = c.counts.last_step;
+            s.current_time = self.t;
+        }
         s
+    }
+
+    /// Who controls the steps, with which settings. `Filtered` (the
+    /// program's controller on the filtered estimate, `filtered.rs`) takes
+    /// ARKStep into fixed-step mode with the implicit stages' derivatives
+    /// deduced and a setup when `γ` has moved by [`FILTER_DELTA_GAMMA`];
+    /// `Arkode` gives the settings to ARKODE's adaptivity. Set after the
+    /// linear solver and the tolerances; [`Dirk::set_deduce_rhs`] and
+    /// [`Dirk::set_predictor`] after it.
+    pub fn set_step_control(&mut self, control: StepControl, settings: &ControlSettings) -> Result<()> {
+        settings.check().map_err(|(k, why)| Error::Invalid(format!("{k}: {why}")))?;
+        let m = self.mem.0;
+        if control == StepControl::Arkode {
+            self.control = None;
+            self.data.stages = None;
+            // SAFETY (all): mem is live.
+            unsafe {
+                check(Package::Ark, ffi::ARKStepSetFixedStep(m, 0.0), "ARKStepSetFixedStep")?;
+                check(Package::Ark, ffi::ARKStepSetPostprocessStageFn(m, None), "ARKStepSetPostprocessStageFn")?;
+                check(Package::Ark, ffi::ARKStepSetSafetyFactor(m, settings.safety), "ARKStepSetSafetyFactor")?;
+                check(Package::Ark, ffi::ARKStepSetErrorBias(m, settings.bias), "ARKStepSetErrorBias")?;
+                check(Package::Ark, ffi::ARKStepSetMaxGrowth(m, settings.growth), "ARKStepSetMaxGrowth")?;
+                check(Package::Ark, ffi::ARKStepSetMaxEFailGrowth(m, settings.shrink), "ARKStepSetMaxEFailGrowth")?;
+                check(Package::Ark, ffi::ARKStepSetFixedStepBounds(m, 1.0, settings.hold), "ARKStepSetFixedStepBounds")?;
+                check(Package::Ark, ffi::ARKStepSetMaxErrTestFails(m, settings.max_rejects as c_int), "ARKStepSetMaxErrTestFails")?;
+                // ARKODE's PI: h e^(-k1/k) e_prev^(k2/k); its I controller: h e^(-k1/k).
+                let (method, mut k) = if settings.k_p == 0.0 { (2, [settings.k_i, 0.0, 0.0]) } else { (1, [settings.k_i + settings.k_p, settings.k_p, 0.0]) };
+                check(Package::Ark, ffi::ARKStepSetAdaptivityMethod(m, method, 0, 0, k.as_mut_ptr()), "ARKStepSetAdaptivityMethod")?;
+            }
+            return Ok(());
+        }
+        let (mut bi, mut be): (ffi::ARKodeButcherTable, ffi::ARKodeButcherTable) = (std::ptr::null_mut(), std::ptr::null_mut());
+        // SAFETY: mem is live; the tables are ARKODE's and read at once.
+        let (implicit, explicit) = unsafe {
+            check(Package::Ark, ffi::ARKStepGetCurrentButcherTables(m, &mut bi, &mut be), "ARKStepGetCurrentButcherTables")?;
+            if bi.is_null() {
+                return Err(Error::Invalid("ARKStep has no implicit table".into()));
+            }
+            (Tableau::read("implicit", bi)?, if be.is_null() { None } else { Some(Tableau::read("explicit", be)?) })
+        };
+        let (mut f, rec) = Filtered::new(&self.ctx, self.n, *settings, &implicit, explicit.as_ref())?;
+        f.init = self.init_step;
+        f.tolerances = self.tolerances.clone();
+        self.data.stages = Some(rec);
+        self.control = Some(Box::new(f));
+        // SAFETY (all): mem is live; ark_stage reads the callback box set at creation.
+        unsafe {
+            check(Package::Ark, ffi::ARKStepSetDeduceImplicitRhs(m, 1), "ARKStepSetDeduceImplicitRhs")?;
+            check(Package::Ark, ffi::ARKStepSetPostprocessStageFn(m, Some(filtered::ark_stage)), "ARKStepSetPostprocessStageFn")?;
+            check(Package::Ark, ffi::ARKStepSetDeltaGammaMax(m, FILTER_DELTA_GAMMA), "ARKStepSetDeltaGammaMax")?;
+        }
+        Ok(())
+    }
+
+    /// Whether ARKODE deduces the implicit stages' derivatives from their
+    /// values (`ARKStepSetDeduceImplicitRhs`) rather than evaluating `f_I`
+    /// there: the filtered control needs it (its estimate is formed from
+    /// the stage values).
+    pub fn set_deduce_rhs(&mut self, deduce: bool) -> Result<()> {
+        if self.control.is_some() && !deduce {
+            return Err(Error::Invalid("the filtered control forms its estimate from deduced stage derivatives".into()));
+        }
+        // SAFETY: mem is live.
+        check(Package::Ark, unsafe { ffi::ARKStepSetDeduceImplicitRhs(self.mem.0, deduce as c_int) }, "ARKStepSetDeduceImplicitRhs").map(drop)
+    }
+
+    /// The first guess of each stage's Newton iteration
+    /// (`ARKStepSetPredictorMethod`: 0 the step's start, 1 the last step's
+    /// interpolant of highest order, …, 5 ARKODE's minimum-correction one).
+    pub fn set_predictor(&mut self, method: i32) -> Result<()> {
+        // SAFETY: mem is live.
+        check(Package::Ark, unsafe { ffi::ARKStepSetPredictorMethod(self.mem.0, method as c_int) }, "ARKStepSetPredictorMethod").map(drop)
+    }
+
+    /// The filtered control with GMRES: the Jacobian of the filter's own
+    /// band matrix `I − hγJ` (half-bandwidths `upper`, `lower`).
+    pub fn set_filter_jacobian(&mut self, (upper, lower): (usize, usize), jac: impl FnMut(f64, &[f64], &mut JacMatrix) -> CallbackResult + 'static) -> Result<()> {
+        let own = OwnFilter::new(&self.ctx, &self.y, self.n, (upper, lower), Box::new(jac))?;
+        match self.control.as_mut() {
+            Some(c) => {
+                c.own = Some(own);
+                Ok(())
+            }
+            None => Err(Error::Invalid("the filter's Jacobian is for the filtered control".into())),
+        }
+    }
+
+    /// Whether the steps are the program's filtered control's.
+    pub fn step_control(&self) -> StepControl {
+        if self.control.is_some() {
+            StepControl::Filtered
+        } else {
+            StepControl::Arkode
+        }
     }
 }
 
@@ -423,6 +602,9 @@ impl Erk {
     }
 
     one_step_common!(Package::Erk, ERKStepSStolerances, ERKStepSVtolerances, ERKStepGetEstLocalErrors, ERKStepGetErrWeights);
+
+    /// ARKODE's own control keeps them.
+    fn remember_tolerances(&mut self, _rtol: f64, _atol: &Tolerance) {}
 
     /// Maximum steps per call of `solve` (counted by [`land`]).
     pub fn set_max_steps(&mut self, n: i64) -> Result<()> {

@@ -74,6 +74,9 @@ pub(crate) struct CallbackData<F: ?Sized, J: ?Sized> {
     pub(crate) ida_sens: Option<Box<crate::sens::IdaSensFn>>,
     /// The sensitivity callbacks' views of SUNDIALS' vector arrays.
     pub(crate) sens_views: crate::sens::SensViews,
+    /// ARKStep under the filtered step control: what each step's stages
+    /// hand over for its error estimate.
+    pub(crate) stages: Option<crate::ark::StageRecord>,
 }
 
 impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
@@ -97,6 +100,7 @@ impl<F: ?Sized, J: ?Sized> CallbackData<F, J> {
             cv_sens: None,
             ida_sens: None,
             sens_views: Default::default(),
+            stages: None,
         })
     }
 }

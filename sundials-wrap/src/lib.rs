@@ -47,7 +47,9 @@ pub mod par;
 pub mod sens;
 pub mod solver_options;
 pub mod stats;
+pub mod step_control;
 pub mod stepper;
+pub mod tableau;
 pub mod tables;
 pub mod testproblems;
 
@@ -65,6 +67,8 @@ pub use solver_options::{
 };
 pub use sens::SensSettings;
 pub use stats::Stats;
+pub use step_control::{ControlSettings, StepControl};
+pub use tableau::Tableau;
 pub use stepper::{build, build_cvode, build_ida, build_sensitive, BandJacobian, Capabilities, Parametric, Sensitive, Start, System, TimeStepper};
 
 // sundials-sys builds a vendored SUNDIALS 7 when bindgen cannot read the

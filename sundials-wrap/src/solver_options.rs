@@ -8,6 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::step_control::{ControlSettings, StepControl};
+
 /// The integrator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -66,6 +68,12 @@ impl Integrator {
     /// It splits the system (`imex`, `mri`): the system must say how.
     pub fn splits(self) -> bool {
         matches!(self, Integrator::Imex | Integrator::Mri)
+    }
+
+    /// Its steps are a DIRK's, which the program's filtered control or
+    /// ARKODE's own choose (`solver.step_control`; `mri`: its inner DIRK's).
+    pub fn controls_steps(self) -> bool {
+        matches!(self, Integrator::Dirk | Integrator::Imex | Integrator::Mri)
     }
 
     /// It solves a nonlinear system at each step (needs a linear solver).
@@ -281,6 +289,8 @@ pub struct MethodChoice {
     pub preconditioner: PreconditionerKind,
     /// A one-step method's table (one of its [`Integrator::tables`]); its default when `None`.
     pub table: Option<&'static str>,
+    /// Who controls a DIRK's steps (`dirk`, `imex`, `mri`'s inner DIRK).
+    pub control: StepControl,
 }
 
 /// The methods of `--methods default`.
@@ -293,7 +303,8 @@ impl MethodChoice {
     /// `dq` for difference-quotient Jacobians (GMRES's products are
     /// difference quotients unless `analytic` is named: then the exact
     /// product from the analytic Jacobian, CVODE and IDA);
-    /// `noprec` for GMRES without the band preconditioner.
+    /// `noprec` for GMRES without the band preconditioner; `arkode` (or
+    /// `filtered`, the default) for who controls a DIRK's steps.
     pub fn parse(name: &str) -> Result<MethodChoice, String> {
         let mut m = SolverOptions::default().method();
         let mut seen_integrator = false;
@@ -327,15 +338,20 @@ impl MethodChoice {
                 "dq" => m.jacobian = JacobianKind::Dq,
                 "analytic" => m.jacobian = JacobianKind::Analytic,
                 "noprec" => m.preconditioner = PreconditionerKind::None,
+                "arkode" => m.control = StepControl::Arkode,
+                "filtered" => m.control = StepControl::Filtered,
                 o => {
                     return Err(format!(
-                        "unknown word `{o}` (integrator bdf|adams|ida|erk|dirk|imex|mri; band|dense|klu|gmres|fixedpoint; dq; noprec; `:TABLE` for erk, dirk and imex, `:COUPLING` for mri)"
+                        "unknown word `{o}` (integrator bdf|adams|ida|erk|dirk|imex|mri; band|dense|klu|gmres|fixedpoint; dq; noprec; arkode|filtered for dirk, imex and mri; `:TABLE` for erk, dirk and imex, `:COUPLING` for mri)"
                     ))
                 }
             }
         }
         if !seen_integrator {
             return Err("names no integrator (bdf, adams, ida, erk, dirk, imex or mri)".into());
+        }
+        if m.control == StepControl::Arkode && !m.integrator.controls_steps() {
+            return Err(format!("`arkode` (ARKODE's own step control) is for dirk, imex and mri, not {}", m.integrator.word()));
         }
         if let Some(t) = table {
             m.table = Some(table_of(m.integrator, t)?);
@@ -362,7 +378,9 @@ impl MethodChoice {
             let mut m = *self;
             m.integrator = Integrator::Bdf;
             m.table = None;
-            return format!("{i}{}{table}", m.name().trim_start_matches("bdf"));
+            m.control = StepControl::Filtered;
+            let control = if self.control == StepControl::Arkode { "-arkode" } else { "" };
+            return format!("{i}{}{control}{table}", m.name().trim_start_matches("bdf"));
         }
         if self.nonlinear == NonlinearKind::FixedPoint {
             return format!("{i}-fixedpoint");
@@ -416,6 +434,7 @@ defaults! {
     d_integrator: Integrator = Integrator::Bdf, d_ls: LinearSolverKind = LinearSolverKind::Band,
     d_jac: JacobianKind = JacobianKind::Analytic, d_nonlinear: NonlinearKind = NonlinearKind::Newton,
     d_prec: PreconditionerKind = PreconditionerKind::Band, d_recoveries: i64 = 4, d_slow_factor: f64 = 1.0,
+    d_true: bool = true,
 }
 
 /// Everything that says how a system is integrated.
@@ -494,6 +513,39 @@ pub struct SolverOptions {
     /// the time reached; docs/numerics.md).
     #[serde(default = "d_slow_factor")]
     pub slow_factor: f64,
+    /// `dirk`, `imex` and `mri`'s inner DIRK: who controls the steps — the
+    /// program's PI controller on the filtered error estimate (default) or
+    /// ARKODE's own adaptivity (docs/numerics.md).
+    #[serde(default)]
+    pub step_control: StepControl,
+    /// The step controller's settings ([`ControlSettings`]); each unset
+    /// one is the control's default ([`ControlSettings::of`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_safety: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_bias: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_growth: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_shrink: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_hold: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_k_i: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_k_p: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step_max_rejects: Option<i64>,
+    /// ARKStep: the implicit stages' derivatives deduced from their values
+    /// (`ARKStepSetDeduceImplicitRhs`) rather than evaluated; the filtered
+    /// control needs it. Default true.
+    #[serde(default = "d_true")]
+    pub deduce_rhs: bool,
+    /// ARKStep: the stages' Newton predictor (`ARKStepSetPredictorMethod`,
+    /// 0–5); the control's default ([`crate::step_control::default_predictor`])
+    /// when unset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub predictor: Option<i64>,
     /// Threads for the kernels of large systems (loops over
     /// `par::PAR_MIN` unknowns or more split in two halves): 1, 2, or 0
     /// (the default) for two where the machine has two cores or more and
@@ -526,6 +578,17 @@ impl Default for SolverOptions {
             table: None,
             coupling: None,
             slow_factor: d_slow_factor(),
+            step_control: StepControl::Filtered,
+            step_safety: None,
+            step_bias: None,
+            step_growth: None,
+            step_shrink: None,
+            step_hold: None,
+            step_k_i: None,
+            step_k_p: None,
+            step_max_rejects: None,
+            deduce_rhs: true,
+            predictor: None,
             threads: 0,
         }
     }
@@ -541,6 +604,23 @@ impl SolverOptions {
             jacobian: self.jacobian,
             preconditioner: self.preconditioner,
             table: self.named_table().and_then(|t| table_of(self.integrator, t).ok()),
+            control: if self.integrator.controls_steps() { self.step_control } else { StepControl::Filtered },
+        }
+    }
+
+    /// The step controller's settings: those given, the control's
+    /// defaults for the rest.
+    pub fn control_settings(&self) -> ControlSettings {
+        let d = ControlSettings::of(self.step_control);
+        ControlSettings {
+            safety: self.step_safety.unwrap_or(d.safety),
+            bias: self.step_bias.unwrap_or(d.bias),
+            growth: self.step_growth.unwrap_or(d.growth),
+            shrink: self.step_shrink.unwrap_or(d.shrink),
+            hold: self.step_hold.unwrap_or(d.hold),
+            k_i: self.step_k_i.unwrap_or(d.k_i),
+            k_p: self.step_k_p.unwrap_or(d.k_p),
+            max_rejects: self.step_max_rejects.map_or(d.max_rejects, |n| n.clamp(0, u32::MAX as i64) as u32),
         }
     }
 
@@ -560,6 +640,7 @@ impl SolverOptions {
             preconditioner: m.preconditioner,
             table: if m.integrator == Integrator::Mri { self.table.clone() } else { m.table.map(String::from) },
             coupling: if m.integrator == Integrator::Mri { m.table.map(String::from) } else { None },
+            step_control: if m.integrator.controls_steps() { m.control } else { self.step_control },
             ..self.clone()
         }
     }
@@ -654,6 +735,19 @@ impl SolverOptions {
                     return Err(at.error("coupling", format!("{} = \"{}\" takes no coupling (mri does)", at.name("integrator"), i.word())));
                 }
             }
+        }
+        if let Some(n) = self.step_max_rejects.filter(|n| !(1..=1000).contains(n)) {
+            return Err(at.error("step_max_rejects", format!("must be 1 … 1000, got {n}")));
+        }
+        self.control_settings().check().map_err(|(k, why)| at.error(k, why))?;
+        if let Some(p) = self.predictor.filter(|p| !(0..=5).contains(p)) {
+            return Err(at.error("predictor", format!("must be one of ARKODE's predictors 0 … 5, got {p}")));
+        }
+        if !self.deduce_rhs && self.step_control == StepControl::Filtered && self.integrator.controls_steps() {
+            return Err(at.error(
+                "deduce_rhs",
+                format!("{} = \"filtered\" forms its estimate from the deduced stage derivatives: set {} = \"arkode\" to evaluate them", at.name("step_control"), at.name("step_control")),
+            ));
         }
         if !(self.slow_factor > 0.0 && self.slow_factor.is_finite()) {
             return Err(at.error("slow_factor", format!("must be > 0 and finite, got {}", num(self.slow_factor))));

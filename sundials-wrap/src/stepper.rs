@@ -21,6 +21,7 @@ use crate::error::{Error, Result};
 use crate::matrix::{JacMatrix, SparsePattern};
 use crate::options::{Shape, Tolerance};
 use crate::solver_options::{Integrator, JacobianKind, LinearSolverKind, NonlinearKind, SolverOptions};
+use crate::step_control::StepControl;
 use crate::sens::{SensRhs, SensSettings};
 use crate::stats::Stats;
 use crate::ark::{Dirk, Erk};
@@ -381,7 +382,7 @@ fn configure_ark(
     jacobian: impl FnMut(f64, &[f64], &mut JacMatrix) -> CallbackResult + 'static,
     implicit: Rc<dyn System>,
 ) -> Result<()> {
-    let mut jacobian = jacobian;
+    let mut jacobian: Box<dyn FnMut(f64, &[f64], &mut JacMatrix) -> CallbackResult> = Box::new(jacobian);
     ark.set_tolerances(s.rtol, &start.atol)?;
     ark.set_max_steps(s.max_steps)?;
     ark.set_threads(start.threads)?;
@@ -398,6 +399,14 @@ fn configure_ark(
     }
     if let Some(e) = s.eps_lin {
         ark.set_eps_lin(e)?;
+    }
+    ark.set_step_control(s.step_control, &s.control_settings())?;
+    ark.set_deduce_rhs(s.deduce_rhs)?;
+    ark.set_predictor(s.predictor.unwrap_or_else(|| crate::step_control::default_predictor(s.step_control)) as i32)?;
+    if s.linear_solver == LinearSolverKind::Gmres && s.step_control == StepControl::Filtered {
+        // GMRES has no matrix to filter with: the filter forms its own.
+        ark.set_filter_jacobian(implicit.bandwidths(), jacobian)?;
+        jacobian = Box::new(|_, _, _| Ok(()));
     }
     match (s.jacobian, s.linear_solver) {
         (JacobianKind::Dq, _) => {}
