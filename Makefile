@@ -36,7 +36,8 @@ bench: deps
 	$(CARGO) bench --bench solver
 
 # granstokes against SciPy's solve_ivp (BDF, Radau, LSODA; in a local virtual
-# environment) and diffsol's BDF, at the same error, on each of PEER_CASES with
+# environment), scikit-sundae's CVODE (SUNDIALS 7 from Python) and diffsol's
+# BDF, TR-BDF2 and ESDIRK34, at the same error, on each of PEER_CASES with
 # N = PEER_CELLS: a table per case (bench/out/peers/CASE/peers.txt) and the summary
 # of each peer's fastest variant (bench/out/peers.txt).
 VENV := bench/peers/.venv
@@ -56,6 +57,7 @@ bench-peers:
 	    target/release/examples/peers $$c $(PEER_CELLS) $$d $(PEER_TARGET); \
 	    bench/diffsol-peer/target/release/diffsol-peer $$d; \
 	    $(VENV)/bin/python bench/peers/scipy_peer.py $$d $(if $(PEER_SCIPY_VARIANTS),--variants $(PEER_SCIPY_VARIANTS)); \
+	    $(VENV)/bin/python bench/peers/sundae_peer.py $$d; \
 	    $(VENV)/bin/python bench/peers/table.py $$d | tee $$d/peers.txt; \
 	done
 	$(VENV)/bin/python bench/peers/table.py --summary $(addprefix bench/out/peers/,$(PEER_CASES)) | tee bench/out/peers.txt

@@ -25,7 +25,7 @@ fn the_table_is_the_schema() {
         "rheology.a_reg=16000.0", "rheology.blend=0.1", "domain.depth=0.003", "solver.atol_u=1e-12", "solver.atol_phi=1e-12", "solver.max_order=3",
         "solver.init_step=1e-9", "solver.nonlin_conv_coef=0.2", "solver.eps_lin=0.05", "description=\"x\"", "solver.step_safety=0.8",
         "solver.step_bias=1.5", "solver.step_growth=5.0", "solver.step_shrink=0.25", "solver.step_hold=1.2", "solver.step_k_i=0.8", "solver.step_k_p=0.3",
-        "solver.step_max_rejects=10", "solver.predictor=2",
+        "solver.step_max_rejects=10", "solver.predictor=2", "solver.max_nonlin_iters=4",
     ];
     let sets: Vec<_> = sets.iter().map(|s| parse_set(s).unwrap()).collect();
     let c = Case::load("fig3-rd2", &sets).unwrap();

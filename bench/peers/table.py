@@ -1,4 +1,4 @@
-"""Prints the peer comparison of `make bench-peers` from OUT_DIR/{granstokes,scipy,diffsol}.json.
+"""Prints the peer comparison of `make bench-peers` from OUT_DIR/{granstokes,scipy,diffsol,sundae}.json.
 
 For each solver and variant: the loosest tolerance of the ladder at which the
 error against the common reference (max over the output times of the
@@ -67,7 +67,7 @@ def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "bench/out"
     problem = json.load(open(os.path.join(out, "problem.json")))
     target = problem["target_error"]
-    rows = load(out, "granstokes") + load(out, "diffsol") + load(out, "scipy")
+    rows = load(out, "granstokes") + load(out, "diffsol") + load(out, "scipy") + load(out, "sundae")
     variants = []
     for r in rows:
         key = (r["peer"], r["variant"])
@@ -90,7 +90,7 @@ def main():
     print("granstokes' fast paths: AVX2/FMA face loops %s; sundials-wrap kernels %s" % (
         "ran" if paths.get("avx2_fma_face_loops") else "not available (scalar loops)", paths.get("kernels", "?")))
     print()
-    head = "%-11s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (
+    head = "%-13s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (
         "solver", "variant", "rtol", "err u_hat", "err phi", "median (s)", "RHS", "x time", "x RHS", "fit (s)", "x fit")
     print(head)
     print("-" * len(head))
@@ -104,7 +104,7 @@ def main():
             it = fitted(mine, target)
             its = "%11.4f" % it if it is not None else "%11s" % "-"
             itr = "%9.1f" % (it / base_fit) if it is not None and base_fit else "%9s" % "-"
-            print("%-11s %-24s %9.1e %10.2e %10.2e %11.4f %9d %9.1f %9.2f %s %s" % (
+            print("%-13s %-24s %9.1e %10.2e %10.2e %11.4f %9d %9.1f %9.2f %s %s" % (
                 peer, variant, timed["rtol"], timed["error_u_hat"], timed["error_phi"], timed["wall_seconds"], timed["rhs_evals"], rt, rr, its, itr))
         else:
             last = mine[-1]
@@ -113,7 +113,7 @@ def main():
             else:
                 where = last.get("t_reached")
                 why = "failed at rtol %.1e%s: %s" % (last["rtol"], "" if where is None or (isinstance(where, float) and math.isnan(where)) else " (t_hat %.3g)" % where, last["flag"])
-            print("%-11s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (peer, variant, "-", "-", "-", "-", "-", "-", "-", "-", "-"))
+            print("%-13s %-24s %9s %10s %10s %11s %9s %9s %9s %11s %9s" % (peer, variant, "-", "-", "-", "-", "-", "-", "-", "-", "-"))
             notes.append("%s %s: %s" % (peer, variant, why))
     print()
     print("x time, x RHS: ratio to granstokes %s, its fastest variant at the target (median wall time of the whole solve;" % (base["variant"] if base else "-"))
@@ -215,7 +215,7 @@ def summary(dirs):
     lines = []
     for d in dirs:
         problem = json.load(open(os.path.join(d, "problem.json")))
-        best = fastest(load(d, "granstokes") + load(d, "diffsol") + load(d, "scipy"))
+        best = fastest(load(d, "granstokes") + load(d, "diffsol") + load(d, "scipy") + load(d, "sundae"))
         base = best.get("granstokes")
         cells = ["%-18s N = %-5d target %.0e" % (problem["case"], problem["cells"], problem["target_error"])]
         cells.append("granstokes %s %.4f s" % (base["variant"], base["wall_seconds"]) if base else "granstokes -")

@@ -333,6 +333,8 @@ impl Dirk {
         /// Nonlinear convergence failures allowed in one step, each cutting
         /// the step by 4 (ARKODE's default 10).
         set_max_conv_fails(n: i32) => ARKStepSetMaxConvFails as c_int;
+        /// Newton iterations allowed in one stage (ARKODE's default 3).
+        set_max_nonlin_iters(n: i32) => ARKStepSetMaxNonlinIters as c_int;
     }
     setters! { Package::ArkLs;
         /// Steps between Jacobian evaluations (ARKODE's default 51).

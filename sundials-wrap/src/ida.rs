@@ -445,6 +445,8 @@ impl Ida {
         set_stop_time(t: f64) => IDASetStopTime;
         /// Safety factor of the nonlinear convergence test (default 0.33).
         set_nonlin_conv_coef(c: f64) => IDASetNonlinConvCoef;
+        /// Newton iterations allowed in one step (default 4).
+        set_max_nonlin_iters(n: i32) => IDASetMaxNonlinIters as std::os::raw::c_int;
     }
     setters! { Package::IdaLs;
         /// Krylov solvers: the linear tolerance as a fraction of the

@@ -541,6 +541,10 @@ pub struct SolverOptions {
     /// control needs it. Default true.
     #[serde(default = "d_true")]
     pub deduce_rhs: bool,
+    /// Newton iterations allowed in one nonlinear solve (a CVODE or IDA
+    /// step, an ARKStep stage); SUNDIALS' default when unset (3, IDA's 4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_nonlin_iters: Option<i64>,
     /// ARKStep: the stages' Newton predictor (`ARKStepSetPredictorMethod`,
     /// 0–5); the control's default ([`crate::step_control::default_predictor`])
     /// when unset.
@@ -588,6 +592,7 @@ impl Default for SolverOptions {
             step_k_p: None,
             step_max_rejects: None,
             deduce_rhs: true,
+            max_nonlin_iters: None,
             predictor: None,
             threads: 0,
         }
@@ -740,6 +745,9 @@ impl SolverOptions {
             return Err(at.error("step_max_rejects", format!("must be 1 … 1000, got {n}")));
         }
         self.control_settings().check().map_err(|(k, why)| at.error(k, why))?;
+        if let Some(n) = self.max_nonlin_iters.filter(|n| !(1..=100).contains(n)) {
+            return Err(at.error("max_nonlin_iters", format!("must be 1 … 100, got {n}")));
+        }
         if let Some(p) = self.predictor.filter(|p| !(0..=5).contains(p)) {
             return Err(at.error("predictor", format!("must be one of ARKODE's predictors 0 … 5, got {p}")));
         }

@@ -114,13 +114,14 @@ impl ControlSettings {
 
 /// The stages' Newton predictor of each control where the options name
 /// none (`ARKStepSetPredictorMethod`): for the filtered control the last
-/// step's interpolant of highest order (1), which takes 1.5–1.9 times fewer
-/// Newton iterations than the step's start on fig3-rd2 and fig2b-lithostatic; for
-/// ARKODE's own its default, the step's start (0), which predictor 1 helps
-/// with TR-BDF2 and ESDIRK34 and hurts with ESDIRK4(3)6 (docs/numerics.md).
+/// step's interpolant of variable order (2), whose order falls as it
+/// extrapolates further, against the step's start (0) 1.3–1.7 times fewer
+/// Newton iterations, and without the Newton failures the interpolant of
+/// highest order (1) gives ESDIRK5(4)7 at every other step; for ARKODE's
+/// own its default, the step's start (0) (docs/numerics.md).
 pub fn default_predictor(control: StepControl) -> i64 {
     match control {
-        StepControl::Filtered => 1,
+        StepControl::Filtered => 2,
         StepControl::Arkode => 0,
     }
 }

@@ -403,6 +403,9 @@ fn configure_ark(
     ark.set_step_control(s.step_control, &s.control_settings())?;
     ark.set_deduce_rhs(s.deduce_rhs)?;
     ark.set_predictor(s.predictor.unwrap_or_else(|| crate::step_control::default_predictor(s.step_control)) as i32)?;
+    if let Some(n) = s.max_nonlin_iters {
+        ark.set_max_nonlin_iters(n as i32)?;
+    }
     if s.linear_solver == LinearSolverKind::Gmres && s.step_control == StepControl::Filtered {
         // GMRES has no matrix to filter with: the filter forms its own.
         ark.set_filter_jacobian(implicit.bandwidths(), jacobian)?;
@@ -456,6 +459,9 @@ pub fn build_cvode(system: Rc<dyn System>, start: &Start, s: &SolverOptions) -> 
         return Ok(cv);
     }
     cv.set_linear_solver(s.linear_solver, s.preconditioner, &shape(&*system, s.linear_solver)?)?;
+    if let Some(n) = s.max_nonlin_iters {
+        cv.set_max_nonlin_iters(n as i32)?;
+    }
     cv.set_lsetup_frequency(s.lsetup_frequency)?;
     cv.set_jac_eval_frequency(s.jac_eval_frequency)?;
     cv.set_delta_gamma_max_lsetup(s.delta_gamma_max)?;
@@ -519,6 +525,9 @@ fn build_ida_then(system: Rc<dyn System>, start: &Start, s: &SolverOptions, befo
     }
     ida.set_id(&mass)?;
     ida.set_linear_solver(s.linear_solver, &shape(&*system, s.linear_solver)?)?;
+    if let Some(n) = s.max_nonlin_iters {
+        ida.set_max_nonlin_iters(n as i32)?;
+    }
     if let Some(c) = s.nonlin_conv_coef {
         ida.set_nonlin_conv_coef(c)?;
     }

@@ -330,7 +330,6 @@ impl Filtered {
     pub(crate) fn moved(&mut self) {
         self.pi.forget();
     }
-
 }
 
 /// `‖v‖` in the weighted RMS norm with weights `w`.
@@ -525,7 +524,7 @@ impl Dirk {
         self.rhs(t0 + h0, &y1, &mut f1)?;
         let diff: Vec<f64> = f1.iter().zip(&f0).map(|(a, b)| a - b).collect();
         let d2 = wrms(&diff, &w) / h0;
-        let k = self.control.as_ref().expect("filtered").pi_order();
+        let k = self.control.as_ref().expect("filtered").pi.order();
         let h1 = if d1.max(d2) <= 1e-15 { (h0 * 1e-3).max(1e-6) } else { (0.01 / d1.max(d2)).powf(1.0 / k) };
         Ok((100.0 * h0).min(h1).min(span))
     }
@@ -558,12 +557,6 @@ impl Dirk {
     /// The run's failure with ARKODE's flag `flag` and the controller's reason.
     fn failure(&mut self, flag: c_int, why: String) -> Error {
         Error::Sundials { func: "ARKStepEvolve (filtered control)", flag, name: flag_name(Package::Ark, flag), t: Some(self.t), message: Some(why) }
-    }
-}
-
-impl Filtered {
-    fn pi_order(&self) -> f64 {
-        self.pi.order()
     }
 }
 
