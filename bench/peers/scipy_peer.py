@@ -288,6 +288,44 @@ def run(model, pj, method, analytic, rtol, timeout):
 EXPLICIT = ("RK45", "DOP853")
 
 
+def check(model, pj, who):
+    """Refuses to time a model whose f(y) and J(y) v are not granstokes' at the check state."""
+    chk = pj["check"]
+    y = np.array(chk["y"])
+    ef = np.max(np.abs(model.rhs(0.0, y) - np.array(chk["f"]))) / max(1.0, np.max(np.abs(chk["f"])))
+    ej = np.max(np.abs(model.jac(0.0, y) @ np.array(chk["v"]) - np.array(chk["jv"]))) / max(1.0, np.max(np.abs(chk["jv"])))
+    print("%s: RHS matches granstokes to %.1e, J v to %.1e (relative)" % (who, ef, ej), file=sys.stderr)
+    if not (ef < 1e-10 and ej < 1e-8):
+        raise SystemExit("%s: the discretisation does not match granstokes'; not timing it" % who)
+
+
+def walk(pj, run_at, who, repeats):
+    """One variant down the tolerance ladder (run_at(rtol) -> row) until its error reaches the target,
+    then `extra_rungs` further; the rung that reached it is run `repeats` times in all and timed by
+    the median. A failed run ends the walk (tighter tolerances fail at least as surely and cost more)."""
+    target, rows, chosen, past = pj["target_error"], [], None, 0
+    for rtol in pj["ladder"]:
+        if chosen is not None:
+            if past == pj.get("extra_rungs", 0):
+                break
+            past += 1
+        row = run_at(rtol)
+        rows.append(row)
+        print("%s: %-26s rtol %.2e: %s, error u %.2e phi %.2e, %.3f s, %d RHS" % (
+            who, row["variant"], rtol, "ok" if row["ok"] else "FAILED (%s)" % row["flag"], row["error_u_hat"], row["error_phi"],
+            row["wall_seconds"], row["rhs_evals"]), file=sys.stderr)
+        if not row["ok"]:
+            break
+        if chosen is None and max(row["error_u_hat"], row["error_phi"]) <= target:
+            chosen = row
+    if chosen is not None:
+        walls = [chosen["wall_seconds"]] + [run_at(chosen["rtol"])["wall_seconds"] for _ in range(max(0, repeats - 1))]
+        chosen["timed"] = True
+        chosen["wall_all"] = walls
+        chosen["wall_seconds"] = float(np.median(walls))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out")
@@ -300,16 +338,8 @@ def main():
     args = ap.parse_args()
     pj = json.load(open("%s/problem.json" % args.out))
     model = Model(pj)
-    chk = pj["check"]
-    y = np.array(chk["y"])
-    f = model.rhs(0.0, y)
-    jv = model.jac(0.0, y) @ np.array(chk["v"])
-    ef = np.max(np.abs(f - np.array(chk["f"]))) / max(1.0, np.max(np.abs(chk["f"])))
-    ej = np.max(np.abs(jv - np.array(chk["jv"]))) / max(1.0, np.max(np.abs(chk["jv"])))
-    print("scipy peer (SciPy %s, NumPy %s): RHS matches granstokes to %.1e, J v to %.1e (relative)" % (scipy.__version__, np.__version__, ef, ej), file=sys.stderr)
-    if not (ef < 1e-10 and ej < 1e-8):
-        raise SystemExit("scipy peer: the discretisation does not match granstokes'; not timing it")
-    target, rows = pj["target_error"], []
+    check(model, pj, "scipy peer (SciPy %s, NumPy %s)" % (scipy.__version__, np.__version__))
+    rows = []
     every = ["%s-%s" % (m, j) for m in ("BDF", "Radau", "LSODA") for j in ("analytic", "fd")] + list(EXPLICIT)
     wanted = every if args.variants == "all" else args.variants.split(",")
     unknown = [v for v in wanted if v not in every]
@@ -319,28 +349,7 @@ def main():
         method, _, jacobian = variant.partition("-")
         analytic = jacobian == "analytic"
         timeout = args.explicit_timeout if method in EXPLICIT else args.timeout
-        chosen, past = None, 0
-        for rtol in pj["ladder"]:
-            if chosen is not None:
-                if past == pj.get("extra_rungs", 0):
-                    break
-                past += 1
-            row = run(model, pj, method, analytic, rtol, timeout)
-            rows.append(row)
-            print("scipy peer: %-16s rtol %.2e: %s, error u %.2e phi %.2e, %.2f s, %d RHS" % (
-                row["variant"], rtol, "ok" if row["ok"] else "FAILED (%s)" % row["flag"], row["error_u_hat"], row["error_phi"],
-                row["wall_seconds"], row["rhs_evals"]), file=sys.stderr)
-            if not row["ok"]:
-                break  # tighter tolerances fail at least as surely and cost more
-            if chosen is None and max(row["error_u_hat"], row["error_phi"]) <= target:
-                chosen = row
-        if chosen is not None:
-            walls = [chosen["wall_seconds"]]
-            for _ in range(max(0, min(pj["repeats"], 3) - 1)):
-                walls.append(run(model, pj, method, analytic, chosen["rtol"], timeout)["wall_seconds"])
-            chosen["timed"] = True
-            chosen["wall_all"] = walls
-            chosen["wall_seconds"] = float(np.median(walls))
+        rows += walk(pj, lambda rtol: run(model, pj, method, analytic, rtol, timeout), "scipy peer", min(pj["repeats"], 3))
         json.dump(rows, open("%s/scipy.json" % args.out, "w"), indent=1)
     print("scipy peer: wrote %s/scipy.json" % args.out, file=sys.stderr)
 

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from scipy_peer import Model, errors  # noqa: E402
+from scipy_peer import Model, check, errors, walk  # noqa: E402
 
 import sksundae  # noqa: E402
 from sksundae.cvode import CVODE  # noqa: E402
@@ -74,36 +74,10 @@ def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "bench/out"
     pj = json.load(open("%s/problem.json" % out))
     model = Model(pj)
-    chk = pj["check"]
-    y = np.array(chk["y"])
-    ef = np.max(np.abs(model.rhs(0.0, y) - np.array(chk["f"]))) / max(1.0, np.max(np.abs(chk["f"])))
-    ej = np.max(np.abs(model.jac(0.0, y) @ np.array(chk["v"]) - np.array(chk["jv"]))) / max(1.0, np.max(np.abs(chk["jv"])))
-    print("scikit-sundae peer (scikit-sundae %s, SUNDIALS 7's CVODE): RHS matches granstokes to %.1e, J v to %.1e" % (
-        sksundae.__version__, ef, ej), file=sys.stderr)
-    if not (ef < 1e-10 and ej < 1e-8):
-        raise SystemExit("scikit-sundae peer: the discretisation does not match granstokes'; not timing it")
-    target, rows = pj["target_error"], []
+    check(model, pj, "scikit-sundae peer (scikit-sundae %s, SUNDIALS 7's CVODE)" % sksundae.__version__)
+    rows = []
     for analytic in (True, False):
-        chosen, past = None, 0
-        for rtol in pj["ladder"]:
-            if chosen is not None:
-                if past == pj.get("extra_rungs", 0):
-                    break
-                past += 1
-            row = run(model, pj, analytic, rtol)
-            rows.append(row)
-            print("scikit-sundae peer: %-26s rtol %.2e: %s, error u %.2e phi %.2e, %.3f s, %d RHS" % (
-                row["variant"], rtol, "ok" if row["ok"] else "FAILED (%s)" % row["flag"], row["error_u_hat"], row["error_phi"],
-                row["wall_seconds"], row["rhs_evals"]), file=sys.stderr)
-            if not row["ok"]:
-                break
-            if chosen is None and max(row["error_u_hat"], row["error_phi"]) <= target:
-                chosen = row
-        if chosen is not None:
-            walls = [chosen["wall_seconds"]] + [run(model, pj, analytic, chosen["rtol"])["wall_seconds"] for _ in range(pj["repeats"] - 1)]
-            chosen["timed"] = True
-            chosen["wall_all"] = walls
-            chosen["wall_seconds"] = float(np.median(walls))
+        rows += walk(pj, lambda rtol: run(model, pj, analytic, rtol), "scikit-sundae peer", pj["repeats"])
     json.dump(rows, open("%s/sundae.json" % out, "w"), indent=1)
     print("scikit-sundae peer: wrote %s/sundae.json" % out, file=sys.stderr)
 

@@ -23,6 +23,14 @@ pub struct Args {
     pub tables: bool,
 }
 
+/// Where a one-step method was measured faster than the default `bdf-band`
+/// on a built-in case (docs/performance.md, "One-step methods against their
+/// counterparts"): the case and the note printed beside it.
+const FASTER: &[(&str, &str)] = &[(
+    "fig2b-lithostatic",
+    "at errors near 1e-6 try dirk-band:ARKODE_ESDIRK325L2SA_5_2_3: 0.55-0.89 of bdf-band's time (AMD EPYC; docs/performance.md)",
+)];
+
 /// Runs the command.
 pub fn execute(args: &Args) -> Result<(), RunError> {
     if args.keys {
@@ -36,6 +44,9 @@ pub fn execute(args: &Args) -> Result<(), RunError> {
     for name in builtin_cases() {
         let d = Case::load(&name, &[]).map(|c| c.description).unwrap_or_else(|e| format!("(invalid: {e})"));
         emit(&format!("{name:<22} {d}\n"));
+        if let Some((_, note)) = FASTER.iter().find(|(c, _)| *c == name) {
+            emit(&format!("{:<22} {note}\n", ""));
+        }
     }
     Ok(())
 }

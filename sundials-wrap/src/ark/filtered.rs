@@ -184,28 +184,16 @@ impl StageRecord {
     /// (times `h`) when it is the one that follows an explicit stage.
     pub(crate) fn implicit_rhs(&mut self, rc: c_int, ydot: &[f64]) {
         self.fatal |= rc < 0;
-        if let Some(i) = self.pending_i.take() {
-            if rc == 0 {
-                let h = self.h;
-                for (k, f) in self.hk[i * self.n..(i + 1) * self.n].iter_mut().zip(ydot) {
-                    *k = h * f;
-                }
-                self.filled += 1;
-            }
+        if keep(self.pending_i.take(), rc, self.h, ydot, &mut self.hk) {
+            self.filled += 1;
         }
     }
 
     /// The explicit function's evaluation, as [`StageRecord::implicit_rhs`].
     pub(crate) fn explicit_rhs(&mut self, rc: c_int, ydot: &[f64]) {
         self.fatal |= rc < 0;
-        if let Some(i) = self.pending_e.take() {
-            if rc == 0 {
-                let h = self.h;
-                for (k, f) in self.hke[i * self.n..(i + 1) * self.n].iter_mut().zip(ydot) {
-                    *k = h * f;
-                }
-                self.filled_e += 1;
-            }
+        if keep(self.pending_e.take(), rc, self.h, ydot, &mut self.hke) {
+            self.filled_e += 1;
         }
     }
 
@@ -229,6 +217,17 @@ impl StageRecord {
             }
         }
     }
+}
+
+/// `h ydot` into stage `pending`'s slot of `slots` when an evaluation was
+/// pending and succeeded (`rc` 0); whether it was kept.
+fn keep(pending: Option<usize>, rc: c_int, h: f64, ydot: &[f64], slots: &mut [f64]) -> bool {
+    let (Some(i), 0) = (pending, rc) else { return false };
+    let n = ydot.len();
+    for (k, f) in slots[i * n..(i + 1) * n].iter_mut().zip(ydot) {
+        *k = h * f;
+    }
+    true
 }
 
 /// ARKODE's stage post-processing (`ARKPostProcessFn`): records the stage.
